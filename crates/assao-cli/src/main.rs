@@ -1,0 +1,116 @@
+//! `assao`: the command-line front end of the ASSAO toolkit. The only crate that prints or
+//! walks directories on a user's behalf.
+//!
+//! ```text
+//! assao build                      # presets/ -> bundle/
+//! assao build --presets my.ron --out my-bundle
+//! assao build --check bundle       # exit 1 if bundle/ is stale
+//! ```
+
+use anyhow::{bail, Context as _, Result};
+use assao_compiler::{Bundle, BundleInputs, TemplateSet};
+use clap::{Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::time::Instant;
+
+#[derive(Parser)]
+#[command(name = "assao", version, about = "ASSAO permutation compiler and toolkit")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Compile every permutation reachable from the presets into a bundle directory.
+    Build {
+        /// A preset directory (every *.ron in it) or a single preset file.
+        #[arg(long, default_value = "presets")]
+        presets: PathBuf,
+        /// Read templates from this directory instead of the ones built into the binary.
+        #[arg(long)]
+        templates: Option<PathBuf>,
+        /// The bundle directory to write (replaced atomically; never a non-bundle directory).
+        #[arg(long, default_value = "bundle")]
+        out: PathBuf,
+        /// Write nothing: say whether the bundle in DIR is up to date; exit 1 if not.
+        #[arg(long, value_name = "DIR")]
+        check: Option<PathBuf>,
+    },
+}
+
+fn main() {
+    if let Err(e) = run(Cli::parse()) {
+        eprintln!("error: {e:#}");
+        std::process::exit(1);
+    }
+}
+
+fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Build {
+            presets,
+            templates,
+            out,
+            check,
+        } => build(presets, templates, out, check),
+    }
+}
+
+fn build(presets: PathBuf, templates: Option<PathBuf>, out: PathBuf, check: Option<PathBuf>) -> Result<()> {
+    let started = Instant::now();
+    let templates = match &templates {
+        Some(dir) => TemplateSet::from_dir(dir)?,
+        None => TemplateSet::embedded()?,
+    };
+    let inputs = BundleInputs::load(&presets, templates)
+        .with_context(|| format!("reading presets from {}", presets.display()))?;
+    let count = inputs.modules().len() as u64;
+    let bar = ProgressBar::with_draw_target(
+        Some(count),
+        if std::io::stderr().is_terminal() {
+            ProgressDrawTarget::stderr()
+        } else {
+            ProgressDrawTarget::hidden()
+        },
+    );
+    bar.set_style(
+        ProgressStyle::with_template("{spinner} compiling {pos}/{len} modules {wide_bar} {elapsed}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let bundle = Bundle::build(&inputs, &|| bar.inc(1));
+    bar.finish_and_clear();
+    let bundle = bundle?;
+    let modules = bundle.manifest.modules.len();
+    let files = bundle.files.len();
+    match check {
+        Some(dir) => {
+            let diffs = bundle.check(&dir)?;
+            if diffs.is_empty() {
+                println!("{} is up to date ({modules} modules, {files} files)", dir.display());
+            } else {
+                for d in &diffs {
+                    println!("{d}");
+                }
+                bail!(
+                    "{} is out of date with the templates and presets ({} differences); run `assao build --out {}`",
+                    dir.display(),
+                    diffs.len(),
+                    dir.display()
+                );
+            }
+        }
+        None => {
+            bundle.write(&out)?;
+            println!(
+                "wrote {} ({} presets, {modules} modules, {files} files) in {:.2} s",
+                out.display(),
+                inputs.presets.len(),
+                started.elapsed().as_secs_f64()
+            );
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,502 @@
+//! Bundles: every module reachable from a set of presets, all targets, and a RON manifest
+//! (`manifest.ron`) that says how to bind and dispatch each module.
+//!
+//! Layout of a bundle directory:
+//! - `manifest.ron`: see [`Manifest`];
+//! - `modules/<slug>.<ext>`: one file per module and target ([`Target::extension`]).
+//!
+//! Content hashes are SHA-256. A module's hash covers, for each emitted target in
+//! [`Target::ALL`] order: the target name, a NUL byte, the file length as 8 little-endian
+//! bytes, and the file bytes. The inputs hash covers the generator string, then each template
+//! (by file name) and each preset (by file name) in sorted order, each as name, NUL, length,
+//! bytes.
+
+use crate::compile::{compile, generator, CompiledModule};
+use crate::reflect::BindingReflection;
+use crate::targets::{Emitted, Target};
+use crate::{Error, TemplateSet};
+use assao_model::constants::{self, Field};
+use assao_model::{DepthPrecision, Dispatch, Features, NormalSource, Pass, PassKey, Preset, Quality, Settings};
+use serde::Serialize;
+use sha2::{Digest, Sha256};
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::{Path, PathBuf};
+
+/// The manifest's `format` value; a directory whose manifest has it is a bundle.
+pub const FORMAT: &str = "assao-bundle";
+/// Bumped when the manifest's structure changes.
+pub const FORMAT_VERSION: u32 = 1;
+/// The manifest file name inside a bundle.
+pub const MANIFEST: &str = "manifest.ron";
+/// The folder holding the module files.
+pub const MODULES_DIR: &str = "modules";
+
+/// What a bundle is built from: presets and templates.
+pub struct BundleInputs {
+    pub templates: TemplateSet,
+    /// Presets with the file name they came from, sorted by name.
+    pub presets: Vec<(String, Preset)>,
+    preset_sources: BTreeMap<String, String>,
+}
+
+impl BundleInputs {
+    /// Reads presets from a directory (every `*.ron`, sorted) or one file.
+    pub fn load(presets: &Path, templates: TemplateSet) -> Result<Self, Error> {
+        let mut files = Vec::new();
+        if presets.is_dir() {
+            let entries = std::fs::read_dir(presets).map_err(|e| Error::io(presets, e))?;
+            for entry in entries {
+                let path = entry.map_err(|e| Error::io(presets, e))?.path();
+                if path.extension().is_some_and(|e| e == "ron") {
+                    files.push(path);
+                }
+            }
+            files.sort();
+            if files.is_empty() {
+                return Err(Error::Bundle {
+                    path: presets.display().to_string(),
+                    message: "no preset files (*.ron) in this directory".into(),
+                });
+            }
+        } else {
+            files.push(presets.to_owned());
+        }
+        let mut sources = Vec::new();
+        for path in files {
+            let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
+            sources.push((path, text));
+        }
+        Self::from_sources(sources, templates)
+    }
+
+    /// The built-in presets and the embedded templates.
+    pub fn builtin() -> Result<Self, Error> {
+        let sources = assao_model::BUILTIN_SOURCES
+            .iter()
+            .map(|(name, text)| (PathBuf::from(format!("presets/{name}.ron")), text.to_string()))
+            .collect();
+        Self::from_sources(sources, TemplateSet::embedded()?)
+    }
+
+    fn from_sources(sources: Vec<(PathBuf, String)>, templates: TemplateSet) -> Result<Self, Error> {
+        let mut presets = Vec::new();
+        let mut preset_sources = BTreeMap::new();
+        for (path, text) in sources {
+            let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+            let preset = Preset::parse(&stem, &path.display().to_string(), &text)?;
+            let file = path.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+            if preset_sources.insert(file.clone(), text).is_some() {
+                return Err(Error::Bundle {
+                    path: path.display().to_string(),
+                    message: format!("a preset named `{stem}` was given twice"),
+                });
+            }
+            presets.push((file, preset));
+        }
+        presets.sort_by(|a, b| a.1.name.cmp(&b.1.name));
+        Ok(BundleInputs {
+            templates,
+            presets,
+            preset_sources,
+        })
+    }
+
+    /// Every distinct module the presets reach, for both normal sources and depth precisions.
+    pub fn modules(&self) -> BTreeSet<PassKey> {
+        let mut out = BTreeSet::new();
+        for (_, preset) in &self.presets {
+            for &normals in NormalSource::ALL {
+                for &depth in DepthPrecision::ALL {
+                    for key in preset.permutation(normals, depth).keys() {
+                        out.insert(key.project());
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    /// SHA-256 of everything the bundle depends on (see the module docs).
+    pub fn inputs_hash(&self) -> String {
+        let mut h = Sha256::new();
+        h.update(generator().as_bytes());
+        for (name, text) in self.templates.sources() {
+            hash_entry(&mut h, name, text.as_bytes());
+        }
+        for (name, text) in &self.preset_sources {
+            hash_entry(&mut h, name, text.as_bytes());
+        }
+        hex(&h.finalize())
+    }
+}
+
+fn hash_entry(h: &mut Sha256, name: &str, bytes: &[u8]) {
+    h.update(name.as_bytes());
+    h.update([0]);
+    h.update((bytes.len() as u64).to_le_bytes());
+    h.update(bytes);
+}
+
+fn hex(bytes: &[u8]) -> String {
+    bytes.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// The bundle manifest.
+#[derive(Clone, Debug, Serialize)]
+pub struct Manifest {
+    pub format: &'static str,
+    pub format_version: u32,
+    pub generator: String,
+    /// SHA-256 of the templates and presets (see the module docs).
+    pub inputs_hash: String,
+    /// Layout of the one uniform buffer every module binds at `@group(0) @binding(0)`.
+    pub constants: ConstantsLayout,
+    pub presets: Vec<PresetEntry>,
+    pub modules: Vec<ModuleEntry>,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct ConstantsLayout {
+    pub size: u32,
+    pub fields: Vec<FieldEntry>,
+    pub slice_struct_size: u32,
+    pub slice_fields: Vec<FieldEntry>,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct FieldEntry {
+    pub name: &'static str,
+    pub offset: u32,
+    pub wgsl_type: String,
+    pub doc: &'static str,
+}
+
+fn field_entries(fields: &[Field]) -> Vec<FieldEntry> {
+    fields
+        .iter()
+        .zip(constants::offsets(fields))
+        .map(|(f, offset)| FieldEntry {
+            name: f.name,
+            offset,
+            wgsl_type: f.ty.wgsl(),
+            doc: f.doc,
+        })
+        .collect()
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct PresetEntry {
+    pub name: String,
+    pub file: String,
+    pub quality: Quality,
+    pub features: Features,
+    pub radius_multiplier: f32,
+    pub near_limit_multiplier: f32,
+    pub settings: Settings,
+    pub permutations: Vec<PermutationEntry>,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct PermutationEntry {
+    pub slug: String,
+    pub normals: NormalSource,
+    pub depth: DepthPrecision,
+    pub slices: u32,
+    /// The passes in pipeline order, each with the slug of the module that implements it.
+    pub passes: Vec<(Pass, String)>,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct ModuleEntry {
+    pub slug: String,
+    pub pass: Pass,
+    pub template: String,
+    pub quality: Option<Quality>,
+    pub features: Features,
+    pub normals: Option<NormalSource>,
+    pub depth: Option<DepthPrecision>,
+    pub dispatch: Dispatch,
+    pub dispatch_formula: String,
+    pub bindings: Vec<BindingReflection>,
+    pub targets: Vec<TargetEntry>,
+    /// SHA-256 over the module's files (see the module docs).
+    pub hash: String,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct TargetEntry {
+    pub target: Target,
+    /// Path inside the bundle, or `None` when skipped.
+    pub file: Option<String>,
+    /// The entry point's name as emitted by this back end.
+    pub entry_point: Option<String>,
+    pub sha256: Option<String>,
+    /// Why the target was not emitted.
+    pub skipped: Option<String>,
+}
+
+/// A built bundle, in memory.
+pub struct Bundle {
+    pub manifest: Manifest,
+    /// Path inside the bundle → contents, including `manifest.ron`.
+    pub files: BTreeMap<String, Vec<u8>>,
+}
+
+fn module_entry(m: &CompiledModule) -> ModuleEntry {
+    let slug = m.key.slug();
+    let mut h = Sha256::new();
+    let mut targets = Vec::new();
+    for (&target, emitted) in &m.outputs {
+        targets.push(match emitted {
+            Emitted::File { bytes, entry_point } => {
+                hash_entry(&mut h, target.name(), bytes);
+                TargetEntry {
+                    target,
+                    file: Some(format!("{MODULES_DIR}/{slug}.{}", target.extension())),
+                    entry_point: Some(entry_point.clone()),
+                    sha256: Some(hex(&Sha256::digest(bytes))),
+                    skipped: None,
+                }
+            }
+            Emitted::Skipped { reason } => TargetEntry {
+                target,
+                file: None,
+                entry_point: None,
+                sha256: None,
+                skipped: Some(reason.clone()),
+            },
+        });
+    }
+    let dispatch = m.key.pass.dispatch();
+    ModuleEntry {
+        slug,
+        pass: m.key.pass,
+        template: format!("templates/{}", m.key.pass.template()),
+        quality: m.key.quality,
+        features: m.key.features,
+        normals: m.key.normals,
+        depth: m.key.depth,
+        dispatch,
+        dispatch_formula: dispatch.formula(),
+        bindings: m.layout.bindings.clone(),
+        targets,
+        hash: hex(&h.finalize()),
+    }
+}
+
+/// Compiles `keys` on all cores, calling `progress` after each; results in `keys` order.
+pub fn compile_all(
+    templates: &TemplateSet,
+    keys: &[PassKey],
+    progress: &(dyn Fn() + Sync),
+) -> Result<Vec<CompiledModule>, Error> {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    use std::sync::Mutex;
+    let next = AtomicUsize::new(0);
+    let results: Mutex<Vec<Option<Result<CompiledModule, Error>>>> =
+        Mutex::new((0..keys.len()).map(|_| None).collect());
+    let workers = std::thread::available_parallelism().map_or(1, |n| n.get()).min(keys.len().max(1));
+    std::thread::scope(|s| {
+        for _ in 0..workers {
+            s.spawn(|| loop {
+                let i = next.fetch_add(1, Ordering::Relaxed);
+                let Some(key) = keys.get(i) else { break };
+                let r = compile(templates, key);
+                let failed = r.is_err();
+                results.lock().unwrap_or_else(|p| p.into_inner())[i] = Some(r);
+                progress();
+                if failed {
+                    next.store(keys.len(), Ordering::Relaxed);
+                }
+            });
+        }
+    });
+    let results = results.into_inner().unwrap_or_else(|p| p.into_inner());
+    // The first error in key order, so the message is deterministic too.
+    let mut out = Vec::with_capacity(keys.len());
+    for r in results {
+        match r {
+            Some(Ok(m)) => out.push(m),
+            Some(Err(e)) => return Err(e),
+            None => {}
+        }
+    }
+    if out.len() != keys.len() {
+        return Err(Error::Internal("a module was neither compiled nor failed".into()));
+    }
+    Ok(out)
+}
+
+impl Bundle {
+    /// Compiles every module the inputs reach into an in-memory bundle.
+    pub fn build(inputs: &BundleInputs, progress: &(dyn Fn() + Sync)) -> Result<Bundle, Error> {
+        let keys: Vec<PassKey> = inputs.modules().into_iter().collect();
+        let compiled = compile_all(&inputs.templates, &keys, progress)?;
+        let mut files = BTreeMap::new();
+        let mut modules = Vec::new();
+        for m in &compiled {
+            let slug = m.key.slug();
+            for (target, emitted) in &m.outputs {
+                if let Emitted::File { bytes, .. } = emitted {
+                    files.insert(format!("{MODULES_DIR}/{slug}.{}", target.extension()), bytes.clone());
+                }
+            }
+            modules.push(module_entry(m));
+        }
+        let presets = inputs
+            .presets
+            .iter()
+            .map(|(file, p)| PresetEntry {
+                name: p.name.clone(),
+                file: file.clone(),
+                quality: p.quality,
+                features: p.features,
+                radius_multiplier: p.radius_multiplier,
+                near_limit_multiplier: p.near_limit_multiplier,
+                settings: p.settings,
+                permutations: NormalSource::ALL
+                    .iter()
+                    .flat_map(|&n| DepthPrecision::ALL.iter().map(move |&d| (n, d)))
+                    .map(|(normals, depth)| {
+                        let perm = p.permutation(normals, depth);
+                        PermutationEntry {
+                            slug: perm.slug(),
+                            normals,
+                            depth,
+                            slices: perm.slice_count(),
+                            passes: perm.keys().iter().map(|k| (k.pass(), k.project().slug())).collect(),
+                        }
+                    })
+                    .collect(),
+            })
+            .collect();
+        let manifest = Manifest {
+            format: FORMAT,
+            format_version: FORMAT_VERSION,
+            generator: generator(),
+            inputs_hash: inputs.inputs_hash(),
+            constants: ConstantsLayout {
+                size: constants::constants_size(),
+                fields: field_entries(constants::FIELDS),
+                slice_struct_size: constants::struct_size_align(constants::SLICE_FIELDS).0,
+                slice_fields: field_entries(constants::SLICE_FIELDS),
+            },
+            presets,
+            modules,
+        };
+        let text = ron::ser::to_string_pretty(&manifest, ron::ser::PrettyConfig::new())
+            .map_err(|e| Error::Internal(format!("manifest serialisation: {e}")))?;
+        files.insert(MANIFEST.to_owned(), format!("{text}\n").into_bytes());
+        Ok(Bundle { manifest, files })
+    }
+
+    /// Writes the bundle to `dir` atomically: into a sibling temporary directory, then renamed
+    /// into place. An existing `dir` is replaced only if it is a bundle (or empty).
+    pub fn write(&self, dir: &Path) -> Result<(), Error> {
+        let name = dir
+            .file_name()
+            .ok_or_else(|| Error::Bundle {
+                path: dir.display().to_string(),
+                message: "the output path needs a final directory name".into(),
+            })?
+            .to_string_lossy()
+            .into_owned();
+        let parent = match dir.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p.to_owned(),
+            _ => PathBuf::from("."),
+        };
+        let replacing = dir.exists();
+        if replacing && !is_bundle(dir)? {
+            return Err(Error::Bundle {
+                path: dir.display().to_string(),
+                message: format!(
+                    "exists and is not an ASSAO bundle (no {MANIFEST} with format \"{FORMAT}\"); refusing to overwrite it"
+                ),
+            });
+        }
+        std::fs::create_dir_all(&parent).map_err(|e| Error::io(&parent, e))?;
+        let tmp = parent.join(format!(".{name}.assao-tmp-{}", std::process::id()));
+        if tmp.exists() {
+            std::fs::remove_dir_all(&tmp).map_err(|e| Error::io(&tmp, e))?;
+        }
+        let result = self.write_into(&tmp).and_then(|()| {
+            if replacing {
+                let old = parent.join(format!(".{name}.assao-old-{}", std::process::id()));
+                std::fs::rename(dir, &old).map_err(|e| Error::io(dir, e))?;
+                std::fs::rename(&tmp, dir).map_err(|e| Error::io(dir, e))?;
+                std::fs::remove_dir_all(&old).map_err(|e| Error::io(&old, e))
+            } else {
+                std::fs::rename(&tmp, dir).map_err(|e| Error::io(dir, e))
+            }
+        });
+        if result.is_err() && tmp.exists() {
+            let _ = std::fs::remove_dir_all(&tmp);
+        }
+        result
+    }
+
+    fn write_into(&self, dir: &Path) -> Result<(), Error> {
+        std::fs::create_dir_all(dir.join(MODULES_DIR)).map_err(|e| Error::io(dir, e))?;
+        // The manifest goes last: a directory with a manifest is complete.
+        for (path, bytes) in self.files.iter().filter(|(p, _)| *p != MANIFEST) {
+            let full = dir.join(path);
+            std::fs::write(&full, bytes).map_err(|e| Error::io(&full, e))?;
+        }
+        let full = dir.join(MANIFEST);
+        std::fs::write(&full, &self.files[MANIFEST]).map_err(|e| Error::io(&full, e))
+    }
+
+    /// Compares with a bundle on disk: the differences (missing, extra or changed files), empty
+    /// when `dir` is up to date.
+    pub fn check(&self, dir: &Path) -> Result<Vec<String>, Error> {
+        if !dir.is_dir() {
+            return Ok(vec![format!("{} does not exist", dir.display())]);
+        }
+        let mut on_disk = BTreeSet::new();
+        for sub in [dir.to_owned(), dir.join(MODULES_DIR)] {
+            if !sub.is_dir() {
+                continue;
+            }
+            for entry in std::fs::read_dir(&sub).map_err(|e| Error::io(&sub, e))? {
+                let entry = entry.map_err(|e| Error::io(&sub, e))?;
+                if entry.path().is_file() {
+                    let rel = entry.path().strip_prefix(dir).map(|p| p.to_string_lossy().replace('\\', "/"));
+                    on_disk.insert(rel.unwrap_or_default());
+                }
+            }
+        }
+        let mut diffs = Vec::new();
+        for (path, bytes) in &self.files {
+            if !on_disk.contains(path) {
+                diffs.push(format!("missing: {path}"));
+                continue;
+            }
+            let full = dir.join(path);
+            let current = std::fs::read(&full).map_err(|e| Error::io(&full, e))?;
+            if &current != bytes {
+                diffs.push(format!("changed: {path}"));
+            }
+        }
+        for path in on_disk {
+            if !self.files.contains_key(&path) {
+                diffs.push(format!("extra: {path}"));
+            }
+        }
+        Ok(diffs)
+    }
+}
+
+/// Whether `dir` holds a bundle manifest (or is empty, which is safe to replace).
+fn is_bundle(dir: &Path) -> Result<bool, Error> {
+    if !dir.is_dir() {
+        return Ok(false);
+    }
+    let mut entries = std::fs::read_dir(dir).map_err(|e| Error::io(dir, e))?;
+    if entries.next().is_none() {
+        return Ok(true);
+    }
+    let manifest = dir.join(MANIFEST);
+    Ok(std::fs::read_to_string(manifest)
+        .map(|t| t.contains(&format!("format: \"{FORMAT}\"")))
+        .unwrap_or(false))
+}

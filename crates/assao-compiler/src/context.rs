@@ -1,0 +1,136 @@
+//! The template context of one pass key: the only place a key becomes template values.
+
+use assao_model::{bindings, constants, kernel, Features, Layers, NormalSource, Pass, PassKey};
+use serde::Serialize;
+use std::collections::BTreeMap;
+
+/// Values every template may read. Strict mode makes a misspelt name an error.
+#[derive(Serialize)]
+pub struct Context {
+    pub slug: String,
+    /// `is.<pass_name>`: true for this key's pass (names with `_` for `-`).
+    pub is: BTreeMap<String, bool>,
+    /// `f.<feature field>`: the key's (projected) features, plus `any_edges`.
+    pub f: BTreeMap<&'static str, bool>,
+    /// The adaptive base pass (shares the generate template).
+    pub base: bool,
+    pub supplied: bool,
+    pub reconstructed: bool,
+    /// Slices computed (4, or 2 on the checkerboard).
+    pub slice_count: u32,
+    /// The pass maps invocations or loop indices to slices.
+    pub slice_layers: bool,
+    /// Fixed taps as WGSL `vec4<f32>(x, y, weight, mip bias)` literals.
+    pub taps: Vec<String>,
+    pub tap_count: usize,
+    /// The adaptive extra taps (index ≥ base taps) with their literals.
+    pub adaptive_taps: Vec<AdaptiveTap>,
+    pub wg: [u32; 3],
+    /// Generated WGSL: the uniform structs and this pass's binding declarations.
+    pub structs: String,
+    pub bindings: String,
+    /// Kernel constants (crate assao_model::kernel), pre-formatted as WGSL literals.
+    pub k: KernelConstants,
+}
+
+#[derive(Serialize)]
+pub struct AdaptiveTap {
+    pub index: u32,
+    pub literal: String,
+}
+
+#[derive(Serialize)]
+pub struct KernelConstants {
+    pub min_radius: String,
+    pub edge_pack_scale: String,
+    pub radius_shrink: String,
+    pub halo_amount: String,
+    pub mip_global_offset: String,
+    pub base_weight_scale: String,
+    pub mip_levels: u32,
+    pub max_taps: u32,
+    pub base_taps: u32,
+    pub extra_taps: u32,
+    pub load_counter_stride: u32,
+}
+
+/// A float as a WGSL literal that always parses as a float (`1.0`, `1e-6`).
+pub fn wgsl_float(x: f32) -> String {
+    let s = format!("{x:?}");
+    if s.contains(['.', 'e', 'E']) || s.contains("inf") || s.contains("NaN") {
+        s
+    } else {
+        format!("{s}.0")
+    }
+}
+
+fn tap_literal(t: &[f32; 4]) -> String {
+    format!(
+        "vec4<f32>({}, {}, {}, {})",
+        wgsl_float(t[0]),
+        wgsl_float(t[1]),
+        wgsl_float(t[2]),
+        wgsl_float(t[3])
+    )
+}
+
+impl Context {
+    pub fn new(key: &PassKey) -> Context {
+        let is = Pass::ALL
+            .iter()
+            .map(|p| (p.name().replace('-', "_"), *p == key.pass))
+            .collect();
+        let mut f: BTreeMap<&'static str, bool> = Features::TABLE
+            .iter()
+            .map(|(flag, _, field)| (*field, key.features.contains(*flag)))
+            .collect();
+        f.insert("any_edges", key.features.any_edges());
+        let base = key.pass == Pass::AdaptiveBase;
+        let tap_count = match (key.pass, key.quality) {
+            (Pass::AdaptiveBase, _) => kernel::ADAPTIVE_BASE_TAPS,
+            (Pass::Generate, Some(q)) if !key.features.contains(Features::ADAPTIVE) => q.fixed_taps(),
+            _ => 0,
+        } as usize;
+        let taps = kernel::SAMPLE_DISK[..tap_count].iter().map(tap_literal).collect();
+        let dispatch = key.pass.dispatch();
+        Context {
+            slug: key.slug(),
+            is,
+            f,
+            base,
+            supplied: key.normals == Some(NormalSource::Supplied),
+            reconstructed: key.normals == Some(NormalSource::Reconstructed),
+            slice_count: key.slice_count(),
+            slice_layers: dispatch.layers == Layers::Slices
+                || key.pass.reads().features.contains(Features::HALF_SLICES),
+            taps,
+            tap_count,
+            adaptive_taps: if key.features.contains(Features::ADAPTIVE) {
+                (kernel::ADAPTIVE_BASE_TAPS..kernel::MAX_TAPS)
+                    .map(|index| AdaptiveTap {
+                        index,
+                        literal: tap_literal(&kernel::SAMPLE_DISK[index as usize]),
+                    })
+                    .collect()
+            } else {
+                Vec::new()
+            },
+            wg: dispatch.workgroup_size,
+            structs: constants::wgsl_structs(),
+            bindings: bindings::wgsl_bindings(key),
+            k: KernelConstants {
+                min_radius: wgsl_float(kernel::MIN_RADIUS),
+                edge_pack_scale: wgsl_float(kernel::EDGE_PACK_SCALE),
+                radius_shrink: wgsl_float(kernel::RADIUS_SHRINK),
+                halo_amount: wgsl_float(kernel::HALO_AMOUNT),
+                mip_global_offset: wgsl_float(kernel::DEPTH_MIP_GLOBAL_OFFSET),
+                base_weight_scale: wgsl_float(kernel::ADAPTIVE_BASE_WEIGHT_SCALE),
+                mip_levels: kernel::DEPTH_MIP_LEVELS,
+                max_taps: kernel::MAX_TAPS,
+                base_taps: kernel::ADAPTIVE_BASE_TAPS,
+                extra_taps: kernel::ADAPTIVE_EXTRA_TAPS,
+                load_counter_stride: kernel::LOAD_COUNTER_STRIDE,
+            },
+        }
+    }
+}

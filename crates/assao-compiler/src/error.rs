@@ -1,0 +1,56 @@
+//! Compiler errors. User mistakes name their place (template file and line, preset file, line
+//! and field, or a path); defects of the tool itself are [`Error::Internal`].
+
+/// Everything the compiler can fail with.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// A template failed to parse or render.
+    #[error("{file}:{line}: template error: {message}")]
+    Template {
+        file: String,
+        line: usize,
+        message: String,
+    },
+    /// naga rejected the rendered WGSL; `file:line` is the template line that produced it.
+    #[error("{file}:{line}: {message}\n  in module `{slug}`, generated WGSL line {generated_line}:\n{detail}")]
+    Wgsl {
+        file: String,
+        line: usize,
+        slug: String,
+        generated_line: usize,
+        message: String,
+        detail: String,
+    },
+    /// A naga back end failed on a module that validated (a naga or tool defect).
+    #[error("module `{slug}`: the {target} back end failed: {message}")]
+    Backend {
+        slug: String,
+        target: &'static str,
+        message: String,
+    },
+    /// A preset file is invalid.
+    #[error(transparent)]
+    Preset(#[from] assao_model::PresetError),
+    /// Reading or writing a file failed.
+    #[error("{path}: {source}")]
+    Io {
+        path: String,
+        #[source]
+        source: std::io::Error,
+    },
+    /// A bundle directory cannot be used as asked.
+    #[error("{path}: {message}")]
+    Bundle { path: String, message: String },
+    /// An invariant of the tool itself broke: a bug to report, not a user mistake.
+    #[error("internal error (a bug in assao-compiler, please report it): {0}")]
+    Internal(String),
+}
+
+impl Error {
+    pub(crate) fn io(path: &std::path::Path, source: std::io::Error) -> Error {
+        Error::Io {
+            path: path.display().to_string(),
+            source,
+        }
+    }
+}

@@ -1,0 +1,232 @@
+//! Reflection: how each binding of a module lands in every target, derived from the model's
+//! binding table and checked against naga's view of the compiled module.
+
+use crate::Error;
+use assao_model::bindings::{self, Binding, BindingKind, Resource, StorageFormat};
+use assao_model::{constants, PassKey};
+use serde::Serialize;
+use std::collections::BTreeMap;
+
+/// Register class of a binding, which decides its slot numbering in GLSL, HLSL and MSL.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+pub enum BindingClass {
+    Uniform,
+    SampledTexture,
+    StorageTexture,
+    Sampler,
+    StorageBuffer,
+}
+
+/// One binding with its place in every target.
+#[derive(Clone, Debug, Serialize)]
+pub struct BindingReflection {
+    pub group: u32,
+    pub binding: u32,
+    pub name: &'static str,
+    pub resource: Resource,
+    pub kind: BindingKind,
+    pub wgsl_type: String,
+    /// GLSL `layout(binding = N)`: texture units, image units, UBO and SSBO points are numbered
+    /// separately; samplers have none (naga combines them with the textures they sample).
+    pub glsl_binding: Option<u8>,
+    /// HLSL register, e.g. `t1, space0`; samplers go through naga's sampler heap.
+    pub hlsl_register: String,
+    /// MSL argument attribute, e.g. `texture(1)`.
+    pub msl_slot: String,
+}
+
+/// The binding layout of one module.
+#[derive(Clone, Debug, Serialize)]
+pub struct Layout {
+    pub bindings: Vec<BindingReflection>,
+}
+
+fn class(kind: BindingKind) -> BindingClass {
+    match kind {
+        BindingKind::Uniform { .. } => BindingClass::Uniform,
+        BindingKind::Texture { .. } => BindingClass::SampledTexture,
+        BindingKind::StorageTexture { .. } => BindingClass::StorageTexture,
+        BindingKind::Sampler => BindingClass::Sampler,
+        BindingKind::LoadCounter { .. } => BindingClass::StorageBuffer,
+    }
+}
+
+impl Layout {
+    pub fn new(key: &PassKey) -> Layout {
+        let table = bindings::bindings(key);
+        let mut glsl_next: BTreeMap<&'static str, u8> = BTreeMap::new();
+        let mut msl_next: BTreeMap<&'static str, u8> = BTreeMap::new();
+        let next = |map: &mut BTreeMap<&'static str, u8>, space: &'static str| {
+            let slot = map.entry(space).or_insert(0);
+            let out = *slot;
+            *slot += 1;
+            out
+        };
+        let bindings = table
+            .iter()
+            .map(|b: &Binding| {
+                let c = class(b.kind);
+                let glsl_binding = match c {
+                    BindingClass::Uniform => Some(next(&mut glsl_next, "ubo")),
+                    BindingClass::SampledTexture => Some(next(&mut glsl_next, "texture")),
+                    BindingClass::StorageTexture => Some(next(&mut glsl_next, "image")),
+                    BindingClass::StorageBuffer => Some(next(&mut glsl_next, "ssbo")),
+                    BindingClass::Sampler => None,
+                };
+                let hlsl_register = match (c, b.kind) {
+                    (BindingClass::Uniform, _) => format!("b{}, space{}", b.binding, b.group),
+                    (BindingClass::SampledTexture, _)
+                    | (_, BindingKind::LoadCounter { read_write: false }) => {
+                        format!("t{}, space{}", b.binding, b.group)
+                    }
+                    (BindingClass::StorageTexture | BindingClass::StorageBuffer, _) => {
+                        format!("u{}, space{}", b.binding, b.group)
+                    }
+                    (BindingClass::Sampler, _) => format!(
+                        "sampler heap nagaSamplerHeap[nagaGroup{}SamplerIndexArray[{}]]",
+                        b.group, b.binding
+                    ),
+                };
+                let msl_slot = match c {
+                    BindingClass::Uniform | BindingClass::StorageBuffer => {
+                        format!("buffer({})", next(&mut msl_next, "buffer"))
+                    }
+                    BindingClass::SampledTexture | BindingClass::StorageTexture => {
+                        format!("texture({})", next(&mut msl_next, "texture"))
+                    }
+                    BindingClass::Sampler => format!("sampler({})", next(&mut msl_next, "sampler")),
+                };
+                BindingReflection {
+                    group: b.group,
+                    binding: b.binding,
+                    name: b.name,
+                    resource: b.resource,
+                    kind: b.kind,
+                    wgsl_type: bindings::wgsl_type(b.kind),
+                    glsl_binding,
+                    hlsl_register,
+                    msl_slot,
+                }
+            })
+            .collect();
+        Layout { bindings }
+    }
+
+    fn resource_binding(b: &BindingReflection) -> naga::ResourceBinding {
+        naga::ResourceBinding {
+            group: b.group,
+            binding: b.binding,
+        }
+    }
+
+    /// naga GLSL binding map.
+    pub fn glsl_binding_map(&self) -> naga::back::glsl::BindingMap {
+        self.bindings
+            .iter()
+            .filter_map(|b| Some((Self::resource_binding(b), b.glsl_binding?)))
+            .collect()
+    }
+
+    /// naga MSL binding map, from the slots in [`BindingReflection::msl_slot`].
+    pub fn msl_binding_map(&self) -> naga::back::msl::BindingMap {
+        use naga::back::msl::{BindSamplerTarget, BindTarget};
+        self.bindings
+            .iter()
+            .map(|b| {
+                let slot: u8 = b
+                    .msl_slot
+                    .trim_end_matches(')')
+                    .rsplit('(')
+                    .next()
+                    .and_then(|s| s.parse().ok())
+                    .unwrap_or(0);
+                let mut target = BindTarget::default();
+                match class(b.kind) {
+                    BindingClass::Uniform | BindingClass::StorageBuffer => target.buffer = Some(slot),
+                    BindingClass::SampledTexture | BindingClass::StorageTexture => {
+                        target.texture = Some(slot)
+                    }
+                    BindingClass::Sampler => target.sampler = Some(BindSamplerTarget::Resource(slot)),
+                }
+                target.mutable = matches!(
+                    b.kind,
+                    BindingKind::StorageTexture { .. } | BindingKind::LoadCounter { read_write: true }
+                );
+                (Self::resource_binding(b), target)
+            })
+            .collect()
+    }
+
+    /// Why GLSL ES 3.10 cannot take this module, if it cannot.
+    pub fn es_incompatibility(&self) -> Option<String> {
+        self.bindings.iter().find_map(|b| match b.kind {
+            BindingKind::StorageTexture {
+                format: StorageFormat::R16Float,
+                ..
+            } => Some(format!(
+                "binding `{}` is an r16float storage image, which GLSL ES 3.10 allows only with \
+                 GL_NV_image_formats; use the f32 depth permutation on GLES",
+                b.name
+            )),
+            _ => None,
+        })
+    }
+
+    /// Checks that naga's module declares exactly these bindings, the table's workgroup size and
+    /// the uniform layout of [`assao_model::constants`]. A mismatch is a tool defect.
+    pub fn verify(&self, key: &PassKey, module: &naga::Module) -> Result<(), Error> {
+        let slug = key.slug();
+        let mut declared: Vec<(u32, u32, String)> = module
+            .global_variables
+            .iter()
+            .filter_map(|(_, v)| {
+                let rb = v.binding.as_ref()?;
+                Some((rb.group, rb.binding, v.name.clone().unwrap_or_default()))
+            })
+            .collect();
+        declared.sort();
+        let expected: Vec<(u32, u32, String)> = self
+            .bindings
+            .iter()
+            .map(|b| (b.group, b.binding, b.name.to_owned()))
+            .collect();
+        if declared != expected {
+            return Err(Error::Internal(format!(
+                "{slug}: bindings declared by the template {declared:?} differ from the binding table {expected:?}"
+            )));
+        }
+        let [ep] = &module.entry_points[..] else {
+            return Err(Error::Internal(format!("{slug}: expected exactly one entry point")));
+        };
+        let wg = key.pass.dispatch().workgroup_size;
+        if ep.workgroup_size != wg {
+            return Err(Error::Internal(format!(
+                "{slug}: workgroup size {:?} differs from the table's {wg:?}",
+                ep.workgroup_size
+            )));
+        }
+        let (_, constants_var) = module
+            .global_variables
+            .iter()
+            .find(|(_, v)| v.name.as_deref() == Some("constants"))
+            .ok_or_else(|| Error::Internal(format!("{slug}: no `constants` binding")))?;
+        let naga::TypeInner::Struct { members, span } = &module.types[constants_var.ty].inner else {
+            return Err(Error::Internal(format!("{slug}: `constants` is not a struct")));
+        };
+        let got: Vec<(String, u32)> = members
+            .iter()
+            .map(|m| (m.name.clone().unwrap_or_default(), m.offset))
+            .collect();
+        let want: Vec<(String, u32)> = constants::FIELDS
+            .iter()
+            .zip(constants::offsets(constants::FIELDS))
+            .map(|(f, o)| (f.name.to_owned(), o))
+            .collect();
+        if got != want || *span != constants::constants_size() {
+            return Err(Error::Internal(format!(
+                "{slug}: uniform layout {got:?} (size {span}) differs from the model's {want:?}"
+            )));
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,221 @@
+//! The handlebars templates: loading (embedded or from a directory), strict rendering with no
+//! escaping, and a source map from every rendered line back to its template file and line.
+//!
+//! The source map works by construction: before registration, every template line that emits
+//! text gets an invisible marker `\u{1}FILE:LINE\u{2}`; after rendering the markers are stripped
+//! and remembered per output line. Lines that only hold block tags (`{{#if}}`, `{{/if}}`,
+//! `{{else}}`, `{{> partial}}`, comments) are left unmarked so handlebars still treats them as
+//! standalone and removes them. Output lines without a marker (text produced by a `{{{value}}}`
+//! spanning several lines) belong to the last marked line.
+
+use crate::Error;
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// Every template file, in a fixed order. The first part of each name is the partial name.
+pub const TEMPLATE_FILES: &[&str] = &[
+    "common.wgsl.hbs",
+    "view.wgsl.hbs",
+    "edges.wgsl.hbs",
+    "prepare_depths.wgsl.hbs",
+    "depth_mip.wgsl.hbs",
+    "generate.wgsl.hbs",
+    "importance.wgsl.hbs",
+    "blur.wgsl.hbs",
+    "apply.wgsl.hbs",
+];
+
+const EMBEDDED: &[&str] = &[
+    include_str!("../../../templates/common.wgsl.hbs"),
+    include_str!("../../../templates/view.wgsl.hbs"),
+    include_str!("../../../templates/edges.wgsl.hbs"),
+    include_str!("../../../templates/prepare_depths.wgsl.hbs"),
+    include_str!("../../../templates/depth_mip.wgsl.hbs"),
+    include_str!("../../../templates/generate.wgsl.hbs"),
+    include_str!("../../../templates/importance.wgsl.hbs"),
+    include_str!("../../../templates/blur.wgsl.hbs"),
+    include_str!("../../../templates/apply.wgsl.hbs"),
+];
+
+const MARK_START: char = '\u{1}';
+const MARK_END: char = '\u{2}';
+
+/// Where a line of generated WGSL came from.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct SourceLocation {
+    pub file: &'static str,
+    /// 1-based.
+    pub line: usize,
+}
+
+/// Rendered WGSL plus, for each of its lines, the template line that produced it.
+#[derive(Clone, Debug)]
+pub struct Rendered {
+    pub text: String,
+    pub lines: Vec<SourceLocation>,
+}
+
+impl Rendered {
+    /// The template location of a 1-based line of the rendered text.
+    pub fn location(&self, line: usize) -> Option<&SourceLocation> {
+        self.lines.get(line.checked_sub(1)?)
+    }
+}
+
+/// A registered set of templates.
+pub struct TemplateSet {
+    registry: handlebars::Handlebars<'static>,
+    /// Raw sources, by file name, for hashing (`--check`).
+    sources: BTreeMap<&'static str, String>,
+}
+
+impl TemplateSet {
+    /// The templates compiled into this crate from the repository's `templates/`.
+    pub fn embedded() -> Result<Self, Error> {
+        Self::from_sources(TEMPLATE_FILES.iter().copied().zip(EMBEDDED.iter().map(|s| s.to_string())))
+    }
+
+    /// Templates read from a directory holding every file of [`TEMPLATE_FILES`].
+    pub fn from_dir(dir: &Path) -> Result<Self, Error> {
+        let mut sources = Vec::new();
+        for name in TEMPLATE_FILES {
+            let path = dir.join(name);
+            let text = std::fs::read_to_string(&path).map_err(|e| Error::Io {
+                path: path.display().to_string(),
+                source: e,
+            })?;
+            sources.push((*name, text));
+        }
+        Self::from_sources(sources)
+    }
+
+    fn from_sources(sources: impl IntoIterator<Item = (&'static str, String)>) -> Result<Self, Error> {
+        let mut registry = handlebars::Handlebars::new();
+        registry.set_strict_mode(true);
+        registry.register_escape_fn(handlebars::no_escape);
+        let mut raw = BTreeMap::new();
+        for (index, (name, text)) in sources.into_iter().enumerate() {
+            let partial = name.split('.').next().unwrap_or(name);
+            registry
+                .register_template_string(partial, instrument(index, &text))
+                .map_err(|e| Error::Template {
+                    file: name.to_owned(),
+                    line: e.pos().map_or(0, |(line, _)| line),
+                    message: e.reason().to_string(),
+                })?;
+            raw.insert(name, text);
+        }
+        Ok(TemplateSet {
+            registry,
+            sources: raw,
+        })
+    }
+
+    /// The raw template sources by file name.
+    pub fn sources(&self) -> &BTreeMap<&'static str, String> {
+        &self.sources
+    }
+
+    /// Renders template `file` with `context` and strips the markers into a source map.
+    pub fn render(&self, file: &str, context: &impl serde::Serialize) -> Result<Rendered, Error> {
+        let partial = file.split('.').next().unwrap_or(file);
+        let text = self.registry.render(partial, context).map_err(|e| {
+            let file = e.template_name.clone().map_or_else(
+                || file.to_owned(),
+                |p| TEMPLATE_FILES.iter().find(|f| f.starts_with(&format!("{p}."))).map_or(p, |f| f.to_string()),
+            );
+            Error::Template {
+                file,
+                line: e.line_no.unwrap_or(0),
+                message: e.reason().to_string(),
+            }
+        })?;
+        Ok(strip_markers(&text))
+    }
+}
+
+/// A line that only holds block-level handlebars tags (and so must stay standalone).
+fn is_tag_only(line: &str) -> bool {
+    let t = line.trim();
+    if t.is_empty() {
+        return true;
+    }
+    if !(t.starts_with("{{") && t.ends_with("}}")) || t.matches("{{").count() != 1 {
+        return false;
+    }
+    let inner = t.trim_start_matches('{').trim_start_matches('~');
+    inner.starts_with('#') || inner.starts_with('/') || inner.starts_with('!') || inner.starts_with('>') || inner.starts_with("else")
+}
+
+fn instrument(file_index: usize, text: &str) -> String {
+    let mut out = String::with_capacity(text.len() * 2);
+    for (i, line) in text.lines().enumerate() {
+        if !is_tag_only(line) {
+            out.push(MARK_START);
+            out.push_str(&format!("{file_index}:{}", i + 1));
+            out.push(MARK_END);
+        }
+        out.push_str(line);
+        out.push('\n');
+    }
+    out
+}
+
+fn strip_markers(text: &str) -> Rendered {
+    let mut clean = String::with_capacity(text.len());
+    let mut lines = Vec::new();
+    let mut last = SourceLocation {
+        file: TEMPLATE_FILES[0],
+        line: 0,
+    };
+    for line in text.split_inclusive('\n') {
+        let mut rest = line;
+        let mut first: Option<SourceLocation> = None;
+        while let Some(start) = rest.find(MARK_START) {
+            clean.push_str(&rest[..start]);
+            let after = &rest[start + 1..];
+            let end = after.find(MARK_END).unwrap_or(after.len());
+            if first.is_none() {
+                first = parse_marker(&after[..end]);
+            }
+            rest = after.get(end + 1..).unwrap_or("");
+        }
+        clean.push_str(rest);
+        if let Some(loc) = first {
+            last = loc;
+        }
+        lines.push(last.clone());
+    }
+    Rendered { text: clean, lines }
+}
+
+fn parse_marker(text: &str) -> Option<SourceLocation> {
+    let (file, line) = text.split_once(':')?;
+    Some(SourceLocation {
+        file: TEMPLATE_FILES.get(file.parse::<usize>().ok()?)?,
+        line: line.parse().ok()?,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn markers_round_trip() {
+        let r = strip_markers("\u{1}3:7\u{2}fn a() {}\n  more\n\u{1}4:2\u{2}x\n");
+        assert_eq!(r.text, "fn a() {}\n  more\nx\n");
+        assert_eq!(r.lines[0].line, 7);
+        assert_eq!(r.lines[1].line, 7);
+        assert_eq!(r.lines[2].file, TEMPLATE_FILES[4]);
+    }
+
+    #[test]
+    fn block_tags_stay_standalone() {
+        assert!(is_tag_only("{{#if f.halo}}"));
+        assert!(is_tag_only("  {{/if}}"));
+        assert!(is_tag_only("{{> common}}"));
+        assert!(!is_tag_only("{{{bindings}}}"));
+        assert!(!is_tag_only("let x = {{k.a}};"));
+    }
+}

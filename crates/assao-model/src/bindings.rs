@@ -1,0 +1,243 @@
+//! The binding table: for every pass key, its resources in binding order, with their WGSL types.
+//! The templates render their declarations from [`wgsl_bindings`]; the runtime builds bind group
+//! layouts from [`bindings`]; a compiler test checks both against naga's reflection.
+
+use crate::{constants, Features, NormalSource, Pass, PassKey};
+use serde::Serialize;
+
+/// Texture dimensionality.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+pub enum TextureDim {
+    D2,
+    D2Array,
+}
+
+/// Storage texel formats the passes write. All but `R16Float` are core WebGPU storage formats.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+pub enum StorageFormat {
+    R16Float,
+    R32Float,
+    Rgba8Unorm,
+}
+
+impl StorageFormat {
+    pub const fn wgsl(self) -> &'static str {
+        match self {
+            StorageFormat::R16Float => "r16float",
+            StorageFormat::R32Float => "r32float",
+            StorageFormat::Rgba8Unorm => "rgba8unorm",
+        }
+    }
+}
+
+/// What kind of binding this is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+pub enum BindingKind {
+    /// `var<uniform>` of `Constants`.
+    Uniform { size: u32 },
+    /// A sampled float texture read with `textureLoad`, or with `textureSampleLevel` when
+    /// `filterable`.
+    Texture { dim: TextureDim, filterable: bool },
+    /// A write-only storage texture.
+    StorageTexture { dim: TextureDim, format: StorageFormat },
+    /// The linear-clamp sampler (spec §1.2 slot s1); all point reads are explicit loads.
+    Sampler,
+    /// The one-`u32` load counter (spec §6.2): atomic and read-write, or read-only.
+    LoadCounter { read_write: bool },
+}
+
+/// The resource a binding takes: a role the runtime maps to a texture view, buffer or sampler.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+pub enum Resource {
+    /// The uniform buffer, see [`crate::constants`].
+    Constants,
+    /// The caller's depth (Depth32Float, Depth24Plus or R32Float), W×H or larger, level 0.
+    SourceDepth,
+    /// View-space normals, full resolution: the caller's, or the reconstructed texture.
+    Normals,
+    /// Reconstructed normals written by prepare: rgba8unorm, W×H.
+    ReconstructedNormals,
+    /// Deinterleaved depths, all 4 MIP levels, 4 layers, Hw×Hh.
+    Depths,
+    /// Deinterleaved depths, level 0 only (write view).
+    DepthsLevel0,
+    /// Deinterleaved depths, the level above the one being written.
+    DepthMipSource,
+    /// Deinterleaved depths, the level being written.
+    DepthMipTarget,
+    /// AO + packed edges, 4 layers, Hw×Hh: the input of a blur pass (ping, pong).
+    AoIn,
+    /// AO + packed edges, 4 layers, Hw×Hh: the output of generate or a blur pass.
+    AoOut,
+    /// The final AO array read by the adaptive generate (base values) and the apply pass.
+    FinalAo,
+    /// Importance map input, Qw×Qh (map or pong).
+    ImportanceIn,
+    /// Importance map output, Qw×Qh.
+    ImportanceOut,
+    /// The importance load counter, 4 bytes.
+    LoadCounter,
+    /// The effect's AO output, rgba8unorm W×H.
+    Output,
+    /// Linear filtering, clamp-to-edge.
+    LinearClampSampler,
+}
+
+/// One binding of a pass.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+pub struct Binding {
+    pub group: u32,
+    pub binding: u32,
+    /// The WGSL variable name.
+    pub name: &'static str,
+    pub resource: Resource,
+    pub kind: BindingKind,
+}
+
+/// The bind group every pass uses.
+pub const GROUP: u32 = 0;
+
+/// The bindings of a pass, in binding order (binding = index).
+pub fn bindings(key: &PassKey) -> Vec<Binding> {
+    use BindingKind as K;
+    use Resource as R;
+    let load = |dim| K::Texture {
+        dim,
+        filterable: false,
+    };
+    let filtered = |dim| K::Texture {
+        dim,
+        filterable: true,
+    };
+    let store = |dim, format| K::StorageTexture { dim, format };
+    let depth_format = match key.depth {
+        Some(crate::DepthPrecision::F16) => StorageFormat::R16Float,
+        _ => StorageFormat::R32Float,
+    };
+    let ao_out = ("ao_out", R::AoOut, store(TextureDim::D2Array, StorageFormat::Rgba8Unorm));
+    let mut list: Vec<(&'static str, Resource, BindingKind)> = vec![(
+        "constants",
+        R::Constants,
+        K::Uniform {
+            size: constants::constants_size(),
+        },
+    )];
+    match key.pass {
+        Pass::PrepareDepths => {
+            list.push(("source_depth", R::SourceDepth, load(TextureDim::D2)));
+            list.push(("depths_out", R::DepthsLevel0, store(TextureDim::D2Array, depth_format)));
+            if key.normals == Some(NormalSource::Reconstructed) {
+                list.push((
+                    "normals_out",
+                    R::ReconstructedNormals,
+                    store(TextureDim::D2, StorageFormat::Rgba8Unorm),
+                ));
+            }
+        }
+        Pass::DepthMip => {
+            list.push(("mip_source", R::DepthMipSource, load(TextureDim::D2Array)));
+            list.push(("mip_target", R::DepthMipTarget, store(TextureDim::D2Array, depth_format)));
+        }
+        Pass::AdaptiveBase | Pass::Generate => {
+            list.push(("depths", R::Depths, load(TextureDim::D2Array)));
+            list.push(("normals", R::Normals, load(TextureDim::D2)));
+            list.push(ao_out);
+            if key.pass == Pass::Generate && key.features.contains(Features::ADAPTIVE) {
+                list.push(("base_ao", R::FinalAo, load(TextureDim::D2Array)));
+                list.push(("importance", R::ImportanceIn, filtered(TextureDim::D2)));
+                list.push(("linear_clamp", R::LinearClampSampler, K::Sampler));
+                list.push(("load_counter", R::LoadCounter, K::LoadCounter { read_write: false }));
+            }
+        }
+        Pass::ImportanceGenerate => {
+            list.push(("base_ao", R::FinalAo, load(TextureDim::D2Array)));
+            list.push((
+                "importance_out",
+                R::ImportanceOut,
+                store(TextureDim::D2, StorageFormat::Rgba8Unorm),
+            ));
+        }
+        Pass::ImportancePostA | Pass::ImportancePostB => {
+            list.push(("importance_in", R::ImportanceIn, filtered(TextureDim::D2)));
+            list.push(("linear_clamp", R::LinearClampSampler, K::Sampler));
+            list.push((
+                "importance_out",
+                R::ImportanceOut,
+                store(TextureDim::D2, StorageFormat::Rgba8Unorm),
+            ));
+            list.push(("load_counter", R::LoadCounter, K::LoadCounter { read_write: true }));
+        }
+        Pass::BlurSmart | Pass::BlurWide => {
+            list.push(("ao_in", R::AoIn, load(TextureDim::D2Array)));
+            list.push(ao_out);
+        }
+        Pass::BlurNonSmart => {
+            list.push(("ao_in", R::AoIn, filtered(TextureDim::D2Array)));
+            list.push(("linear_clamp", R::LinearClampSampler, K::Sampler));
+            list.push(ao_out);
+        }
+        Pass::ApplySmart | Pass::ApplyNonSmart | Pass::ApplyNonSmartHalf => {
+            list.push(("final_ao", R::FinalAo, filtered(TextureDim::D2Array)));
+            list.push(("linear_clamp", R::LinearClampSampler, K::Sampler));
+            list.push(("output", R::Output, store(TextureDim::D2, StorageFormat::Rgba8Unorm)));
+        }
+    }
+    list.into_iter()
+        .enumerate()
+        .map(|(i, (name, resource, kind))| Binding {
+            group: GROUP,
+            binding: i as u32,
+            name,
+            resource,
+            kind,
+        })
+        .collect()
+}
+
+/// WGSL type of a binding.
+pub fn wgsl_type(kind: BindingKind) -> String {
+    let dim = |d| match d {
+        TextureDim::D2 => "2d",
+        TextureDim::D2Array => "2d_array",
+    };
+    match kind {
+        BindingKind::Uniform { .. } => "Constants".into(),
+        BindingKind::Texture { dim: d, .. } => format!("texture_{}<f32>", dim(d)),
+        BindingKind::StorageTexture { dim: d, format } => {
+            format!("texture_storage_{}<{}, write>", dim(d), format.wgsl())
+        }
+        BindingKind::Sampler => "sampler".into(),
+        BindingKind::LoadCounter { read_write: true } => "LoadCounter".into(),
+        BindingKind::LoadCounter { read_write: false } => "LoadCounterValue".into(),
+    }
+}
+
+/// The WGSL declarations of a pass's bindings (plus the load counter struct it needs).
+pub fn wgsl_bindings(key: &PassKey) -> String {
+    let mut out = String::new();
+    for b in bindings(key) {
+        let space = match b.kind {
+            BindingKind::Uniform { .. } => "<uniform>",
+            BindingKind::LoadCounter { read_write: true } => "<storage, read_write>",
+            BindingKind::LoadCounter { read_write: false } => "<storage, read>",
+            _ => "",
+        };
+        match b.kind {
+            BindingKind::LoadCounter { read_write: true } => {
+                out.push_str("struct LoadCounter { value: atomic<u32> }\n")
+            }
+            BindingKind::LoadCounter { read_write: false } => {
+                out.push_str("struct LoadCounterValue { value: u32 }\n")
+            }
+            _ => {}
+        }
+        out.push_str(&format!(
+            "@group({}) @binding({}) var{space} {}: {};\n",
+            b.group,
+            b.binding,
+            b.name,
+            wgsl_type(b.kind)
+        ));
+    }
+    out
+}

@@ -1,0 +1,367 @@
+//! Typed permutation keys, their canonical slugs, per-pass projection and enumeration.
+//!
+//! A [`Permutation`] is what a preset plus the caller's inputs select (everything but the pass).
+//! A [`Key`] adds the pass. [`Key::project`] keeps only the axes the pass reads, giving a
+//! [`PassKey`]: one compiled module per distinct `PassKey`.
+//!
+//! Slugs are `.`-separated axis values in a fixed order; an axis a pass does not read is `any`:
+//! `generate.high.mips-halo-dedge-nedge-detail.supplied.any`.
+
+use crate::{DepthPrecision, Features, NormalSource, Pass, Quality};
+use serde::{Deserialize, Serialize};
+use std::fmt;
+
+/// Why a combination of axes is not a valid permutation.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum KeyError {
+    #[error("`adaptive` needs `importance_map`: the adaptive tap count is driven by the importance map (spec §6)")]
+    AdaptiveWithoutImportanceMap,
+    #[error("`importance_map` is only consumed by `adaptive`; enable both or neither")]
+    ImportanceMapWithoutAdaptive,
+    #[error("`adaptive` needs quality `highest` (its tap schedule is 5 base + up to 27 adaptive taps), not `{0}`")]
+    AdaptiveNeedsHighest(Quality),
+    #[error("`adaptive` cannot be combined with `half_slices`: the importance map reads all four slices")]
+    AdaptiveWithHalfSlices,
+    #[error("`smart_apply` cannot be combined with `half_slices`: the edge-aware re-interleave needs all four slices (half slices use the non-smart half apply)")]
+    SmartApplyWithHalfSlices,
+    #[error("malformed slug `{slug}`: {why}")]
+    Slug { slug: String, why: String },
+}
+
+/// Everything but the pass: the code-changing choices of one effect configuration.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+pub struct Permutation {
+    quality: Quality,
+    features: Features,
+    normals: NormalSource,
+    depth: DepthPrecision,
+}
+
+impl Permutation {
+    /// Builds a permutation, rejecting impossible combinations.
+    pub fn new(
+        quality: Quality,
+        features: Features,
+        normals: NormalSource,
+        depth: DepthPrecision,
+    ) -> Result<Self, KeyError> {
+        check_features(quality, features)?;
+        Ok(Permutation {
+            quality,
+            features,
+            normals,
+            depth,
+        })
+    }
+
+    pub fn quality(&self) -> Quality {
+        self.quality
+    }
+    pub fn features(&self) -> Features {
+        self.features
+    }
+    pub fn normals(&self) -> NormalSource {
+        self.normals
+    }
+    pub fn depth(&self) -> DepthPrecision {
+        self.depth
+    }
+
+    /// Number of deinterleaved slices computed: 4, or 2 (slices 0 and 3) with half slices.
+    pub fn slice_count(&self) -> u32 {
+        if self.features.contains(Features::HALF_SLICES) {
+            2
+        } else {
+            4
+        }
+    }
+
+    /// The passes this permutation runs, in pipeline order. The blur passes are those that
+    /// may run; how many iterations of each is a run-time setting (spec §5.4).
+    pub fn passes(&self) -> Vec<Pass> {
+        let f = self.features;
+        let mut out = vec![Pass::PrepareDepths];
+        if f.contains(Features::DEPTH_MIPS) {
+            out.push(Pass::DepthMip);
+        }
+        if f.contains(Features::ADAPTIVE) {
+            out.extend([
+                Pass::AdaptiveBase,
+                Pass::ImportanceGenerate,
+                Pass::ImportancePostA,
+                Pass::ImportancePostB,
+            ]);
+        }
+        out.push(Pass::Generate);
+        if f.contains(Features::SMART_BLUR) {
+            out.extend([Pass::BlurWide, Pass::BlurSmart]);
+        } else {
+            out.push(Pass::BlurNonSmart);
+        }
+        out.push(if f.contains(Features::SMART_APPLY) {
+            Pass::ApplySmart
+        } else if f.contains(Features::HALF_SLICES) {
+            Pass::ApplyNonSmartHalf
+        } else {
+            Pass::ApplyNonSmart
+        });
+        out
+    }
+
+    /// The key of one of this permutation's passes, or `None` if it does not run that pass.
+    pub fn key(&self, pass: Pass) -> Option<Key> {
+        self.passes().contains(&pass).then_some(Key {
+            permutation: *self,
+            pass,
+        })
+    }
+
+    /// Keys of all passes this permutation runs, in pipeline order.
+    pub fn keys(&self) -> Vec<Key> {
+        self.passes()
+            .into_iter()
+            .map(|pass| Key {
+                permutation: *self,
+                pass,
+            })
+            .collect()
+    }
+
+    /// Canonical slug: `quality.features.normals.depth`.
+    pub fn slug(&self) -> String {
+        format!(
+            "{}.{}.{}.{}",
+            self.quality,
+            self.features.slug(),
+            self.normals,
+            self.depth
+        )
+    }
+
+    /// Parses [`Self::slug`].
+    pub fn from_slug(slug: &str) -> Result<Self, KeyError> {
+        let parts: Vec<&str> = slug.split('.').collect();
+        let [q, f, n, d] = parts[..] else {
+            return Err(slug_error(slug, "expected 4 `.`-separated axes"));
+        };
+        Permutation::new(
+            parse_axis(slug, q, Quality::from_name, "quality")?,
+            parse_axis(slug, f, Features::from_slug, "features")?,
+            parse_axis(slug, n, NormalSource::from_name, "normal source")?,
+            parse_axis(slug, d, DepthPrecision::from_name, "depth precision")?,
+        )
+    }
+
+    /// Every valid permutation, in canonical (sorted) order.
+    pub fn all() -> Vec<Permutation> {
+        let mut out = Vec::new();
+        for &quality in Quality::ALL {
+            for bits in 0..=Features::all().bits() {
+                let features = Features::from_bits_truncate(bits);
+                if check_features(quality, features).is_err() {
+                    continue;
+                }
+                for &normals in NormalSource::ALL {
+                    for &depth in DepthPrecision::ALL {
+                        out.push(Permutation {
+                            quality,
+                            features,
+                            normals,
+                            depth,
+                        });
+                    }
+                }
+            }
+        }
+        out.sort();
+        out
+    }
+}
+
+fn check_features(quality: Quality, f: Features) -> Result<(), KeyError> {
+    let adaptive = f.contains(Features::ADAPTIVE);
+    if adaptive && !f.contains(Features::IMPORTANCE_MAP) {
+        return Err(KeyError::AdaptiveWithoutImportanceMap);
+    }
+    if !adaptive && f.contains(Features::IMPORTANCE_MAP) {
+        return Err(KeyError::ImportanceMapWithoutAdaptive);
+    }
+    if adaptive && quality != Quality::Highest {
+        return Err(KeyError::AdaptiveNeedsHighest(quality));
+    }
+    if adaptive && f.contains(Features::HALF_SLICES) {
+        return Err(KeyError::AdaptiveWithHalfSlices);
+    }
+    if f.contains(Features::SMART_APPLY | Features::HALF_SLICES) {
+        return Err(KeyError::SmartApplyWithHalfSlices);
+    }
+    Ok(())
+}
+
+fn slug_error(slug: &str, why: impl Into<String>) -> KeyError {
+    KeyError::Slug {
+        slug: slug.to_owned(),
+        why: why.into(),
+    }
+}
+
+fn parse_axis<T>(
+    slug: &str,
+    text: &str,
+    parse: impl Fn(&str) -> Option<T>,
+    axis: &str,
+) -> Result<T, KeyError> {
+    parse(text).ok_or_else(|| slug_error(slug, format!("`{text}` is not a valid {axis}")))
+}
+
+/// A permutation plus the pass: the full typed key.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+pub struct Key {
+    permutation: Permutation,
+    pass: Pass,
+}
+
+impl Key {
+    pub fn permutation(&self) -> Permutation {
+        self.permutation
+    }
+    pub fn pass(&self) -> Pass {
+        self.pass
+    }
+
+    /// Canonical slug: `pass.quality.features.normals.depth`.
+    pub fn slug(&self) -> String {
+        format!("{}.{}", self.pass, self.permutation.slug())
+    }
+
+    /// Parses [`Self::slug`]; the pass must be one the permutation runs.
+    pub fn from_slug(slug: &str) -> Result<Self, KeyError> {
+        let (pass, rest) = slug
+            .split_once('.')
+            .ok_or_else(|| slug_error(slug, "missing pass"))?;
+        let pass = parse_axis(slug, pass, Pass::from_name, "pass")?;
+        let permutation = Permutation::from_slug(rest).map_err(|e| match e {
+            KeyError::Slug { why, .. } => slug_error(slug, why),
+            other => other,
+        })?;
+        permutation
+            .key(pass)
+            .ok_or_else(|| slug_error(slug, format!("permutation does not run pass `{pass}`")))
+    }
+
+    /// Keeps only the axes this key's pass reads.
+    pub fn project(&self) -> PassKey {
+        let reads = self.pass.reads();
+        let p = &self.permutation;
+        PassKey {
+            pass: self.pass,
+            quality: reads.quality.then_some(p.quality),
+            features: p.features & reads.features,
+            normals: reads.normals.then_some(p.normals),
+            depth: reads.depth.then_some(p.depth),
+        }
+    }
+}
+
+impl fmt::Display for Key {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.slug())
+    }
+}
+
+/// A key projected onto the axes its pass reads: the identity of one compiled module.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+pub struct PassKey {
+    pub pass: Pass,
+    /// `None` when the pass does not read the quality.
+    pub quality: Option<Quality>,
+    /// Only the flags the pass reads.
+    pub features: Features,
+    /// `None` when the pass does not read the normal source.
+    pub normals: Option<NormalSource>,
+    /// `None` when the pass does not read the depth precision.
+    pub depth: Option<DepthPrecision>,
+}
+
+const ANY: &str = "any";
+
+impl PassKey {
+    /// Canonical slug: `pass.quality.features.normals.depth` with `any` for unread axes.
+    pub fn slug(&self) -> String {
+        fn opt<T: fmt::Display>(v: Option<T>) -> String {
+            v.map_or_else(|| ANY.to_owned(), |v| v.to_string())
+        }
+        format!(
+            "{}.{}.{}.{}.{}",
+            self.pass,
+            opt(self.quality),
+            self.features.slug(),
+            opt(self.normals),
+            opt(self.depth)
+        )
+    }
+
+    /// Parses [`Self::slug`]. Rejects values for axes the pass does not read, so every module
+    /// has exactly one slug.
+    pub fn from_slug(slug: &str) -> Result<Self, KeyError> {
+        let parts: Vec<&str> = slug.split('.').collect();
+        let [p, q, f, n, d] = parts[..] else {
+            return Err(slug_error(slug, "expected 5 `.`-separated axes"));
+        };
+        let pass = parse_axis(slug, p, Pass::from_name, "pass")?;
+        let reads = pass.reads();
+        fn opt<T>(
+            slug: &str,
+            text: &str,
+            read: bool,
+            parse: impl Fn(&str) -> Option<T>,
+            axis: &str,
+        ) -> Result<Option<T>, KeyError> {
+            match (read, text) {
+                (false, ANY) => Ok(None),
+                (false, _) => Err(slug_error(slug, format!("this pass does not read the {axis}; expected `any`"))),
+                (true, _) => parse_axis(slug, text, parse, axis).map(Some),
+            }
+        }
+        let features = parse_axis(slug, f, Features::from_slug, "features")?;
+        if !reads.features.contains(features) {
+            return Err(slug_error(
+                slug,
+                format!("this pass reads only the features `{}`", reads.features.slug()),
+            ));
+        }
+        Ok(PassKey {
+            pass,
+            quality: opt(slug, q, reads.quality, Quality::from_name, "quality")?,
+            features,
+            normals: opt(slug, n, reads.normals, NormalSource::from_name, "normal source")?,
+            depth: opt(slug, d, reads.depth, DepthPrecision::from_name, "depth precision")?,
+        })
+    }
+
+    /// Slices computed: 4, or 2 with half slices. Only meaningful for passes reading that flag.
+    pub fn slice_count(&self) -> u32 {
+        if self.features.contains(Features::HALF_SLICES) {
+            2
+        } else {
+            4
+        }
+    }
+
+    /// Every distinct module over all valid permutations, sorted.
+    pub fn all() -> Vec<PassKey> {
+        let mut set = std::collections::BTreeSet::new();
+        for p in Permutation::all() {
+            for k in p.keys() {
+                set.insert(k.project());
+            }
+        }
+        set.into_iter().collect()
+    }
+}
+
+impl fmt::Display for PassKey {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.slug())
+    }
+}

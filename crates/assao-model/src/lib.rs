@@ -1,0 +1,34 @@
+//! The ASSAO model: presets, feature flags, typed permutation keys, settings, kernel constants,
+//! the uniform layout and the binding table. No IO, no naga, no wgpu.
+//!
+//! ```
+//! use assao_model::{DepthPrecision, NormalSource, Pass, Preset};
+//! let high = Preset::builtin_named("high").unwrap();
+//! let perm = high.permutation(NormalSource::Supplied, DepthPrecision::F32);
+//! let key = perm.key(Pass::Generate).unwrap();
+//! assert_eq!(key.project().slug(), "generate.high.mips-halo-dedge-nedge-detail.supplied.any");
+//! ```
+//!
+//! Invariants:
+//! - Every axis value has one stable name, and every slug parses back to the same key.
+//! - An invalid combination of features cannot be built into a [`Permutation`].
+//! - Binding indices, formats, workgroup sizes, dispatch extents and the uniform layout exist
+//!   only here ([`bindings`], [`Pass::dispatch`], [`constants`]); templates and runtime derive
+//!   from them.
+
+mod axes;
+pub mod bindings;
+pub mod constants;
+mod features;
+pub mod kernel;
+mod key;
+mod pass;
+mod preset;
+pub mod settings;
+
+pub use axes::{DepthPrecision, NormalSource, Quality};
+pub use features::Features;
+pub use key::{Key, KeyError, PassKey, Permutation};
+pub use pass::{Dispatch, Extent, Layers, Pass, Reads};
+pub use preset::{Preset, PresetError, BUILTIN_SOURCES};
+pub use settings::{SettingError, SettingSpec, Settings};

@@ -1,0 +1,217 @@
+//! The passes of the compute port (spec §1.3), what each reads of the key, and how each is
+//! dispatched. This table is the single source of workgroup sizes and dispatch extents.
+
+use crate::axes::named_enum;
+use crate::Features;
+use serde::{Deserialize, Serialize};
+
+/// One compute entry point of the effect. A pass is compiled once per distinct projection of the
+/// key onto the axes it reads ([`Pass::reads`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+pub enum Pass {
+    /// P1: deinterleave and linearise depth into the 4 slices (and reconstruct normals).
+    PrepareDepths,
+    /// P2: one MIP level of the 4 depth slices from the level above ("smart average", §4.8).
+    DepthMip,
+    /// P3: the 5-tap adaptive base pass (§1.3, §4.9).
+    AdaptiveBase,
+    /// P4.1: importance from the base pass (§6.1).
+    ImportanceGenerate,
+    /// P4.2: importance smoothing A; also zeroes the load counter (§6.2).
+    ImportancePostA,
+    /// P4.3: importance smoothing B; accumulates the load counter (§6.2).
+    ImportancePostB,
+    /// P5: the AO kernel (Q0..Q3 by quality; §4).
+    Generate,
+    /// P6: 3×3 plus edge-aware blur (§5.1).
+    BlurSmart,
+    /// P6: wide (±2 texel) edge-aware blur (§5.2).
+    BlurWide,
+    /// P6: 5-tap bilinear pinwheel blur (§5.3).
+    BlurNonSmart,
+    /// P7: edge-aware re-interleave to full resolution (§5.5).
+    ApplySmart,
+    /// P7: average of the four slices (§5.6).
+    ApplyNonSmart,
+    /// P7: average of slices 0 and 3 (§5.6, Lowest).
+    ApplyNonSmartHalf,
+}
+
+named_enum!(Pass {
+    PrepareDepths => "prepare-depths",
+    DepthMip => "depth-mip",
+    AdaptiveBase => "adaptive-base",
+    ImportanceGenerate => "importance-generate",
+    ImportancePostA => "importance-post-a",
+    ImportancePostB => "importance-post-b",
+    Generate => "generate",
+    BlurSmart => "blur-smart",
+    BlurWide => "blur-wide",
+    BlurNonSmart => "blur-non-smart",
+    ApplySmart => "apply-smart",
+    ApplyNonSmart => "apply-non-smart",
+    ApplyNonSmartHalf => "apply-non-smart-half",
+});
+
+/// Which axes of a [`crate::Key`] a pass's code depends on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Reads {
+    pub quality: bool,
+    pub features: Features,
+    pub normals: bool,
+    pub depth: bool,
+}
+
+/// A 2D extent a dispatch covers, in terms of the viewport (W×H), half (Hw×Hh = ⌈W/2⌉×⌈H/2⌉)
+/// and quarter (Qw×Qh = ⌈Hw/2⌉×⌈Hh/2⌉) sizes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Extent {
+    /// Hw×Hh.
+    Half,
+    /// Qw×Qh.
+    Quarter,
+    /// The size of the depth MIP level being written (level k: ⌈level k−1 / 2⌉, min 1).
+    MipLevel,
+    /// The half-resolution scissor: the user scissor halved, grown by 10 texels, clamped (§5.9).
+    HalfScissor,
+    /// The user's full-resolution scissor (or W×H).
+    FullScissor,
+}
+
+/// The third dispatch dimension.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Layers {
+    /// One.
+    One,
+    /// One workgroup layer per computed slice: 4, or 2 with [`Features::HALF_SLICES`]
+    /// (invocation z = 0, 1 maps to slices 0, 3).
+    Slices,
+}
+
+/// How a pass is dispatched: workgroup size and the extent it covers.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Dispatch {
+    pub workgroup_size: [u32; 3],
+    pub extent: Extent,
+    pub layers: Layers,
+}
+
+impl Dispatch {
+    /// Workgroup counts for a given extent size and slice count.
+    pub fn workgroups(&self, extent: [u32; 2], slices: u32) -> [u32; 3] {
+        let z = match self.layers {
+            Layers::One => 1,
+            Layers::Slices => slices,
+        };
+        [
+            extent[0].div_ceil(self.workgroup_size[0]),
+            extent[1].div_ceil(self.workgroup_size[1]),
+            z,
+        ]
+    }
+
+    /// The dispatch size as a formula a porter can read, e.g. `ceil(Hw/8) x ceil(Hh/8) x 1`.
+    pub fn formula(&self) -> String {
+        let (w, h) = match self.extent {
+            Extent::Half => ("Hw", "Hh"),
+            Extent::Quarter => ("Qw", "Qh"),
+            Extent::MipLevel => ("mip_w", "mip_h"),
+            Extent::HalfScissor => ("half_scissor_w", "half_scissor_h"),
+            Extent::FullScissor => ("scissor_w", "scissor_h"),
+        };
+        let z = match self.layers {
+            Layers::One => "1",
+            Layers::Slices => "slices",
+        };
+        let [x, y, _] = self.workgroup_size;
+        format!("ceil({w}/{x}) x ceil({h}/{y}) x {z}")
+    }
+}
+
+const WG: [u32; 3] = [8, 8, 1];
+
+impl Pass {
+    /// The axes this pass's code depends on.
+    pub const fn reads(self) -> Reads {
+        let none = Reads {
+            quality: false,
+            features: Features::empty(),
+            normals: false,
+            depth: false,
+        };
+        match self {
+            Pass::PrepareDepths => Reads {
+                features: Features::HALF_SLICES,
+                normals: true,
+                depth: true,
+                ..none
+            },
+            Pass::DepthMip => Reads { depth: true, ..none },
+            Pass::AdaptiveBase => Reads {
+                features: Features::HALO_REDUCTION.union(Features::DEPTH_MIPS),
+                normals: true,
+                ..none
+            },
+            Pass::Generate => Reads {
+                quality: true,
+                features: Features::HALF_SLICES
+                    .union(Features::DEPTH_MIPS)
+                    .union(Features::HALO_REDUCTION)
+                    .union(Features::DEPTH_EDGES)
+                    .union(Features::NORMAL_EDGES)
+                    .union(Features::DETAIL_AO)
+                    .union(Features::ADAPTIVE),
+                normals: true,
+                ..none
+            },
+            Pass::BlurSmart | Pass::BlurWide | Pass::BlurNonSmart => Reads {
+                features: Features::HALF_SLICES,
+                ..none
+            },
+            Pass::ImportanceGenerate
+            | Pass::ImportancePostA
+            | Pass::ImportancePostB
+            | Pass::ApplySmart
+            | Pass::ApplyNonSmart
+            | Pass::ApplyNonSmartHalf => none,
+        }
+    }
+
+    /// Workgroup size and dispatch extent.
+    pub const fn dispatch(self) -> Dispatch {
+        let (extent, layers) = match self {
+            Pass::PrepareDepths => (Extent::Half, Layers::One),
+            Pass::DepthMip => (Extent::MipLevel, Layers::One),
+            Pass::AdaptiveBase
+            | Pass::Generate
+            | Pass::BlurSmart
+            | Pass::BlurWide
+            | Pass::BlurNonSmart => (Extent::HalfScissor, Layers::Slices),
+            Pass::ImportanceGenerate | Pass::ImportancePostA | Pass::ImportancePostB => {
+                (Extent::Quarter, Layers::One)
+            }
+            Pass::ApplySmart | Pass::ApplyNonSmart | Pass::ApplyNonSmartHalf => {
+                (Extent::FullScissor, Layers::One)
+            }
+        };
+        Dispatch {
+            workgroup_size: WG,
+            extent,
+            layers,
+        }
+    }
+
+    /// The template file (under `templates/`) that emits this pass.
+    pub const fn template(self) -> &'static str {
+        match self {
+            Pass::PrepareDepths => "prepare_depths.wgsl.hbs",
+            Pass::DepthMip => "depth_mip.wgsl.hbs",
+            Pass::AdaptiveBase | Pass::Generate => "generate.wgsl.hbs",
+            Pass::ImportanceGenerate | Pass::ImportancePostA | Pass::ImportancePostB => {
+                "importance.wgsl.hbs"
+            }
+            Pass::BlurSmart | Pass::BlurWide | Pass::BlurNonSmart => "blur.wgsl.hbs",
+            Pass::ApplySmart | Pass::ApplyNonSmart | Pass::ApplyNonSmartHalf => "apply.wgsl.hbs",
+        }
+    }
+}
