@@ -60,10 +60,12 @@ pub fn parse_and_validate(
         wgsl_error(key, rendered, line, e.message().to_owned(), e.emit_to_string(&rendered.text))
     })?;
     let info = targets::validate(&module).map_err(|e| {
+        // The narrowest span is the offending expression; wider ones are its function.
         let line = e
             .spans()
-            .next()
-            .map_or(0, |(span, _)| span.location(&rendered.text).line_number as usize);
+            .filter_map(|(span, _)| Some((span.to_range()?.len(), span)))
+            .min_by_key(|(len, _)| *len)
+            .map_or(0, |(_, span)| span.location(&rendered.text).line_number as usize);
         wgsl_error(key, rendered, line, e.as_inner().to_string(), e.emit_to_string(&rendered.text))
     })?;
     Ok((module, info))

@@ -1,0 +1,118 @@
+//! The compiler over the whole key space, its error mapping and its reflection.
+
+use assao_compiler::{bundle, compile, Emitted, Error, Target, TemplateSet};
+use assao_model::{DepthPrecision, NormalSource, Pass, PassKey, Preset};
+use std::path::Path;
+
+/// Every module of every valid permutation (not only the presets') renders, parses, validates,
+/// matches the binding table and emits all targets.
+#[test]
+fn every_valid_key_compiles_to_every_target() {
+    let templates = TemplateSet::embedded().unwrap();
+    let keys = PassKey::all();
+    assert!(keys.len() > 300, "{}", keys.len());
+    let modules = bundle::compile_all(&templates, &keys, &|| {}).unwrap_or_else(|e| panic!("{e}"));
+    for m in modules {
+        for target in Target::ALL {
+            match &m.outputs[target] {
+                Emitted::File { bytes, entry_point } => {
+                    assert!(!bytes.is_empty(), "{} {target:?}", m.key);
+                    assert!(!entry_point.is_empty());
+                }
+                Emitted::Skipped { reason } => {
+                    // Only GLSL ES skips, and only for r16float storage.
+                    assert_eq!(*target, Target::GlslEs310, "{}: {reason}", m.key);
+                    assert_eq!(m.key.depth, Some(DepthPrecision::F16), "{}: {reason}", m.key);
+                }
+            }
+        }
+    }
+}
+
+fn broken_templates(edit: impl Fn(&str) -> String, file: &str) -> tempfile::TempDir {
+    let dir = tempfile::tempdir().unwrap();
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("templates");
+    for entry in std::fs::read_dir(&src).unwrap() {
+        let path = entry.unwrap().path();
+        let name = path.file_name().unwrap().to_str().unwrap().to_owned();
+        let text = std::fs::read_to_string(&path).unwrap();
+        let text = if name == file { edit(&text) } else { text };
+        std::fs::write(dir.path().join(name), text).unwrap();
+    }
+    dir
+}
+
+fn high_generate() -> PassKey {
+    Preset::builtin_named("high")
+        .unwrap()
+        .permutation(NormalSource::Supplied, DepthPrecision::F32)
+        .key(Pass::Generate)
+        .unwrap()
+        .project()
+}
+
+fn line_of(text: &str, needle: &str) -> usize {
+    text.lines().position(|l| l.contains(needle)).expect(needle) + 1
+}
+
+#[test]
+fn wgsl_errors_point_at_the_template_line() {
+    let original = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("templates/generate.wgsl.hbs")).unwrap();
+    let needle = "let rho = {{k.radius_shrink}} * r_eff / pixel_size.x;";
+    let want_line = line_of(&original, needle);
+    // A type error (validation) and a syntax error (parse), both in generate.wgsl.hbs.
+    for (broken, kind) in [
+        ("let rho = {{k.radius_shrink}} * r_eff / pixel_size.x * vec2<f32>(1.0) * vec3<f32>(1.0);", "validation"),
+        ("let rho = {{k.radius_shrink}} * r_eff / pixel_size.x;;;)", "parse"),
+    ] {
+        let dir = broken_templates(|t| t.replace(needle, broken), "generate.wgsl.hbs");
+        let templates = TemplateSet::from_dir(dir.path()).unwrap();
+        let err = compile(&templates, &high_generate()).expect_err(kind);
+        let Error::Wgsl { file, line, slug, .. } = &err else { panic!("{kind}: {err}") };
+        assert_eq!(file, "templates/generate.wgsl.hbs", "{kind}: {err}");
+        assert_eq!(*line, want_line, "{kind}: {err}");
+        assert_eq!(slug, &high_generate().slug());
+        let text = err.to_string();
+        assert!(text.starts_with(&format!("templates/generate.wgsl.hbs:{want_line}:")), "{text}");
+    }
+}
+
+#[test]
+fn errors_in_partials_point_at_the_partial() {
+    let original = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("templates/edges.wgsl.hbs")).unwrap();
+    let needle = "let t = u32(g * 255.5);";
+    let want_line = line_of(&original, needle);
+    let dir = broken_templates(|t| t.replace(needle, "let t = u32(g * 255.5) + undefined_name;"), "edges.wgsl.hbs");
+    let templates = TemplateSet::from_dir(dir.path()).unwrap();
+    let err = compile(&templates, &high_generate()).unwrap_err();
+    assert!(err.to_string().starts_with(&format!("templates/edges.wgsl.hbs:{want_line}:")), "{err}");
+}
+
+#[test]
+fn template_errors_name_the_file_and_strict_mode_rejects_unknown_names() {
+    let dir = broken_templates(|t| t.replace("{{k.radius_shrink}}", "{{k.radius_shrinkk}}"), "generate.wgsl.hbs");
+    let templates = TemplateSet::from_dir(dir.path()).unwrap();
+    let err = compile(&templates, &high_generate()).unwrap_err();
+    let text = err.to_string();
+    assert!(text.starts_with("generate.wgsl.hbs:") && text.contains("radius_shrinkk"), "{text}");
+
+    let dir = broken_templates(|t| format!("{t}\n{{{{#if f.halo_reduction}}\n"), "blur.wgsl.hbs");
+    let err = TemplateSet::from_dir(dir.path()).err().expect("unclosed block");
+    assert!(err.to_string().starts_with("blur.wgsl.hbs:"), "{err}");
+}
+
+#[test]
+fn entry_point_names_come_from_the_back_ends() {
+    let templates = TemplateSet::embedded().unwrap();
+    let m = compile(&templates, &high_generate()).unwrap();
+    let name = |t| match &m.outputs[&t] {
+        Emitted::File { entry_point, .. } => entry_point.clone(),
+        Emitted::Skipped { reason } => panic!("{reason}"),
+    };
+    assert_eq!(name(Target::Spirv), "main");
+    assert_eq!(name(Target::Glsl450), "main");
+    // naga renames `main` for MSL (reserved there); the manifest must carry the real name.
+    assert_ne!(name(Target::Msl21), "main");
+    let Emitted::File { bytes, .. } = &m.outputs[&Target::Msl21] else { unreachable!() };
+    assert!(String::from_utf8_lossy(bytes).contains(&format!("kernel void {}", name(Target::Msl21))));
+}

@@ -1,0 +1,93 @@
+//! Permutation keys: slugs round-trip, projection, enumeration and rejected combinations.
+
+use assao_model::{DepthPrecision, Features, Key, KeyError, NormalSource, PassKey, Permutation, Quality};
+
+#[test]
+fn every_slug_round_trips() {
+    let all = Permutation::all();
+    assert!(all.len() > 1000, "enumeration suspiciously small: {}", all.len());
+    for p in &all {
+        assert_eq!(Permutation::from_slug(&p.slug()).as_ref(), Ok(p), "{}", p.slug());
+        for key in p.keys() {
+            assert_eq!(Key::from_slug(&key.slug()), Ok(key));
+            let projected = key.project();
+            assert_eq!(PassKey::from_slug(&projected.slug()), Ok(projected));
+        }
+    }
+}
+
+#[test]
+fn projection_compiles_each_pass_once_per_axes_read() {
+    let modules = PassKey::all();
+    let count = |pass: &str| modules.iter().filter(|k| k.pass.name() == pass).count();
+    // Reads nothing: one module whatever the permutation.
+    for pass in ["importance-generate", "importance-post-a", "importance-post-b", "apply-smart", "apply-non-smart", "apply-non-smart-half"] {
+        assert_eq!(count(pass), 1, "{pass}");
+    }
+    // Depth precision only.
+    assert_eq!(count("depth-mip"), 2);
+    // Normal source x half slices x depth precision.
+    assert_eq!(count("prepare-depths"), 8);
+    // Half slices only (the slice of each dispatch layer).
+    assert_eq!(count("blur-smart"), 2);
+    // Halo x MIPs x normal source.
+    assert_eq!(count("adaptive-base"), 8);
+    // Unread axes are `any` and read axes are not.
+    let mip = modules.iter().find(|k| k.pass.name() == "depth-mip").unwrap();
+    assert_eq!(mip.slug(), "depth-mip.any.none.any.f16");
+}
+
+#[test]
+fn slugs_reject_values_for_unread_axes_and_noncanonical_order() {
+    assert!(PassKey::from_slug("depth-mip.high.none.any.f16").is_err());
+    assert!(PassKey::from_slug("depth-mip.any.halo.any.f16").is_err());
+    assert!(Features::from_slug("halo-mips").is_none(), "order must be canonical");
+    assert_eq!(Features::from_slug("mips-halo"), Some(Features::DEPTH_MIPS | Features::HALO_REDUCTION));
+    assert!(Key::from_slug("depth-mip.low.none.supplied.f32").is_err(), "low does not run depth MIPs");
+}
+
+#[test]
+fn impossible_combinations_are_rejected_with_reasons() {
+    let perm = |q, f| Permutation::new(q, f, NormalSource::Supplied, DepthPrecision::F32);
+    let adaptive = Features::ADAPTIVE | Features::IMPORTANCE_MAP;
+    assert_eq!(perm(Quality::Highest, Features::ADAPTIVE), Err(KeyError::AdaptiveWithoutImportanceMap));
+    assert_eq!(perm(Quality::High, Features::IMPORTANCE_MAP), Err(KeyError::ImportanceMapWithoutAdaptive));
+    assert_eq!(perm(Quality::High, adaptive), Err(KeyError::AdaptiveNeedsHighest(Quality::High)));
+    assert_eq!(perm(Quality::Highest, adaptive | Features::HALF_SLICES), Err(KeyError::AdaptiveWithHalfSlices));
+    assert_eq!(
+        perm(Quality::Low, Features::SMART_APPLY | Features::HALF_SLICES),
+        Err(KeyError::SmartApplyWithHalfSlices)
+    );
+    assert!(perm(Quality::Highest, adaptive).is_ok());
+    // Highest without adaptive is a fixed 32-tap kernel.
+    assert!(perm(Quality::Highest, Features::empty()).is_ok());
+    let message = KeyError::AdaptiveWithoutImportanceMap.to_string();
+    assert!(message.contains("importance"), "{message}");
+}
+
+#[test]
+fn pass_lists_follow_the_features() {
+    let perm = Permutation::new(
+        Quality::Highest,
+        Features::all() - Features::HALF_SLICES,
+        NormalSource::Reconstructed,
+        DepthPrecision::F16,
+    )
+    .unwrap();
+    let names: Vec<&str> = perm.passes().iter().map(|p| p.name()).collect();
+    assert_eq!(
+        names,
+        [
+            "prepare-depths",
+            "depth-mip",
+            "adaptive-base",
+            "importance-generate",
+            "importance-post-a",
+            "importance-post-b",
+            "generate",
+            "blur-wide",
+            "blur-smart",
+            "apply-smart"
+        ]
+    );
+}
