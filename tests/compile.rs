@@ -22,7 +22,12 @@ fn every_valid_key_compiles_to_every_target() {
                 Emitted::Skipped { reason } => {
                     // Only GLSL ES skips, and only for r16float storage.
                     assert_eq!(*target, Target::GlslEs310, "{}: {reason}", m.key);
-                    assert_eq!(m.key.depth, Some(DepthPrecision::F16), "{}: {reason}", m.key);
+                    assert_eq!(
+                        m.key.depth,
+                        Some(DepthPrecision::F16),
+                        "{}: {reason}",
+                        m.key
+                    );
                 }
             }
         }
@@ -57,7 +62,10 @@ fn line_of(text: &str, needle: &str) -> usize {
 
 #[test]
 fn wgsl_errors_point_at_the_template_line() {
-    let original = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("templates/generate.wgsl.hbs")).unwrap();
+    let original = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("templates/generate.wgsl.hbs"),
+    )
+    .unwrap();
     let needle = "let rho = {{k.radius_shrink}} * r_eff / pixel_size.x;";
     let want_line = line_of(&original, needle);
     // A type error (validation) and a syntax error (parse), both in generate.wgsl.hbs.
@@ -79,25 +87,46 @@ fn wgsl_errors_point_at_the_template_line() {
 
 #[test]
 fn errors_in_partials_point_at_the_partial() {
-    let original = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("templates/edges.wgsl.hbs")).unwrap();
+    let original = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("templates/edges.wgsl.hbs"),
+    )
+    .unwrap();
     let needle = "let t = u32(g * 255.5);";
     let want_line = line_of(&original, needle);
-    let dir = broken_templates(|t| t.replace(needle, "let t = u32(g * 255.5) + undefined_name;"), "edges.wgsl.hbs");
+    let dir = broken_templates(
+        |t| t.replace(needle, "let t = u32(g * 255.5) + undefined_name;"),
+        "edges.wgsl.hbs",
+    );
     let templates = TemplateSet::from_dir(dir.path()).unwrap();
     let err = compile(&templates, &high_generate()).unwrap_err();
-    assert!(err.to_string().starts_with(&format!("templates/edges.wgsl.hbs:{want_line}:")), "{err}");
+    assert!(
+        err.to_string()
+            .starts_with(&format!("templates/edges.wgsl.hbs:{want_line}:")),
+        "{err}"
+    );
 }
 
 #[test]
 fn template_errors_name_the_file_and_strict_mode_rejects_unknown_names() {
-    let dir = broken_templates(|t| t.replace("{{k.radius_shrink}}", "{{k.radius_shrinkk}}"), "generate.wgsl.hbs");
+    let dir = broken_templates(
+        |t| t.replace("{{k.radius_shrink}}", "{{k.radius_shrinkk}}"),
+        "generate.wgsl.hbs",
+    );
     let templates = TemplateSet::from_dir(dir.path()).unwrap();
     let err = compile(&templates, &high_generate()).unwrap_err();
     let text = err.to_string();
-    assert!(text.starts_with("generate.wgsl.hbs:") && text.contains("radius_shrinkk"), "{text}");
+    assert!(
+        text.starts_with("generate.wgsl.hbs:") && text.contains("radius_shrinkk"),
+        "{text}"
+    );
 
-    let dir = broken_templates(|t| format!("{t}\n{{{{#if f.halo_reduction}}\n"), "blur.wgsl.hbs");
-    let err = TemplateSet::from_dir(dir.path()).err().expect("unclosed block");
+    let dir = broken_templates(
+        |t| format!("{t}\n{{{{#if f.halo_reduction}}\n"),
+        "blur.wgsl.hbs",
+    );
+    let err = TemplateSet::from_dir(dir.path())
+        .err()
+        .expect("unclosed block");
     assert!(err.to_string().starts_with("blur.wgsl.hbs:"), "{err}");
 }
 
@@ -113,6 +142,10 @@ fn entry_point_names_come_from_the_back_ends() {
     assert_eq!(name(Target::Glsl450), "main");
     // naga renames `main` for MSL (reserved there); the manifest must carry the real name.
     assert_ne!(name(Target::Msl21), "main");
-    let Emitted::File { bytes, .. } = &m.outputs[&Target::Msl21] else { unreachable!() };
-    assert!(String::from_utf8_lossy(bytes).contains(&format!("kernel void {}", name(Target::Msl21))));
+    let Emitted::File { bytes, .. } = &m.outputs[&Target::Msl21] else {
+        unreachable!()
+    };
+    assert!(
+        String::from_utf8_lossy(bytes).contains(&format!("kernel void {}", name(Target::Msl21)))
+    );
 }

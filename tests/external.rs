@@ -28,10 +28,19 @@ fn installed(tool: &str) -> bool {
 
 /// Runs a validator; returns a failure description, or None.
 fn run(tool: &str, args: &[&str], file: &Path, reject_in_output: Option<&str>) -> Option<String> {
-    let out = Command::new(tool).args(args).arg(file).output().expect(tool);
-    let text = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    let out = Command::new(tool)
+        .args(args)
+        .arg(file)
+        .output()
+        .expect(tool);
+    let text = format!(
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
     let rejected = reject_in_output.is_some_and(|w| text.contains(w));
-    (!out.status.success() || rejected).then(|| format!("{tool} {} {}:\n{text}", args.join(" "), file.display()))
+    (!out.status.success() || rejected)
+        .then(|| format!("{tool} {} {}:\n{text}", args.join(" "), file.display()))
 }
 
 #[test]
@@ -47,7 +56,9 @@ fn every_emitted_file_passes_an_external_validator() {
     let mut checked = [0usize; 4];
     for module in &bundle.manifest.modules {
         for t in &module.targets {
-            let (Some(file), Some(entry)) = (&t.file, &t.entry_point) else { continue };
+            let (Some(file), Some(entry)) = (&t.file, &t.entry_point) else {
+                continue;
+            };
             let path = root.join(file);
             let failure = match t.target {
                 Target::Spirv => {
@@ -70,7 +81,12 @@ fn every_emitted_file_passes_an_external_validator() {
                 }
                 Target::Wgsl | Target::NagaWgsl if tint => {
                     checked[3] += 1;
-                    run("tint", &["--format", "wgsl", "-o", "/dev/null"], &path, None)
+                    run(
+                        "tint",
+                        &["--format", "wgsl", "-o", "/dev/null"],
+                        &path,
+                        None,
+                    )
                 }
                 _ => None,
             };
@@ -78,7 +94,12 @@ fn every_emitted_file_passes_an_external_validator() {
         }
     }
     let modules = bundle.manifest.modules.len();
-    assert!(failures.is_empty(), "{} failures:\n{}", failures.len(), failures.join("\n"));
+    assert!(
+        failures.is_empty(),
+        "{} failures:\n{}",
+        failures.len(),
+        failures.join("\n")
+    );
     assert_eq!(checked[0], modules, "one SPIR-V module per module");
     assert_eq!(checked[2], 2 * modules, "two HLSL files per module");
     // GLSL ES is skipped only for r16float storage modules, with a reason.

@@ -1,13 +1,24 @@
 //! Permutation keys: slugs round-trip, projection, enumeration and rejected combinations.
 
-use assao_model::{DepthPrecision, Features, Key, KeyError, NormalSource, PassKey, Permutation, Quality};
+use assao_model::{
+    DepthPrecision, Features, Key, KeyError, NormalSource, PassKey, Permutation, Quality,
+};
 
 #[test]
 fn every_slug_round_trips() {
     let all = Permutation::all();
-    assert!(all.len() > 1000, "enumeration suspiciously small: {}", all.len());
+    assert!(
+        all.len() > 1000,
+        "enumeration suspiciously small: {}",
+        all.len()
+    );
     for p in &all {
-        assert_eq!(Permutation::from_slug(&p.slug()).as_ref(), Ok(p), "{}", p.slug());
+        assert_eq!(
+            Permutation::from_slug(&p.slug()).as_ref(),
+            Ok(p),
+            "{}",
+            p.slug()
+        );
         for key in p.keys() {
             assert_eq!(Key::from_slug(&key.slug()), Ok(key));
             let projected = key.project();
@@ -21,7 +32,14 @@ fn projection_compiles_each_pass_once_per_axes_read() {
     let modules = PassKey::all();
     let count = |pass: &str| modules.iter().filter(|k| k.pass.name() == pass).count();
     // Reads nothing: one module whatever the permutation.
-    for pass in ["importance-generate", "importance-post-a", "importance-post-b", "apply-smart", "apply-non-smart", "apply-non-smart-half"] {
+    for pass in [
+        "importance-generate",
+        "importance-post-a",
+        "importance-post-b",
+        "apply-smart",
+        "apply-non-smart",
+        "apply-non-smart-half",
+    ] {
         assert_eq!(count(pass), 1, "{pass}");
     }
     // Depth precision only.
@@ -33,7 +51,10 @@ fn projection_compiles_each_pass_once_per_axes_read() {
     // Halo x MIPs x normal source.
     assert_eq!(count("adaptive-base"), 8);
     // Unread axes are `any` and read axes are not.
-    let mip = modules.iter().find(|k| k.pass.name() == "depth-mip").unwrap();
+    let mip = modules
+        .iter()
+        .find(|k| k.pass.name() == "depth-mip")
+        .unwrap();
     assert_eq!(mip.slug(), "depth-mip.any.none.any.f16");
 }
 
@@ -41,19 +62,40 @@ fn projection_compiles_each_pass_once_per_axes_read() {
 fn slugs_reject_values_for_unread_axes_and_noncanonical_order() {
     assert!(PassKey::from_slug("depth-mip.high.none.any.f16").is_err());
     assert!(PassKey::from_slug("depth-mip.any.halo.any.f16").is_err());
-    assert!(Features::from_slug("halo-mips").is_none(), "order must be canonical");
-    assert_eq!(Features::from_slug("mips-halo"), Some(Features::DEPTH_MIPS | Features::HALO_REDUCTION));
-    assert!(Key::from_slug("depth-mip.low.none.supplied.f32").is_err(), "low does not run depth MIPs");
+    assert!(
+        Features::from_slug("halo-mips").is_none(),
+        "order must be canonical"
+    );
+    assert_eq!(
+        Features::from_slug("mips-halo"),
+        Some(Features::DEPTH_MIPS | Features::HALO_REDUCTION)
+    );
+    assert!(
+        Key::from_slug("depth-mip.low.none.supplied.f32").is_err(),
+        "low does not run depth MIPs"
+    );
 }
 
 #[test]
 fn impossible_combinations_are_rejected_with_reasons() {
     let perm = |q, f| Permutation::new(q, f, NormalSource::Supplied, DepthPrecision::F32);
     let adaptive = Features::ADAPTIVE | Features::IMPORTANCE_MAP;
-    assert_eq!(perm(Quality::Highest, Features::ADAPTIVE), Err(KeyError::AdaptiveWithoutImportanceMap));
-    assert_eq!(perm(Quality::High, Features::IMPORTANCE_MAP), Err(KeyError::ImportanceMapWithoutAdaptive));
-    assert_eq!(perm(Quality::High, adaptive), Err(KeyError::AdaptiveNeedsHighest(Quality::High)));
-    assert_eq!(perm(Quality::Highest, adaptive | Features::HALF_SLICES), Err(KeyError::AdaptiveWithHalfSlices));
+    assert_eq!(
+        perm(Quality::Highest, Features::ADAPTIVE),
+        Err(KeyError::AdaptiveWithoutImportanceMap)
+    );
+    assert_eq!(
+        perm(Quality::High, Features::IMPORTANCE_MAP),
+        Err(KeyError::ImportanceMapWithoutAdaptive)
+    );
+    assert_eq!(
+        perm(Quality::High, adaptive),
+        Err(KeyError::AdaptiveNeedsHighest(Quality::High))
+    );
+    assert_eq!(
+        perm(Quality::Highest, adaptive | Features::HALF_SLICES),
+        Err(KeyError::AdaptiveWithHalfSlices)
+    );
     assert_eq!(
         perm(Quality::Low, Features::SMART_APPLY | Features::HALF_SLICES),
         Err(KeyError::SmartApplyWithHalfSlices)

@@ -1,6 +1,8 @@
 //! Presets as data: the built-ins reproduce spec §1.4 and every bad file gets file, line, field.
 
-use assao_model::{kernel, DepthPrecision, Features, NormalSource, Pass, Preset, Quality, Settings};
+use assao_model::{
+    kernel, DepthPrecision, Features, NormalSource, Pass, Preset, Quality, Settings,
+};
 
 fn builtin(name: &str) -> Preset {
     Preset::builtin_named(name).unwrap_or_else(|| panic!("no built-in preset {name}"))
@@ -12,11 +14,56 @@ fn builtin(name: &str) -> Preset {
 fn builtins_reproduce_the_spec_table() {
     #[allow(clippy::type_complexity)]
     let table: [(&str, Quality, u32, (u32, u32), [bool; 6], Pass, f32, f32); 5] = [
-        ("lowest", Quality::Lowest, 2, (3, 3), [false; 6], Pass::ApplyNonSmartHalf, 0.8, 1.5),
-        ("low", Quality::Low, 4, (3, 3), [false; 6], Pass::ApplyNonSmart, 1.0, 1.5),
-        ("medium", Quality::Medium, 4, (5, 5), [false, true, true, false, true, true], Pass::ApplySmart, 1.0, 1.0),
-        ("high", Quality::High, 4, (12, 12), [true, true, true, true, true, true], Pass::ApplySmart, 1.0, 1.0),
-        ("highest", Quality::Highest, 4, (5, 32), [true, true, true, true, true, true], Pass::ApplySmart, 1.0, 1.0),
+        (
+            "lowest",
+            Quality::Lowest,
+            2,
+            (3, 3),
+            [false; 6],
+            Pass::ApplyNonSmartHalf,
+            0.8,
+            1.5,
+        ),
+        (
+            "low",
+            Quality::Low,
+            4,
+            (3, 3),
+            [false; 6],
+            Pass::ApplyNonSmart,
+            1.0,
+            1.5,
+        ),
+        (
+            "medium",
+            Quality::Medium,
+            4,
+            (5, 5),
+            [false, true, true, false, true, true],
+            Pass::ApplySmart,
+            1.0,
+            1.0,
+        ),
+        (
+            "high",
+            Quality::High,
+            4,
+            (12, 12),
+            [true, true, true, true, true, true],
+            Pass::ApplySmart,
+            1.0,
+            1.0,
+        ),
+        (
+            "highest",
+            Quality::Highest,
+            4,
+            (5, 32),
+            [true, true, true, true, true, true],
+            Pass::ApplySmart,
+            1.0,
+            1.0,
+        ),
     ];
     for (name, quality, slices, (min_taps, max_taps), flags, apply, radius, near) in table {
         let p = builtin(name);
@@ -46,7 +93,11 @@ fn builtins_reproduce_the_spec_table() {
         assert!(perm.passes().contains(&apply), "{name}: apply");
         assert_eq!(p.radius_multiplier, radius, "{name}");
         assert_eq!(p.near_limit_multiplier, near, "{name}");
-        assert_eq!(p.settings, Settings::default(), "{name}: settings are the §2.1 defaults");
+        assert_eq!(
+            p.settings,
+            Settings::default(),
+            "{name}: settings are the §2.1 defaults"
+        );
     }
 }
 
@@ -54,17 +105,40 @@ fn builtins_reproduce_the_spec_table() {
 fn settings_defaults_are_spec_2_1() {
     let s = Settings::default();
     assert_eq!(
-        (s.radius, s.shadow_multiplier, s.shadow_power, s.shadow_clamp, s.horizon_angle_threshold),
+        (
+            s.radius,
+            s.shadow_multiplier,
+            s.shadow_power,
+            s.shadow_clamp,
+            s.horizon_angle_threshold
+        ),
         (1.2, 1.0, 1.5, 0.98, 0.06)
     );
-    assert_eq!((s.fade_out_from, s.fade_out_to, s.adaptive_quality_limit), (50.0, 300.0, 0.45));
-    assert_eq!((s.blur_pass_count, s.sharpness, s.detail_shadow_strength), (2, 0.98, 0.5));
-    assert_eq!((s.temporal_supersampling_angle_offset, s.temporal_supersampling_radius_offset), (0.0, 1.0));
+    assert_eq!(
+        (s.fade_out_from, s.fade_out_to, s.adaptive_quality_limit),
+        (50.0, 300.0, 0.45)
+    );
+    assert_eq!(
+        (s.blur_pass_count, s.sharpness, s.detail_shadow_strength),
+        (2, 0.98, 0.5)
+    );
+    assert_eq!(
+        (
+            s.temporal_supersampling_angle_offset,
+            s.temporal_supersampling_radius_offset
+        ),
+        (0.0, 1.0)
+    );
 }
 
 #[test]
 fn custom_presets_toggle_features_from_a_base() {
-    let p = Preset::parse("high-nomips", "x.ron", r#"(base: "high", features: (depth_mips: false))"#).unwrap();
+    let p = Preset::parse(
+        "high-nomips",
+        "x.ron",
+        r#"(base: "high", features: (depth_mips: false))"#,
+    )
+    .unwrap();
     assert_eq!(p.quality, Quality::High);
     assert!(!p.features.contains(Features::DEPTH_MIPS));
     assert!(p.features.contains(Features::NORMAL_EDGES));
@@ -77,7 +151,9 @@ fn custom_presets_toggle_features_from_a_base() {
         "(base: \"medium\", features: (normal_edges: true), settings: (radius: 0.5, blur_pass_count: 4))",
     )
     .unwrap();
-    assert!(p.features.contains(Features::NORMAL_EDGES | Features::DEPTH_EDGES));
+    assert!(p
+        .features
+        .contains(Features::NORMAL_EDGES | Features::DEPTH_EDGES));
     assert_eq!((p.settings.radius, p.settings.blur_pass_count), (0.5, 4));
 }
 
@@ -86,19 +162,74 @@ fn custom_presets_toggle_features_from_a_base() {
 fn bad_presets_name_file_line_and_field() {
     let cases: &[(&str, usize, Option<&str>, &str)] = &[
         ("(base: \"high\",\n  colour: 3)", 2, None, "colour"),
-        ("(base: \"high\",\n features: (depth_mipz: true))", 2, None, "depth_mipz"),
-        ("(base: \"high\",\n  settings: (\n    radius: -1.0))", 3, Some("radius"), "[0, 100000]"),
-        ("(base: \"high\",\n  settings: (blur_pass_count: 7))", 2, Some("blur_pass_count"), "[0, 6]"),
-        ("(base: \"high\",\n  settings: (blur_pass_count: 2.5))", 2, Some("blur_pass_count"), "whole"),
-        ("(base: \"high\",\n  settings: (fade_out_from: 10.0,\n  fade_out_to: 5.0))", 3, Some("fade_out_to"), "fade_out_from"),
-        ("(base: \"highest\",\n  features: (importance_map: false))", 1, Some("adaptive"), "importance map"),
-        ("(base: \"high\",\n  features: (\n    adaptive: true, importance_map: true))", 3, Some("adaptive"), "highest"),
-        ("(base: \"lowest\",\n  features: (smart_apply: true))", 2, Some("smart_apply"), "four slices"),
+        (
+            "(base: \"high\",\n features: (depth_mipz: true))",
+            2,
+            None,
+            "depth_mipz",
+        ),
+        (
+            "(base: \"high\",\n  settings: (\n    radius: -1.0))",
+            3,
+            Some("radius"),
+            "[0, 100000]",
+        ),
+        (
+            "(base: \"high\",\n  settings: (blur_pass_count: 7))",
+            2,
+            Some("blur_pass_count"),
+            "[0, 6]",
+        ),
+        (
+            "(base: \"high\",\n  settings: (blur_pass_count: 2.5))",
+            2,
+            Some("blur_pass_count"),
+            "whole",
+        ),
+        (
+            "(base: \"high\",\n  settings: (fade_out_from: 10.0,\n  fade_out_to: 5.0))",
+            3,
+            Some("fade_out_to"),
+            "fade_out_from",
+        ),
+        (
+            "(base: \"highest\",\n  features: (importance_map: false))",
+            1,
+            Some("adaptive"),
+            "importance map",
+        ),
+        (
+            "(base: \"high\",\n  features: (\n    adaptive: true, importance_map: true))",
+            3,
+            Some("adaptive"),
+            "highest",
+        ),
+        (
+            "(base: \"lowest\",\n  features: (smart_apply: true))",
+            2,
+            Some("smart_apply"),
+            "four slices",
+        ),
         ("(base: \"ultra\")", 1, Some("base"), "unknown base"),
-        ("(quality: High)", 1, Some("features.half_slices"), "missing"),
-        ("(base: \"high\",\n  radius_multiplier: 0.0)", 2, Some("radius_multiplier"), "(0, 10]"),
+        (
+            "(quality: High)",
+            1,
+            Some("features.half_slices"),
+            "missing",
+        ),
+        (
+            "(base: \"high\",\n  radius_multiplier: 0.0)",
+            2,
+            Some("radius_multiplier"),
+            "(0, 10]",
+        ),
         ("(base: \"high\", quality: Ultra)", 1, None, "Ultra"),
-        ("(base: \"high\",\n  settings: (radius: 1.0, radius: 2.0))", 2, None, "radius"),
+        (
+            "(base: \"high\",\n  settings: (radius: 1.0, radius: 2.0))",
+            2,
+            None,
+            "radius",
+        ),
     ];
     for (source, line, field, word) in cases {
         let err = Preset::parse("custom", "presets/custom.ron", source).expect_err(source);

@@ -16,7 +16,11 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 #[derive(Parser)]
-#[command(name = "assao", version, about = "ASSAO permutation compiler and toolkit")]
+#[command(
+    name = "assao",
+    version,
+    about = "ASSAO permutation compiler and toolkit"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -59,7 +63,12 @@ fn run(cli: Cli) -> Result<()> {
     }
 }
 
-fn build(presets: PathBuf, templates: Option<PathBuf>, out: PathBuf, check: Option<PathBuf>) -> Result<()> {
+fn build(
+    presets: PathBuf,
+    templates: Option<PathBuf>,
+    out: PathBuf,
+    check: Option<PathBuf>,
+) -> Result<()> {
     let started = Instant::now();
     let templates = match &templates {
         Some(dir) => TemplateSet::from_dir(dir)?,
@@ -77,8 +86,10 @@ fn build(presets: PathBuf, templates: Option<PathBuf>, out: PathBuf, check: Opti
         },
     );
     bar.set_style(
-        ProgressStyle::with_template("{spinner} compiling {pos}/{len} modules {wide_bar} {elapsed}")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        ProgressStyle::with_template(
+            "{spinner} compiling {pos}/{len} modules {wide_bar} {elapsed}",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     let bundle = Bundle::build(&inputs, &|| bar.inc(1));
     bar.finish_and_clear();
@@ -89,7 +100,10 @@ fn build(presets: PathBuf, templates: Option<PathBuf>, out: PathBuf, check: Opti
         Some(dir) => {
             let diffs = bundle.check(&dir)?;
             if diffs.is_empty() {
-                println!("{} is up to date ({modules} modules, {files} files)", dir.display());
+                println!(
+                    "{} is up to date ({modules} modules, {files} files)",
+                    dir.display()
+                );
             } else {
                 for d in &diffs {
                     println!("{d}");

@@ -16,7 +16,9 @@ use crate::reflect::BindingReflection;
 use crate::targets::{Emitted, Target};
 use crate::{Error, TemplateSet};
 use assao_model::constants::{self, Field};
-use assao_model::{DepthPrecision, Dispatch, Features, NormalSource, Pass, PassKey, Preset, Quality, Settings};
+use assao_model::{
+    DepthPrecision, Dispatch, Features, NormalSource, Pass, PassKey, Preset, Quality, Settings,
+};
 use serde::Serialize;
 use sha2::{Digest, Sha256};
 use std::collections::{BTreeMap, BTreeSet};
@@ -73,18 +75,32 @@ impl BundleInputs {
     pub fn builtin() -> Result<Self, Error> {
         let sources = assao_model::BUILTIN_SOURCES
             .iter()
-            .map(|(name, text)| (PathBuf::from(format!("presets/{name}.ron")), text.to_string()))
+            .map(|(name, text)| {
+                (
+                    PathBuf::from(format!("presets/{name}.ron")),
+                    text.to_string(),
+                )
+            })
             .collect();
         Self::from_sources(sources, TemplateSet::embedded()?)
     }
 
-    fn from_sources(sources: Vec<(PathBuf, String)>, templates: TemplateSet) -> Result<Self, Error> {
+    fn from_sources(
+        sources: Vec<(PathBuf, String)>,
+        templates: TemplateSet,
+    ) -> Result<Self, Error> {
         let mut presets = Vec::new();
         let mut preset_sources = BTreeMap::new();
         for (path, text) in sources {
-            let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+            let stem = path
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default();
             let preset = Preset::parse(&stem, &path.display().to_string(), &text)?;
-            let file = path.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+            let file = path
+                .file_name()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default();
             if preset_sources.insert(file.clone(), text).is_some() {
                 return Err(Error::Bundle {
                     path: path.display().to_string(),
@@ -295,7 +311,9 @@ pub fn compile_all(
     let next = AtomicUsize::new(0);
     let results: Mutex<Vec<Option<Result<CompiledModule, Error>>>> =
         Mutex::new((0..keys.len()).map(|_| None).collect());
-    let workers = std::thread::available_parallelism().map_or(1, |n| n.get()).min(keys.len().max(1));
+    let workers = std::thread::available_parallelism()
+        .map_or(1, |n| n.get())
+        .min(keys.len().max(1));
     std::thread::scope(|s| {
         for _ in 0..workers {
             s.spawn(|| loop {
@@ -322,7 +340,9 @@ pub fn compile_all(
         }
     }
     if out.len() != keys.len() {
-        return Err(Error::Internal("a module was neither compiled nor failed".into()));
+        return Err(Error::Internal(
+            "a module was neither compiled nor failed".into(),
+        ));
     }
     Ok(out)
 }
@@ -338,7 +358,10 @@ impl Bundle {
             let slug = m.key.slug();
             for (target, emitted) in &m.outputs {
                 if let Emitted::File { bytes, .. } = emitted {
-                    files.insert(format!("{MODULES_DIR}/{slug}.{}", target.extension()), bytes.clone());
+                    files.insert(
+                        format!("{MODULES_DIR}/{slug}.{}", target.extension()),
+                        bytes.clone(),
+                    );
                 }
             }
             modules.push(module_entry(m));
@@ -364,7 +387,11 @@ impl Bundle {
                             normals,
                             depth,
                             slices: perm.slice_count(),
-                            passes: perm.keys().iter().map(|k| (k.pass(), k.project().slug())).collect(),
+                            passes: perm
+                                .keys()
+                                .iter()
+                                .map(|k| (k.pass(), k.project().slug()))
+                                .collect(),
                         }
                     })
                     .collect(),
@@ -460,7 +487,10 @@ impl Bundle {
             for entry in std::fs::read_dir(&sub).map_err(|e| Error::io(&sub, e))? {
                 let entry = entry.map_err(|e| Error::io(&sub, e))?;
                 if entry.path().is_file() {
-                    let rel = entry.path().strip_prefix(dir).map(|p| p.to_string_lossy().replace('\\', "/"));
+                    let rel = entry
+                        .path()
+                        .strip_prefix(dir)
+                        .map(|p| p.to_string_lossy().replace('\\', "/"));
                     on_disk.insert(rel.unwrap_or_default());
                 }
             }

@@ -88,10 +88,15 @@ impl Context {
         let base = key.pass == Pass::AdaptiveBase;
         let tap_count = match (key.pass, key.quality) {
             (Pass::AdaptiveBase, _) => kernel::ADAPTIVE_BASE_TAPS,
-            (Pass::Generate, Some(q)) if !key.features.contains(Features::ADAPTIVE) => q.fixed_taps(),
+            (Pass::Generate, Some(q)) if !key.features.contains(Features::ADAPTIVE) => {
+                q.fixed_taps()
+            }
             _ => 0,
         } as usize;
-        let taps = kernel::SAMPLE_DISK[..tap_count].iter().map(tap_literal).collect();
+        let taps = kernel::SAMPLE_DISK[..tap_count]
+            .iter()
+            .map(tap_literal)
+            .collect();
         let dispatch = key.pass.dispatch();
         Context {
             slug: key.slug(),

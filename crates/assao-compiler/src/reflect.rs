@@ -142,15 +142,20 @@ impl Layout {
                     .unwrap_or(0);
                 let mut target = BindTarget::default();
                 match class(b.kind) {
-                    BindingClass::Uniform | BindingClass::StorageBuffer => target.buffer = Some(slot),
+                    BindingClass::Uniform | BindingClass::StorageBuffer => {
+                        target.buffer = Some(slot)
+                    }
                     BindingClass::SampledTexture | BindingClass::StorageTexture => {
                         target.texture = Some(slot)
                     }
-                    BindingClass::Sampler => target.sampler = Some(BindSamplerTarget::Resource(slot)),
+                    BindingClass::Sampler => {
+                        target.sampler = Some(BindSamplerTarget::Resource(slot))
+                    }
                 }
                 target.mutable = matches!(
                     b.kind,
-                    BindingKind::StorageTexture { .. } | BindingKind::LoadCounter { read_write: true }
+                    BindingKind::StorageTexture { .. }
+                        | BindingKind::LoadCounter { read_write: true }
                 );
                 (Self::resource_binding(b), target)
             })
@@ -196,7 +201,9 @@ impl Layout {
             )));
         }
         let [ep] = &module.entry_points[..] else {
-            return Err(Error::Internal(format!("{slug}: expected exactly one entry point")));
+            return Err(Error::Internal(format!(
+                "{slug}: expected exactly one entry point"
+            )));
         };
         let wg = key.pass.dispatch().workgroup_size;
         if ep.workgroup_size != wg {
@@ -210,8 +217,11 @@ impl Layout {
             .iter()
             .find(|(_, v)| v.name.as_deref() == Some("constants"))
             .ok_or_else(|| Error::Internal(format!("{slug}: no `constants` binding")))?;
-        let naga::TypeInner::Struct { members, span } = &module.types[constants_var.ty].inner else {
-            return Err(Error::Internal(format!("{slug}: `constants` is not a struct")));
+        let naga::TypeInner::Struct { members, span } = &module.types[constants_var.ty].inner
+        else {
+            return Err(Error::Internal(format!(
+                "{slug}: `constants` is not a struct"
+            )));
         };
         let got: Vec<(String, u32)> = members
             .iter()

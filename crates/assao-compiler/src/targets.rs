@@ -3,7 +3,7 @@
 use crate::reflect;
 use crate::Error;
 use naga::back::{glsl, hlsl, msl, spv, wgsl};
-use naga::valid::{Capabilities, ModuleInfo, ValidationFlags, Validator};
+use naga::valid::ModuleInfo;
 use serde::Serialize;
 use std::collections::BTreeMap;
 
@@ -97,11 +97,6 @@ pub enum Emitted {
 /// The entry point every pass module declares.
 pub const ENTRY_POINT: &str = "main";
 
-/// Parses nothing: validates a naga module once, for all back ends.
-pub fn validate(module: &naga::Module) -> Result<ModuleInfo, naga::WithSpan<naga::valid::ValidationError>> {
-    Validator::new(ValidationFlags::all(), Capabilities::empty()).validate(module)
-}
-
 fn backend_error(slug: &str, target: Target, e: impl std::fmt::Display) -> Error {
     Error::Backend {
         slug: slug.to_owned(),
@@ -146,7 +141,10 @@ pub fn emit_all(
 
     let naga_wgsl = wgsl::write_string(module, info, wgsl::WriterFlags::empty())
         .map_err(|e| backend_error(slug, Target::NagaWgsl, e))?;
-    out.insert(Target::NagaWgsl, file(with_header(Target::NagaWgsl, naga_wgsl), ENTRY_POINT));
+    out.insert(
+        Target::NagaWgsl,
+        file(with_header(Target::NagaWgsl, naga_wgsl), ENTRY_POINT),
+    );
 
     let spv_options = spv::Options {
         lang_version: (1, 0),
@@ -160,12 +158,27 @@ pub fn emit_all(
     let words = spv::write_vec(module, info, &spv_options, Some(&spv_pipeline))
         .map_err(|e| backend_error(slug, Target::Spirv, e))?;
     let asm = disassemble(&words).map_err(|e| backend_error(slug, Target::SpirvAsm, e))?;
-    out.insert(Target::Spirv, file(words.iter().flat_map(|w| w.to_le_bytes()).collect(), ENTRY_POINT));
-    out.insert(Target::SpirvAsm, file(with_header(Target::SpirvAsm, asm), ENTRY_POINT));
+    out.insert(
+        Target::Spirv,
+        file(
+            words.iter().flat_map(|w| w.to_le_bytes()).collect(),
+            ENTRY_POINT,
+        ),
+    );
+    out.insert(
+        Target::SpirvAsm,
+        file(with_header(Target::SpirvAsm, asm), ENTRY_POINT),
+    );
 
     for (target, version) in [
         (Target::Glsl450, glsl::Version::Desktop(450)),
-        (Target::GlslEs310, glsl::Version::Embedded { version: 310, is_webgl: false }),
+        (
+            Target::GlslEs310,
+            glsl::Version::Embedded {
+                version: 310,
+                is_webgl: false,
+            },
+        ),
     ] {
         if let glsl::Version::Embedded { .. } = version {
             if let Some(reason) = layout.es_incompatibility() {

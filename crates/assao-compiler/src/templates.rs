@@ -72,7 +72,12 @@ pub struct TemplateSet {
 impl TemplateSet {
     /// The templates compiled into this crate from the repository's `templates/`.
     pub fn embedded() -> Result<Self, Error> {
-        Self::from_sources(TEMPLATE_FILES.iter().copied().zip(EMBEDDED.iter().map(|s| s.to_string())))
+        Self::from_sources(
+            TEMPLATE_FILES
+                .iter()
+                .copied()
+                .zip(EMBEDDED.iter().map(|s| s.to_string())),
+        )
     }
 
     /// Templates read from a directory holding every file of [`TEMPLATE_FILES`].
@@ -89,7 +94,9 @@ impl TemplateSet {
         Self::from_sources(sources)
     }
 
-    fn from_sources(sources: impl IntoIterator<Item = (&'static str, String)>) -> Result<Self, Error> {
+    fn from_sources(
+        sources: impl IntoIterator<Item = (&'static str, String)>,
+    ) -> Result<Self, Error> {
         let mut registry = handlebars::Handlebars::new();
         registry.set_strict_mode(true);
         registry.register_escape_fn(handlebars::no_escape);
@@ -122,7 +129,12 @@ impl TemplateSet {
         let text = self.registry.render(partial, context).map_err(|e| {
             let file = e.template_name.clone().map_or_else(
                 || file.to_owned(),
-                |p| TEMPLATE_FILES.iter().find(|f| f.starts_with(&format!("{p}."))).map_or(p, |f| f.to_string()),
+                |p| {
+                    TEMPLATE_FILES
+                        .iter()
+                        .find(|f| f.starts_with(&format!("{p}.")))
+                        .map_or(p, |f| f.to_string())
+                },
             );
             Error::Template {
                 file,
@@ -144,7 +156,11 @@ fn is_tag_only(line: &str) -> bool {
         return false;
     }
     let inner = t.trim_start_matches('{').trim_start_matches('~');
-    inner.starts_with('#') || inner.starts_with('/') || inner.starts_with('!') || inner.starts_with('>') || inner.starts_with("else")
+    inner.starts_with('#')
+        || inner.starts_with('/')
+        || inner.starts_with('!')
+        || inner.starts_with('>')
+        || inner.starts_with("else")
 }
 
 fn instrument(file_index: usize, text: &str) -> String {

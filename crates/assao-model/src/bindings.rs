@@ -39,7 +39,10 @@ pub enum BindingKind {
     /// `filterable`.
     Texture { dim: TextureDim, filterable: bool },
     /// A write-only storage texture.
-    StorageTexture { dim: TextureDim, format: StorageFormat },
+    StorageTexture {
+        dim: TextureDim,
+        format: StorageFormat,
+    },
     /// The linear-clamp sampler (spec §1.2 slot s1); all point reads are explicit loads.
     Sampler,
     /// The one-`u32` load counter (spec §6.2): atomic and read-write, or read-only.
@@ -114,7 +117,11 @@ pub fn bindings(key: &PassKey) -> Vec<Binding> {
         Some(crate::DepthPrecision::F16) => StorageFormat::R16Float,
         _ => StorageFormat::R32Float,
     };
-    let ao_out = ("ao_out", R::AoOut, store(TextureDim::D2Array, StorageFormat::Rgba8Unorm));
+    let ao_out = (
+        "ao_out",
+        R::AoOut,
+        store(TextureDim::D2Array, StorageFormat::Rgba8Unorm),
+    );
     let mut list: Vec<(&'static str, Resource, BindingKind)> = vec![(
         "constants",
         R::Constants,
@@ -125,7 +132,11 @@ pub fn bindings(key: &PassKey) -> Vec<Binding> {
     match key.pass {
         Pass::PrepareDepths => {
             list.push(("source_depth", R::SourceDepth, load(TextureDim::D2)));
-            list.push(("depths_out", R::DepthsLevel0, store(TextureDim::D2Array, depth_format)));
+            list.push((
+                "depths_out",
+                R::DepthsLevel0,
+                store(TextureDim::D2Array, depth_format),
+            ));
             if key.normals == Some(NormalSource::Reconstructed) {
                 list.push((
                     "normals_out",
@@ -136,7 +147,11 @@ pub fn bindings(key: &PassKey) -> Vec<Binding> {
         }
         Pass::DepthMip => {
             list.push(("mip_source", R::DepthMipSource, load(TextureDim::D2Array)));
-            list.push(("mip_target", R::DepthMipTarget, store(TextureDim::D2Array, depth_format)));
+            list.push((
+                "mip_target",
+                R::DepthMipTarget,
+                store(TextureDim::D2Array, depth_format),
+            ));
         }
         Pass::AdaptiveBase | Pass::Generate => {
             list.push(("depths", R::Depths, load(TextureDim::D2Array)));
@@ -146,7 +161,11 @@ pub fn bindings(key: &PassKey) -> Vec<Binding> {
                 list.push(("base_ao", R::FinalAo, load(TextureDim::D2Array)));
                 list.push(("importance", R::ImportanceIn, filtered(TextureDim::D2)));
                 list.push(("linear_clamp", R::LinearClampSampler, K::Sampler));
-                list.push(("load_counter", R::LoadCounter, K::LoadCounter { read_write: false }));
+                list.push((
+                    "load_counter",
+                    R::LoadCounter,
+                    K::LoadCounter { read_write: false },
+                ));
             }
         }
         Pass::ImportanceGenerate => {
@@ -165,7 +184,11 @@ pub fn bindings(key: &PassKey) -> Vec<Binding> {
                 R::ImportanceOut,
                 store(TextureDim::D2, StorageFormat::Rgba8Unorm),
             ));
-            list.push(("load_counter", R::LoadCounter, K::LoadCounter { read_write: true }));
+            list.push((
+                "load_counter",
+                R::LoadCounter,
+                K::LoadCounter { read_write: true },
+            ));
         }
         Pass::BlurSmart | Pass::BlurWide => {
             list.push(("ao_in", R::AoIn, load(TextureDim::D2Array)));
@@ -179,7 +202,11 @@ pub fn bindings(key: &PassKey) -> Vec<Binding> {
         Pass::ApplySmart | Pass::ApplyNonSmart | Pass::ApplyNonSmartHalf => {
             list.push(("final_ao", R::FinalAo, filtered(TextureDim::D2Array)));
             list.push(("linear_clamp", R::LinearClampSampler, K::Sampler));
-            list.push(("output", R::Output, store(TextureDim::D2, StorageFormat::Rgba8Unorm)));
+            list.push((
+                "output",
+                R::Output,
+                store(TextureDim::D2, StorageFormat::Rgba8Unorm),
+            ));
         }
     }
     list.into_iter()

@@ -69,45 +69,113 @@ use FieldType::*;
 
 /// Fields of `Constants`, in declaration order.
 pub const FIELDS: &[Field] = &[
-    f("viewport_size", Vec2U32, "W, H: the viewport in full-resolution pixels"),
+    f(
+        "viewport_size",
+        Vec2U32,
+        "W, H: the viewport in full-resolution pixels",
+    ),
     f("half_size", Vec2U32, "Hw, Hh = ceil(W/2), ceil(H/2)"),
     f("quarter_size", Vec2U32, "Qw, Qh = ceil(Hw/2), ceil(Hh/2)"),
-    f("full_scissor_min", Vec2U32, "user scissor, inclusive minimum (full resolution)"),
-    f("full_scissor_max", Vec2U32, "user scissor, exclusive maximum (full resolution)"),
-    f("half_scissor_min", Vec2U32, "half-resolution scissor, inclusive minimum (spec §5.9)"),
-    f("half_scissor_max", Vec2U32, "half-resolution scissor, exclusive maximum"),
+    f(
+        "full_scissor_min",
+        Vec2U32,
+        "user scissor, inclusive minimum (full resolution)",
+    ),
+    f(
+        "full_scissor_max",
+        Vec2U32,
+        "user scissor, exclusive maximum (full resolution)",
+    ),
+    f(
+        "half_scissor_min",
+        Vec2U32,
+        "half-resolution scissor, inclusive minimum (spec §5.9)",
+    ),
+    f(
+        "half_scissor_max",
+        Vec2U32,
+        "half-resolution scissor, exclusive maximum",
+    ),
     f("viewport_pixel_size", Vec2F32, "1/W, 1/H"),
     f("half_viewport_pixel_size", Vec2F32, "1/Hw, 1/Hh"),
     f("quarter_pixel_size", Vec2F32, "1/Qw, 1/Qh"),
     f("viewport_2x_pixel_size", Vec2F32, "2/W, 2/H"),
-    f("depth_unpack", Vec2F32, "(mul, add): view z = mul / (add - d) (spec §3.2)"),
-    f("ndc_to_view_mul", Vec2F32, "(2 tx, -2 ty) with tx = 1/P00, ty = 1/P11"),
+    f(
+        "depth_unpack",
+        Vec2F32,
+        "(mul, add): view z = mul / (add - d) (spec §3.2)",
+    ),
+    f(
+        "ndc_to_view_mul",
+        Vec2F32,
+        "(2 tx, -2 ty) with tx = 1/P00, ty = 1/P11",
+    ),
     f("ndc_to_view_add", Vec2F32, "(-tx, ty)"),
-    f("effect_radius", F32, "world-space radius (x0.8 at Lowest), at least MIN_RADIUS"),
-    f("effect_shadow_strength", F32, "clamp(4.3 * ShadowMultiplier, 0, 10)"),
+    f(
+        "effect_radius",
+        F32,
+        "world-space radius (x0.8 at Lowest), at least MIN_RADIUS",
+    ),
+    f(
+        "effect_shadow_strength",
+        F32,
+        "clamp(4.3 * ShadowMultiplier, 0, 10)",
+    ),
     f("effect_shadow_pow", F32, "clamp(ShadowPower, 0, 10)"),
     f("effect_shadow_clamp", F32, "clamp(ShadowClamp, 0, 1)"),
     f("effect_fade_out_mul", F32, "-1 / (To - From)"),
     f("effect_fade_out_add", F32, "From / (To - From) + 1"),
-    f("effect_horizon_angle_threshold", F32, "clamp(HorizonAngleThreshold, 0, 1)"),
-    f("effect_sampling_radius_near_limit_rec", F32, "1 / L_near (spec §3.3)"),
-    f("depth_precision_offset_mod", F32, "centre pull-in: 0.9992 (f16) or 0.9999 (f32)"),
-    f("max_view_depth", F32, "largest stored view depth; at or beyond it a pixel is sky"),
+    f(
+        "effect_horizon_angle_threshold",
+        F32,
+        "clamp(HorizonAngleThreshold, 0, 1)",
+    ),
+    f(
+        "effect_sampling_radius_near_limit_rec",
+        F32,
+        "1 / L_near (spec §3.3)",
+    ),
+    f(
+        "depth_precision_offset_mod",
+        F32,
+        "centre pull-in: 0.9992 (f16) or 0.9999 (f32)",
+    ),
+    f(
+        "max_view_depth",
+        F32,
+        "largest stored view depth; at or beyond it a pixel is sky",
+    ),
     f("load_counter_avg_div", F32, "9 / (Qw * Qh * 255)"),
     f("adaptive_sample_count_limit", F32, "AdaptiveQualityLimit"),
     f("inv_sharpness", F32, "clamp(1 - Sharpness, 0, 1)"),
     f("detail_ao_strength", F32, "DetailShadowStrength"),
-    f("normals_unpack_mul", F32, "n = enc * mul + add (2 for reconstructed normals)"),
+    f(
+        "normals_unpack_mul",
+        F32,
+        "n = enc * mul + add (2 for reconstructed normals)",
+    ),
     f("normals_unpack_add", F32, "(-1 for reconstructed normals)"),
-    f("normals_world_to_view", Mat3x3F32, "applied to supplied normals (column vectors); identity otherwise"),
-    f("slices", SliceArray, "per-slice constants, indexed by slice 0..3"),
+    f(
+        "normals_world_to_view",
+        Mat3x3F32,
+        "applied to supplied normals (column vectors); identity otherwise",
+    ),
+    f(
+        "slices",
+        SliceArray,
+        "per-slice constants, indexed by slice 0..3",
+    ),
 ];
 
 /// Fields of `SliceConstants`.
 pub const SLICE_FIELDS: &[Field] = &[
     f("full_res_coord_offset", Vec2I32, "(p mod 2, p / 2)"),
     f("full_res_uv_offset", Vec2F32, "((p mod 2)/W, (p / 2)/H)"),
-    f("pattern_rot_scale", ArrayVec4F32(5), "the slice's 5 rotation/scale matrices (spec §3.4)"),
+    f(
+        "pattern_rot_scale",
+        ArrayVec4F32(5),
+        "the slice's 5 rotation/scale matrices (spec §3.4)",
+    ),
 ];
 
 fn round_up(x: u32, align: u32) -> u32 {
@@ -130,7 +198,11 @@ pub fn offsets(fields: &[Field]) -> Vec<u32> {
 
 /// (size, alignment) of a struct of `fields`.
 pub fn struct_size_align(fields: &[Field]) -> (u32, u32) {
-    let align = fields.iter().map(|f| f.ty.size_align().1).max().unwrap_or(4);
+    let align = fields
+        .iter()
+        .map(|f| f.ty.size_align().1)
+        .max()
+        .unwrap_or(4);
     let end = fields
         .iter()
         .zip(offsets(fields))

@@ -68,7 +68,10 @@ impl Features {
         let mut out = Features::empty();
         let mut next = 0;
         for part in text.split('-') {
-            let pos = Self::TABLE[next..].iter().position(|(_, n, _)| *n == part)? + next;
+            let pos = Self::TABLE[next..]
+                .iter()
+                .position(|(_, n, _)| *n == part)?
+                + next;
             out |= Self::TABLE[pos].0;
             next = pos + 1;
         }

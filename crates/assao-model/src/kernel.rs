@@ -2,6 +2,7 @@
 //! constant tables from here, and the CPU reference reads the same values.
 
 /// The 32-entry progressive sample disk, `[x, y, weight, mip bias]` (spec §4.3, verbatim).
+#[allow(clippy::excessive_precision)] // verbatim from the spec, not rounded to f32
 pub const SAMPLE_DISK: [[f32; 4]; 32] = [
     [0.78488064, 0.56661671, 1.50, -0.126083],
     [0.26022232, -0.29575172, 1.50, -1.064030],

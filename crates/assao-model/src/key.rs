@@ -319,7 +319,10 @@ impl PassKey {
         ) -> Result<Option<T>, KeyError> {
             match (read, text) {
                 (false, ANY) => Ok(None),
-                (false, _) => Err(slug_error(slug, format!("this pass does not read the {axis}; expected `any`"))),
+                (false, _) => Err(slug_error(
+                    slug,
+                    format!("this pass does not read the {axis}; expected `any`"),
+                )),
                 (true, _) => parse_axis(slug, text, parse, axis).map(Some),
             }
         }
@@ -327,15 +330,30 @@ impl PassKey {
         if !reads.features.contains(features) {
             return Err(slug_error(
                 slug,
-                format!("this pass reads only the features `{}`", reads.features.slug()),
+                format!(
+                    "this pass reads only the features `{}`",
+                    reads.features.slug()
+                ),
             ));
         }
         Ok(PassKey {
             pass,
             quality: opt(slug, q, reads.quality, Quality::from_name, "quality")?,
             features,
-            normals: opt(slug, n, reads.normals, NormalSource::from_name, "normal source")?,
-            depth: opt(slug, d, reads.depth, DepthPrecision::from_name, "depth precision")?,
+            normals: opt(
+                slug,
+                n,
+                reads.normals,
+                NormalSource::from_name,
+                "normal source",
+            )?,
+            depth: opt(
+                slug,
+                d,
+                reads.depth,
+                DepthPrecision::from_name,
+                "depth precision",
+            )?,
         })
     }
 

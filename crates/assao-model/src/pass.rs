@@ -146,7 +146,10 @@ impl Pass {
                 depth: true,
                 ..none
             },
-            Pass::DepthMip => Reads { depth: true, ..none },
+            Pass::DepthMip => Reads {
+                depth: true,
+                ..none
+            },
             Pass::AdaptiveBase => Reads {
                 features: Features::HALO_REDUCTION.union(Features::DEPTH_MIPS),
                 normals: true,

@@ -104,13 +104,13 @@ impl Preset {
             .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
             .from_str(source)
             .map_err(|e| {
-            at(
-                e.span.start.line,
-                e.span.start.col,
-                None,
-                e.code.to_string(),
-            )
-        })?;
+                at(
+                    e.span.start.line,
+                    e.span.start.col,
+                    None,
+                    e.code.to_string(),
+                )
+            })?;
 
         let base = match &raw.base {
             Some(base) => Some(Preset::builtin_named(base).ok_or_else(|| {
@@ -118,7 +118,11 @@ impl Preset {
                     "base",
                     format!(
                         "unknown base preset `{base}`; expected one of {}",
-                        BUILTIN_SOURCES.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", ")
+                        BUILTIN_SOURCES
+                            .iter()
+                            .map(|(n, _)| *n)
+                            .collect::<Vec<_>>()
+                            .join(", ")
                     ),
                 )
             })?),
@@ -128,7 +132,14 @@ impl Preset {
         let quality = match (raw.quality, &base) {
             (Some(q), _) => q,
             (None, Some(b)) => b.quality,
-            (None, None) => return Err(at(1, 1, Some("quality"), "missing (give it, or start from `base`)".into())),
+            (None, None) => {
+                return Err(at(
+                    1,
+                    1,
+                    Some("quality"),
+                    "missing (give it, or start from `base`)".into(),
+                ))
+            }
         };
 
         let mut features = base.as_ref().map_or(Features::empty(), |b| b.features);
@@ -163,7 +174,10 @@ impl Preset {
             if v.is_finite() && v > 0.0 && v <= 10.0 {
                 Ok(v)
             } else {
-                Err(located(field, format!("{v} is outside its valid range (0, 10]")))
+                Err(located(
+                    field,
+                    format!("{v} is outside its valid range (0, 10]"),
+                ))
             }
         };
         let radius_multiplier = multiplier(
@@ -177,7 +191,13 @@ impl Preset {
             base.as_ref().map(|b| b.near_limit_multiplier),
         )?;
 
-        Permutation::new(quality, features, NormalSource::Supplied, DepthPrecision::F32).map_err(|e| {
+        Permutation::new(
+            quality,
+            features,
+            NormalSource::Supplied,
+            DepthPrecision::F32,
+        )
+        .map_err(|e| {
             let field = match e {
                 KeyError::AdaptiveWithoutImportanceMap
                 | KeyError::AdaptiveNeedsHighest(_)

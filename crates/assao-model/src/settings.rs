@@ -115,6 +115,10 @@ pub fn check_value(spec: &SettingSpec, value: f64) -> Result<(), SettingError> {
         value,
         min: spec.min,
         max: spec.max,
-        extra: if whole { String::new() } else { "; it must be a whole number".into() },
+        extra: if whole {
+            String::new()
+        } else {
+            "; it must be a whole number".into()
+        },
     })
 }

@@ -1,0 +1,176 @@
+//! The `assao build` command end to end: byte-identical rebuilds, `--check`, atomic writes,
+//! refusing to overwrite what is not a bundle, and errors that name file, line and field.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn assao(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_assao"))
+        .current_dir(repo())
+        .args(args)
+        .output()
+        .expect("run assao")
+}
+
+fn ok(out: &Output) -> String {
+    let text = format!(
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(out.status.success(), "{text}");
+    text
+}
+
+fn files(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_owned()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                stack.push(p);
+            } else {
+                let rel = p.strip_prefix(dir).unwrap().to_string_lossy().into_owned();
+                out.push((rel, std::fs::read(&p).unwrap()));
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+#[test]
+fn two_builds_are_byte_identical_and_check_says_up_to_date() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (a, b) = (tmp.path().join("a"), tmp.path().join("b"));
+    ok(&assao(&["build", "--out", a.to_str().unwrap()]));
+    ok(&assao(&["build", "--out", b.to_str().unwrap()]));
+    let (fa, fb) = (files(&a), files(&b));
+    assert!(fa.len() > 100, "{}", fa.len());
+    assert!(fa == fb, "two builds of the same inputs differ");
+    // No absolute path or temporary name leaks into the outputs.
+    let tmp_text = tmp.path().to_string_lossy().into_owned();
+    for (name, bytes) in &fa {
+        assert!(
+            !String::from_utf8_lossy(bytes).contains(&tmp_text),
+            "{name} contains a path"
+        );
+    }
+    // Rebuilding over an existing bundle replaces it and leaves nothing beside it.
+    ok(&assao(&["build", "--out", a.to_str().unwrap()]));
+    let mut siblings: Vec<_> = std::fs::read_dir(tmp.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    siblings.sort();
+    assert_eq!(siblings, ["a", "b"]);
+
+    let text = ok(&assao(&["build", "--check", a.to_str().unwrap()]));
+    assert!(text.contains("up to date"), "{text}");
+
+    // A stale file, an extra file and a missing file are each reported, with exit code 1.
+    let module = fa
+        .iter()
+        .find(|(n, _)| n.ends_with(".sm51.hlsl"))
+        .unwrap()
+        .0
+        .clone();
+    std::fs::write(a.join(&module), "stale").unwrap();
+    std::fs::write(a.join("modules/extra.wgsl"), "").unwrap();
+    let missing = fa
+        .iter()
+        .find(|(n, _)| n.ends_with(".msl"))
+        .unwrap()
+        .0
+        .clone();
+    std::fs::remove_file(a.join(&missing)).unwrap();
+    let out = assao(&["build", "--check", a.to_str().unwrap()]);
+    let text =
+        String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{text}");
+    assert!(text.contains(&format!("changed: {module}")), "{text}");
+    assert!(text.contains("extra: modules/extra.wgsl"), "{text}");
+    assert!(text.contains(&format!("missing: {missing}")), "{text}");
+    assert!(text.contains("out of date"), "{text}");
+}
+
+#[test]
+fn refuses_to_overwrite_a_directory_that_is_not_a_bundle() {
+    let tmp = tempfile::tempdir().unwrap();
+    let precious = tmp.path().join("src");
+    std::fs::create_dir(&precious).unwrap();
+    std::fs::write(precious.join("main.rs"), "fn main() {}").unwrap();
+    let out = assao(&["build", "--out", precious.to_str().unwrap()]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("not an ASSAO bundle") && err.contains("refusing"),
+        "{err}"
+    );
+    assert_eq!(
+        std::fs::read_to_string(precious.join("main.rs")).unwrap(),
+        "fn main() {}"
+    );
+    let entries: Vec<_> = std::fs::read_dir(tmp.path()).unwrap().collect();
+    assert_eq!(
+        entries.len(),
+        1,
+        "no temporary directory may be left behind"
+    );
+}
+
+#[test]
+fn a_bad_preset_fails_with_file_line_and_field_and_writes_nothing() {
+    let tmp = tempfile::tempdir().unwrap();
+    let presets = tmp.path().join("presets");
+    std::fs::create_dir(&presets).unwrap();
+    std::fs::write(presets.join("ok.ron"), "(base: \"medium\")").unwrap();
+    std::fs::write(
+        presets.join("bad.ron"),
+        "// A custom preset.\n(\n    base: \"high\",\n    settings: (sharpness: 1.5),\n)\n",
+    )
+    .unwrap();
+    let out_dir = tmp.path().join("bundle");
+    let out = assao(&[
+        "build",
+        "--presets",
+        presets.to_str().unwrap(),
+        "--out",
+        out_dir.to_str().unwrap(),
+    ]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("bad.ron:4:"), "{err}");
+    assert!(
+        err.contains("field `sharpness`") && err.contains("[0, 1]"),
+        "{err}"
+    );
+    assert!(!out_dir.exists());
+}
+
+#[test]
+fn a_single_preset_file_builds_only_its_modules() {
+    let tmp = tempfile::tempdir().unwrap();
+    let file = tmp.path().join("high-nomips.ron");
+    std::fs::write(&file, "(base: \"high\", features: (depth_mips: false))").unwrap();
+    let out_dir = tmp.path().join("bundle");
+    let text = ok(&assao(&[
+        "build",
+        "--presets",
+        file.to_str().unwrap(),
+        "--out",
+        out_dir.to_str().unwrap(),
+    ]));
+    assert!(text.contains("1 presets"), "{text}");
+    let manifest = std::fs::read_to_string(out_dir.join("manifest.ron")).unwrap();
+    assert!(manifest.contains("name: \"high-nomips\""));
+    assert!(
+        !manifest.contains("depth-mip."),
+        "no depth MIP module without depth MIPs"
+    );
+}
