@@ -33,7 +33,8 @@ enum Command {
         /// A preset directory (every *.ron in it) or a single preset file.
         #[arg(long, default_value = "presets")]
         presets: PathBuf,
-        /// Read templates from this directory instead of the ones built into the binary.
+        /// The template directory [default: `templates` if it exists here, else the templates
+        /// built into the binary].
         #[arg(long)]
         templates: Option<PathBuf>,
         /// The bundle directory to write (replaced atomically; never a non-bundle directory).
@@ -70,8 +71,9 @@ fn build(
     check: Option<PathBuf>,
 ) -> Result<()> {
     let started = Instant::now();
-    let templates = match &templates {
-        Some(dir) => TemplateSet::from_dir(dir)?,
+    let local = PathBuf::from("templates");
+    let templates = match templates.or_else(|| local.is_dir().then_some(local)) {
+        Some(dir) => TemplateSet::from_dir(&dir).with_context(|| format!("reading templates from {}", dir.display()))?,
         None => TemplateSet::embedded()?,
     };
     let inputs = BundleInputs::load(&presets, templates)
