@@ -8,12 +8,8 @@ use std::path::Path;
 use std::process::Command;
 
 fn require(tool: &str) {
-    let found = Command::new("sh")
-        .args(["-c", &format!("command -v {tool}")])
-        .output()
-        .is_ok_and(|o| o.status.success());
     assert!(
-        found,
+        installed(tool),
         "`{tool}` is not installed: run `scripts/test` (it installs spirv-tools and glslang-tools) \
          or `apt-get install spirv-tools glslang-tools`"
     );

@@ -73,7 +73,8 @@ fn build(
     let started = Instant::now();
     let local = PathBuf::from("templates");
     let templates = match templates.or_else(|| local.is_dir().then_some(local)) {
-        Some(dir) => TemplateSet::from_dir(&dir).with_context(|| format!("reading templates from {}", dir.display()))?,
+        Some(dir) => TemplateSet::from_dir(&dir)
+            .with_context(|| format!("reading templates from {}", dir.display()))?,
         None => TemplateSet::embedded()?,
     };
     let inputs = BundleInputs::load(&presets, templates)

@@ -123,8 +123,16 @@ pub const FIELDS: &[Field] = &[
     ),
     f("effect_shadow_pow", F32, "clamp(ShadowPower, 0, 10)"),
     f("effect_shadow_clamp", F32, "clamp(ShadowClamp, 0, 1)"),
-    f("effect_fade_out_from", F32, "FadeOutFrom: view depth where the fade starts"),
-    f("effect_fade_out_to", F32, "FadeOutTo: view depth where AO is gone (a step when equal to From)"),
+    f(
+        "effect_fade_out_from",
+        F32,
+        "FadeOutFrom: view depth where the fade starts",
+    ),
+    f(
+        "effect_fade_out_to",
+        F32,
+        "FadeOutTo: view depth where AO is gone (a step when equal to From)",
+    ),
     f(
         "effect_horizon_angle_threshold",
         F32,
