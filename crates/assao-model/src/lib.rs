@@ -25,6 +25,7 @@ mod key;
 mod pass;
 mod preset;
 pub mod settings;
+pub mod uniforms;
 
 pub use axes::{DepthPrecision, NormalSource, Quality};
 pub use features::Features;
