@@ -112,17 +112,10 @@ pub fn compile(templates: &TemplateSet, key: &PassKey) -> Result<CompiledModule,
     layout.verify(key, &module)?;
     let header = header(key);
     let mut outputs = targets::emit_all(&key.slug(), &module, &info, &header, &layout)?;
-    let mut wgsl = String::new();
-    for line in &header {
-        wgsl.push_str("// ");
-        wgsl.push_str(line);
-        wgsl.push('\n');
-    }
-    wgsl.push_str(&rendered.text);
     outputs.insert(
         Target::Wgsl,
         Emitted::File {
-            bytes: wgsl.into_bytes(),
+            bytes: targets::with_header(Target::Wgsl, &header, &rendered.text),
             entry_point: targets::ENTRY_POINT.to_owned(),
         },
     );

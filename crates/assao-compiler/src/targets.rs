@@ -94,6 +94,27 @@ pub enum Emitted {
     Skipped { reason: String },
 }
 
+/// Prefixes `header` lines as comments of the target's language; for GLSL after `#version`,
+/// which must come first (GLSL ES allows nothing before it).
+pub(crate) fn with_header(target: Target, header: &[String], body: &str) -> Vec<u8> {
+    let mut text = String::new();
+    let mut body = body;
+    if matches!(target, Target::Glsl450 | Target::GlslEs310) {
+        let (version, rest) = body.split_once('\n').unwrap_or((body, ""));
+        text.push_str(version);
+        text.push('\n');
+        body = rest;
+    }
+    for line in header {
+        text.push_str(target.comment());
+        text.push(' ');
+        text.push_str(line);
+        text.push('\n');
+    }
+    text.push_str(body);
+    text.into_bytes()
+}
+
 /// The entry point every pass module declares.
 pub const ENTRY_POINT: &str = "main";
 
@@ -115,25 +136,7 @@ pub fn emit_all(
     layout: &reflect::Layout,
 ) -> Result<BTreeMap<Target, Emitted>, Error> {
     let mut out = BTreeMap::new();
-    let with_header = |target: Target, body: String| -> Vec<u8> {
-        let mut text = String::new();
-        let mut body = body.as_str();
-        if matches!(target, Target::Glsl450 | Target::GlslEs310) {
-            // `#version` must come first (GLSL ES allows nothing before it).
-            let (version, rest) = body.split_once('\n').unwrap_or((body, ""));
-            text.push_str(version);
-            text.push('\n');
-            body = rest;
-        }
-        for line in header {
-            text.push_str(target.comment());
-            text.push(' ');
-            text.push_str(line);
-            text.push('\n');
-        }
-        text.push_str(body);
-        text.into_bytes()
-    };
+    let with_header = |target: Target, body: String| with_header(target, header, &body);
     let file = |bytes: Vec<u8>, entry_point: &str| Emitted::File {
         bytes,
         entry_point: entry_point.to_owned(),
