@@ -26,19 +26,31 @@ pub struct BindingReflection {
     pub resource: Resource,
     pub kind: BindingKind,
     pub wgsl_type: String,
+    /// Decides the slot numbering in GLSL, HLSL and MSL.
+    pub class: BindingClass,
     /// GLSL `layout(binding = N)`: texture units, image units, UBO and SSBO points are numbered
     /// separately; samplers have none (naga combines them with the textures they sample).
     pub glsl_binding: Option<u8>,
     /// HLSL register, e.g. `t1, space0`; samplers go through naga's sampler heap.
     pub hlsl_register: String,
-    /// MSL argument attribute, e.g. `texture(1)`.
-    pub msl_slot: String,
+    /// MSL argument slot within its table ([`msl_table`]): `[[buffer(n)]]`, `[[texture(n)]]`
+    /// or `[[sampler(n)]]`.
+    pub msl_slot: u8,
 }
 
 /// The binding layout of one module.
 #[derive(Clone, Debug, Serialize)]
 pub struct Layout {
     pub bindings: Vec<BindingReflection>,
+}
+
+/// The MSL argument table a class of binding is numbered in.
+pub fn msl_table(class: BindingClass) -> &'static str {
+    match class {
+        BindingClass::Uniform | BindingClass::StorageBuffer => "buffer",
+        BindingClass::SampledTexture | BindingClass::StorageTexture => "texture",
+        BindingClass::Sampler => "sampler",
+    }
 }
 
 fn class(kind: BindingKind) -> BindingClass {
@@ -87,15 +99,7 @@ impl Layout {
                         b.group, b.binding
                     ),
                 };
-                let msl_slot = match c {
-                    BindingClass::Uniform | BindingClass::StorageBuffer => {
-                        format!("buffer({})", next(&mut msl_next, "buffer"))
-                    }
-                    BindingClass::SampledTexture | BindingClass::StorageTexture => {
-                        format!("texture({})", next(&mut msl_next, "texture"))
-                    }
-                    BindingClass::Sampler => format!("sampler({})", next(&mut msl_next, "sampler")),
-                };
+                let msl_slot = next(&mut msl_next, msl_table(c));
                 BindingReflection {
                     group: b.group,
                     binding: b.binding,
@@ -103,6 +107,7 @@ impl Layout {
                     resource: b.resource,
                     kind: b.kind,
                     wgsl_type: bindings::wgsl_type(b.kind),
+                    class: c,
                     glsl_binding,
                     hlsl_register,
                     msl_slot,
@@ -133,15 +138,9 @@ impl Layout {
         self.bindings
             .iter()
             .map(|b| {
-                let slot: u8 = b
-                    .msl_slot
-                    .trim_end_matches(')')
-                    .rsplit('(')
-                    .next()
-                    .and_then(|s| s.parse().ok())
-                    .unwrap_or(0);
+                let slot = b.msl_slot;
                 let mut target = BindTarget::default();
-                match class(b.kind) {
+                match b.class {
                     BindingClass::Uniform | BindingClass::StorageBuffer => {
                         target.buffer = Some(slot)
                     }

@@ -129,14 +129,16 @@ pub fn scissors(viewport: [u32; 2], scissor: Option<[u32; 4]>) -> ([u32; 4], [u3
 
 struct Writer {
     bytes: Vec<u8>,
+    /// `constants::offsets(FIELDS)`, computed once per packing.
+    offsets: Vec<u32>,
     written: Vec<&'static str>,
 }
 
 impl Writer {
     fn offset(&mut self, name: &'static str, ty: FieldType) -> usize {
-        let (field, offset) = constants::FIELDS
+        let (field, &offset) = constants::FIELDS
             .iter()
-            .zip(constants::offsets(constants::FIELDS))
+            .zip(&self.offsets)
             .find(|(f, _)| f.name == name)
             .unwrap_or_else(|| {
                 panic!("uniform field `{name}` is not in the layout table (a tool bug)")
@@ -190,6 +192,7 @@ pub fn pack_constants(
 
     let mut out = Writer {
         bytes: vec![0; constants::constants_size() as usize],
+        offsets: constants::offsets(constants::FIELDS),
         written: Vec::new(),
     };
     out.uvec2("viewport_size", full);
