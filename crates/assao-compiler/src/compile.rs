@@ -1,9 +1,8 @@
 //! One pass key to one compiled module: render, parse, validate, check, emit every target.
 
-use crate::context::Context;
 use crate::reflect::Layout;
 use crate::targets::{self, Emitted, Target};
-use crate::templates::{Rendered, TemplateSet};
+use assao_templates::{Rendered, TemplateSet};
 use crate::Error;
 use assao_model::PassKey;
 use std::collections::BTreeMap;
@@ -37,7 +36,7 @@ fn header(key: &PassKey) -> Vec<String> {
 
 /// Renders the WGSL of a key without compiling it.
 pub fn render(templates: &TemplateSet, key: &PassKey) -> Result<Rendered, Error> {
-    templates.render(key.pass.template(), &Context::new(key))
+    Ok(assao_templates::render(templates, key)?)
 }
 
 fn wgsl_error(

@@ -46,6 +46,23 @@ pub enum Error {
     Internal(String),
 }
 
+impl From<assao_templates::Error> for Error {
+    fn from(e: assao_templates::Error) -> Error {
+        match e {
+            assao_templates::Error::Template {
+                file,
+                line,
+                message,
+            } => Error::Template {
+                file,
+                line,
+                message,
+            },
+            assao_templates::Error::Io { path, source } => Error::Io { path, source },
+        }
+    }
+}
+
 impl Error {
     pub(crate) fn io(path: &std::path::Path, source: std::io::Error) -> Error {
         Error::Io {

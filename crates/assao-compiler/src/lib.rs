@@ -21,15 +21,13 @@
 
 pub mod bundle;
 mod compile;
-mod context;
 mod error;
 pub mod reflect;
 pub mod targets;
-pub mod templates;
 
 pub use bundle::{Bundle, BundleInputs};
 pub use compile::{compile, generator, parse_and_validate, render, CompiledModule};
-pub use context::Context;
+pub use assao_templates::Context;
 pub use error::Error;
 pub use targets::{Emitted, Target};
-pub use templates::TemplateSet;
+pub use assao_templates::{TemplateSet, TEMPLATE_FILES};
