@@ -98,12 +98,15 @@ named_enum!(NormalSource {
 });
 
 /// Storage precision of the deinterleaved linear view depths (spec §1.1, §8 item 1).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize,
+)]
 pub enum DepthPrecision {
     /// `r16float`, as the original. Needs the adapter to support r16float storage textures
     /// (not core WebGPU); view depths are clamped to 65504.
     F16,
-    /// `r32float`, a core WebGPU storage format: the portable fallback.
+    /// `r32float`, a core WebGPU storage format: the portable default.
+    #[default]
     F32,
 }
 

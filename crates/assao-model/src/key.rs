@@ -108,6 +108,28 @@ impl Permutation {
         out
     }
 
+    /// The blur iterations a blur-pass setting runs, in order (spec §5.4): at most 6; at most
+    /// one non-smart pass without smart blur; at least one with adaptive sampling (the adaptive
+    /// generate reads its base values from the array the last blur writes); with smart blur the
+    /// first `n - 2` iterations are wide.
+    pub fn blur_schedule(&self, blur_pass_count: u32) -> impl Iterator<Item = Pass> {
+        let f = self.features;
+        let mut n = blur_pass_count.min(crate::kernel::MAX_BLUR_PASSES);
+        if !f.contains(Features::SMART_BLUR) {
+            n = n.min(1);
+        }
+        if f.contains(Features::ADAPTIVE) {
+            n = n.max(1);
+        }
+        let smart = f.contains(Features::SMART_BLUR);
+        let wide = n.saturating_sub(2);
+        (0..n).map(move |i| match (smart, i < wide) {
+            (false, _) => Pass::BlurNonSmart,
+            (true, true) => Pass::BlurWide,
+            (true, false) => Pass::BlurSmart,
+        })
+    }
+
     /// The key of one of this permutation's passes, or `None` if it does not run that pass.
     pub fn key(&self, pass: Pass) -> Option<Key> {
         self.passes().contains(&pass).then_some(Key {

@@ -31,7 +31,32 @@ pub struct Projection {
     pub tan_half_fov: [f32; 2],
 }
 
+/// The clip-space depth range a projection matrix produces.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum ClipDepth {
+    /// D3D, Vulkan, Metal, WebGPU: z/w in [0, 1], stored as is.
+    #[default]
+    ZeroToOne,
+    /// OpenGL's default: z/w in [-1, 1], stored as 0.5 z/w + 0.5 (glDepthRange(0, 1)).
+    NegativeOneToOne,
+}
+
 impl Projection {
+    /// As [`Projection::from_columns`], for a matrix of either clip-depth convention: an
+    /// OpenGL-style matrix is first turned into the [0, 1] matrix that yields the stored depth
+    /// (row 2 becomes (row 2 + row 3) / 2).
+    pub fn from_columns_clip(
+        mut m: [[f32; 4]; 4],
+        clip: ClipDepth,
+    ) -> Result<Projection, ProjectionError> {
+        if clip == ClipDepth::NegativeOneToOne {
+            for column in &mut m {
+                column[2] = 0.5 * (column[2] + column[3]);
+            }
+        }
+        Self::from_columns(m)
+    }
+
     /// From a matrix mapping column vectors, `clip = m * view`, given as four columns (glam's
     /// and WGSL's layout). Only P00, P11, P22, P23 and row 3 are read; off-centre terms are
     /// ignored (spec §3.2).
@@ -127,18 +152,30 @@ pub fn scissors(viewport: [u32; 2], scissor: Option<[u32; 4]>) -> ([u32; 4], [u3
     (full, half)
 }
 
-struct Writer {
-    bytes: Vec<u8>,
-    /// `constants::offsets(FIELDS)`, computed once per packing.
-    offsets: Vec<u32>,
-    written: Vec<&'static str>,
+struct Writer<'a> {
+    bytes: &'a mut [u8],
+    /// `constants::offsets(FIELDS)`, computed once per process.
+    offsets: &'static [u32],
+    written: usize,
 }
 
-impl Writer {
+/// Field offsets of `Constants`, computed once.
+fn field_offsets() -> &'static [u32] {
+    static OFFSETS: std::sync::OnceLock<Vec<u32>> = std::sync::OnceLock::new();
+    OFFSETS.get_or_init(|| constants::offsets(constants::FIELDS))
+}
+
+/// Field offsets of one `SliceConstants`, computed once.
+fn slice_offsets() -> &'static [u32] {
+    static OFFSETS: std::sync::OnceLock<Vec<u32>> = std::sync::OnceLock::new();
+    OFFSETS.get_or_init(|| constants::offsets(constants::SLICE_FIELDS))
+}
+
+impl Writer<'_> {
     fn offset(&mut self, name: &'static str, ty: FieldType) -> usize {
         let (field, &offset) = constants::FIELDS
             .iter()
-            .zip(&self.offsets)
+            .zip(self.offsets)
             .find(|(f, _)| f.name == name)
             .unwrap_or_else(|| {
                 panic!("uniform field `{name}` is not in the layout table (a tool bug)")
@@ -147,13 +184,19 @@ impl Writer {
             field.ty, ty,
             "uniform field `{name}` written with the wrong type (a tool bug)"
         );
-        self.written.push(name);
+        self.written += 1;
         offset as usize
     }
 
     fn put(&mut self, at: usize, words: &[[u8; 4]]) {
         for (i, w) in words.iter().enumerate() {
             self.bytes[at + 4 * i..at + 4 * i + 4].copy_from_slice(w);
+        }
+    }
+
+    fn put_f32s(&mut self, at: usize, values: &[f32]) {
+        for (i, v) in values.iter().enumerate() {
+            self.bytes[at + 4 * i..at + 4 * i + 4].copy_from_slice(&v.to_le_bytes());
         }
     }
 
@@ -173,12 +216,30 @@ impl Writer {
     }
 }
 
-/// The uniform buffer contents for one frame.
+/// The uniform buffer contents for one frame, in a new vector.
 pub fn pack_constants(
     preset: &Preset,
     settings: &Settings,
     inputs: &FrameInputs,
 ) -> Result<Vec<u8>, InputError> {
+    let mut bytes = vec![0; constants::constants_size() as usize];
+    pack_constants_into(preset, settings, inputs, &mut bytes)?;
+    Ok(bytes)
+}
+
+/// Writes the uniform buffer contents for one frame into `out`, which must be
+/// [`constants::constants_size`] bytes long. Allocates nothing.
+pub fn pack_constants_into(
+    preset: &Preset,
+    settings: &Settings,
+    inputs: &FrameInputs,
+    out: &mut [u8],
+) -> Result<(), InputError> {
+    assert_eq!(
+        out.len(),
+        constants::constants_size() as usize,
+        "uniform buffer size (a caller bug)"
+    );
     settings.validate()?;
     let [w, h] = inputs.viewport;
     if !(1..=MAX_VIEWPORT).contains(&w) || !(1..=MAX_VIEWPORT).contains(&h) {
@@ -190,10 +251,11 @@ pub fn pack_constants(
     let [tx, ty] = inputs.projection.tan_half_fov;
     let s = settings;
 
+    out.fill(0);
     let mut out = Writer {
-        bytes: vec![0; constants::constants_size() as usize],
-        offsets: constants::offsets(constants::FIELDS),
-        written: Vec::new(),
+        bytes: out,
+        offsets: field_offsets(),
+        written: 0,
     };
     out.uvec2("viewport_size", full);
     out.uvec2("half_size", half);
@@ -256,11 +318,10 @@ pub fn pack_constants(
     out.f32("normals_unpack_add", unpack[1]);
     let at = out.offset("normals_world_to_view", FieldType::Mat3x3F32);
     for (c, column) in matrix.iter().enumerate() {
-        let words: Vec<[u8; 4]> = column.iter().map(|v| v.to_le_bytes()).collect();
-        out.put(at + 16 * c, &words);
+        out.put_f32s(at + 16 * c, column);
     }
     let at = out.offset("slices", FieldType::SliceArray);
-    let slice_offsets = constants::offsets(constants::SLICE_FIELDS);
+    let slice_offsets = slice_offsets();
     let slice_size = constants::struct_size_align(constants::SLICE_FIELDS).0 as usize;
     for p in 0..4u32 {
         let base = at + slice_size * p as usize;
@@ -282,14 +343,13 @@ pub fn pack_constants(
             s.temporal_supersampling_radius_offset,
         );
         for (i, m) in rot.iter().enumerate() {
-            let words: Vec<[u8; 4]> = m.iter().map(|v| v.to_le_bytes()).collect();
-            out.put(base + slice_offsets[2] as usize + 16 * i, &words);
+            out.put_f32s(base + slice_offsets[2] as usize + 16 * i, m);
         }
     }
     debug_assert_eq!(
-        out.written.len(),
+        out.written,
         constants::FIELDS.len(),
         "every uniform field is written"
     );
-    Ok(out.bytes)
+    Ok(())
 }

@@ -1,0 +1,616 @@
+//! The effect object: permutation selection, the per-frame plan and recording.
+
+use crate::composite::{Composite, CompositeCache};
+use crate::pipelines::PipelineCache;
+use crate::resources::{Resources, Shape, FINAL, PING, PONG};
+use crate::shaders::ShaderSource;
+use crate::Error;
+use assao_model::bindings::Resource;
+use assao_model::constants::constants_size;
+use assao_model::uniforms::{self, ClipDepth, FrameInputs, Projection};
+use assao_model::{
+    DepthPrecision, Extent, Features, NormalSource, Pass, PassKey, Permutation, Preset, Settings,
+};
+
+/// How the effect is created.
+#[derive(Clone, Debug, Default)]
+pub struct EffectDesc {
+    /// Storage of the deinterleaved depths: f32 (default, portable) or f16 (half the memory;
+    /// needs R16Float storage textures, see [`Error::F16Unsupported`]).
+    pub depth_precision: DepthPrecision,
+    /// Embedded modules (default) or a bundle directory.
+    pub shaders: ShaderSource,
+}
+
+/// Supplied view-space normals.
+#[derive(Clone, Copy, Debug)]
+pub struct NormalsInput<'a> {
+    /// Full-resolution, W×H or larger, any float-readable colour format.
+    pub view: &'a wgpu::TextureView,
+    /// Decoding: n = enc * unpack_mul + unpack_add (defaults 2 and −1).
+    pub unpack_mul: f32,
+    pub unpack_add: f32,
+    /// Applied to the decoded normal (column vector): use it for world-space normals, or with
+    /// `diag(1, 1, −1)` for a right-handed G-buffer (the effect expects x right, y up, z into
+    /// the screen). `None` = identity.
+    pub world_to_view: Option<glam::Mat3>,
+}
+
+impl<'a> NormalsInput<'a> {
+    /// Normals encoded as n * 0.5 + 0.5, already in the effect's view space.
+    pub fn new(view: &'a wgpu::TextureView) -> Self {
+        NormalsInput {
+            view,
+            unpack_mul: 2.0,
+            unpack_add: -1.0,
+            world_to_view: None,
+        }
+    }
+}
+
+/// What one frame's ASSAO reads and where it writes.
+#[derive(Clone, Copy, Debug)]
+pub struct Frame<'a> {
+    /// The depth buffer: Depth32Float, Depth24Plus or R32Float, W×H or larger (level 0 of the
+    /// view is read).
+    pub depth: &'a wgpu::TextureView,
+    /// Supplied normals, or `None` to reconstruct them from depth.
+    pub normals: Option<NormalsInput<'a>>,
+    /// The projection the depth was rendered with (clip = P × view, column vectors): left- or
+    /// right-handed, standard or reversed Z, finite or infinite far plane.
+    pub projection: glam::Mat4,
+    /// [0, 1] clip depth (default) or OpenGL's [−1, 1].
+    pub clip_depth: ClipDepth,
+    /// W×H.
+    pub viewport: [u32; 2],
+    /// (left, top, right, bottom), exclusive; `None` = the whole viewport.
+    pub scissor: Option<[u32; 4]>,
+    /// Also write the AO into a colour target.
+    pub composite: Option<Composite<'a>>,
+}
+
+/// What the settings and the frame select (spec §1.4, §2).
+pub fn select(
+    preset: &Preset,
+    frame_has_normals: bool,
+    depth: DepthPrecision,
+) -> Permutation {
+    let normals = if frame_has_normals {
+        NormalSource::Supplied
+    } else {
+        NormalSource::Reconstructed
+    };
+    preset.permutation(normals, depth)
+}
+
+/// Which texture a step writes (for inspection and tests).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Written {
+    /// Deinterleaved depths, this MIP level (and, at level 0, reconstructed normals).
+    Depths(u32),
+    Ping,
+    Pong,
+    Final,
+    Importance,
+    ImportancePong,
+    Output,
+}
+
+/// One dispatch of a frame.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct StepInfo {
+    pub pass: Pass,
+    pub key: PassKey,
+    pub writes: Written,
+    pub workgroups: [u32; 3],
+}
+
+struct Step {
+    info: StepInfo,
+    label: &'static str,
+    bind_group: wgpu::BindGroup,
+}
+
+/// What the cached plan (bind groups, dispatch sizes) depends on.
+#[derive(Clone, PartialEq)]
+struct PlanKey {
+    permutation: Permutation,
+    blur_passes: u32,
+    generation: u64,
+    depth: wgpu::TextureView,
+    normals: Option<wgpu::TextureView>,
+    scissors: ([u32; 4], [u32; 4]),
+}
+
+struct Plan {
+    key: PlanKey,
+    steps: Vec<Step>,
+}
+
+/// The ASSAO effect on one wgpu device.
+pub struct Effect {
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    desc: EffectDesc,
+    pipelines: PipelineCache,
+    uniforms: wgpu::Buffer,
+    uniform_bytes: Vec<u8>,
+    counter: wgpu::Buffer,
+    sampler: wgpu::Sampler,
+    resources: Option<Resources>,
+    generation: u64,
+    cleared_scissor: Option<[u32; 4]>,
+    plan: Option<Plan>,
+    composite: CompositeCache,
+}
+
+impl Effect {
+    /// Creates the effect. Pipelines and textures are created on first use.
+    pub fn new(device: &wgpu::Device, queue: &wgpu::Queue, desc: EffectDesc) -> Result<Self, Error> {
+        if desc.depth_precision == DepthPrecision::F16 && !supports_f16_storage(device) {
+            return Err(Error::F16Unsupported);
+        }
+        let uniforms = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("assao_constants"),
+            size: constants_size() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let counter = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("assao_load_counter"),
+            size: 4,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: false,
+        });
+        let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("assao_linear_clamp"),
+            address_mode_u: wgpu::AddressMode::ClampToEdge,
+            address_mode_v: wgpu::AddressMode::ClampToEdge,
+            address_mode_w: wgpu::AddressMode::ClampToEdge,
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            mipmap_filter: wgpu::MipmapFilterMode::Nearest,
+            ..Default::default()
+        });
+        Ok(Effect {
+            device: device.clone(),
+            queue: queue.clone(),
+            desc,
+            pipelines: PipelineCache::default(),
+            uniforms,
+            uniform_bytes: vec![0; constants_size() as usize],
+            counter,
+            sampler,
+            resources: None,
+            generation: 0,
+            cleared_scissor: None,
+            plan: None,
+            composite: CompositeCache::default(),
+        })
+    }
+
+    /// Records every pass of the permutation `preset` and `frame` select into `encoder`, and
+    /// writes this frame's constants to the queue (so record at most one frame per
+    /// submission per effect).
+    pub fn record(
+        &mut self,
+        encoder: &mut wgpu::CommandEncoder,
+        preset: &Preset,
+        settings: &Settings,
+        frame: &Frame,
+    ) -> Result<(), Error> {
+        self.record_steps(encoder, preset, settings, frame, usize::MAX)
+    }
+
+    /// As [`Effect::record`], but only the first `count` dispatches (and no composite unless
+    /// all ran): to inspect intermediates that later passes overwrite.
+    pub fn record_steps(
+        &mut self,
+        encoder: &mut wgpu::CommandEncoder,
+        preset: &Preset,
+        settings: &Settings,
+        frame: &Frame,
+        count: usize,
+    ) -> Result<(), Error> {
+        let permutation = select(preset, frame.normals.is_some(), self.desc.depth_precision);
+        check_frame(frame)?;
+        let projection =
+            Projection::from_columns_clip(frame.projection.to_cols_array_2d(), frame.clip_depth)?;
+        let (unpack, world_to_view) = match &frame.normals {
+            Some(n) => (
+                [n.unpack_mul, n.unpack_add],
+                n.world_to_view.unwrap_or(glam::Mat3::IDENTITY).to_cols_array_2d(),
+            ),
+            None => ([2.0, -1.0], glam::Mat3::IDENTITY.to_cols_array_2d()),
+        };
+        let inputs = FrameInputs {
+            viewport: frame.viewport,
+            scissor: frame.scissor,
+            projection,
+            normals: permutation.normals(),
+            normals_unpack: unpack,
+            normals_world_to_view: world_to_view,
+            depth: self.desc.depth_precision,
+        };
+        uniforms::pack_constants_into(preset, settings, &inputs, &mut self.uniform_bytes)?;
+        if let Some(c) = &frame.composite {
+            c.check(frame.viewport)?;
+        }
+
+        for key in permutation.keys() {
+            self.pipelines
+                .get_or_create(&self.device, &self.desc.shaders, &key.project())?;
+        }
+        let shape = Shape {
+            viewport: frame.viewport,
+            depth: self.desc.depth_precision,
+            reconstruct_normals: permutation.normals() == NormalSource::Reconstructed,
+            adaptive: permutation.features().contains(Features::ADAPTIVE),
+        };
+        if self.resources.as_ref().map(|r| r.shape) != Some(shape) {
+            self.resources = Some(Resources::new(&self.device, shape));
+            self.generation += 1;
+            self.cleared_scissor = None;
+        }
+        let scissors = uniforms::scissors(frame.viewport, frame.scissor);
+        let key = PlanKey {
+            permutation,
+            blur_passes: settings.blur_pass_count,
+            generation: self.generation,
+            depth: frame.depth.clone(),
+            normals: frame.normals.map(|n| n.view.clone()),
+            scissors,
+        };
+        if self.plan.as_ref().map(|p| &p.key) != Some(&key) {
+            let steps = self.build_steps(&key);
+            self.plan = Some(Plan { key, steps });
+        }
+        self.queue.write_buffer(&self.uniforms, 0, &self.uniform_bytes);
+
+        let resources = self.resources.as_ref().expect("created above");
+        encoder.push_debug_group("assao");
+        if self.cleared_scissor != Some(scissors.0) {
+            resources.record_clear(encoder);
+            self.cleared_scissor = Some(scissors.0);
+        }
+        let plan = self.plan.as_ref().expect("built above");
+        for step in plan.steps.iter().take(count) {
+            let pipeline = self.pipelines.get(&step.info.key);
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some(step.label),
+                timestamp_writes: None,
+            });
+            pass.push_debug_group(step.label);
+            pass.set_pipeline(&pipeline.pipeline);
+            pass.set_bind_group(0, &step.bind_group, &[]);
+            let [x, y, z] = step.info.workgroups;
+            pass.dispatch_workgroups(x, y, z);
+            pass.pop_debug_group();
+        }
+        if count >= plan.steps.len() {
+            if let Some(c) = &frame.composite {
+                self.composite.record(
+                    &self.device,
+                    encoder,
+                    c,
+                    &resources.output_view,
+                    resources.shape.viewport,
+                    scissors.0,
+                )?;
+            }
+        }
+        encoder.pop_debug_group();
+        Ok(())
+    }
+
+    fn build_steps(&self, key: &PlanKey) -> Vec<Step> {
+        let perm = key.permutation;
+        let r = self.resources.as_ref().expect("resources exist when planning");
+        let [_, half, quarter] = uniforms::sizes(r.shape.viewport);
+        let (full_scissor, half_scissor) = key.scissors;
+        let extent_of = |extent: Extent, mip: u32| -> [u32; 2] {
+            match extent {
+                Extent::Half => half,
+                Extent::Quarter => quarter,
+                Extent::MipLevel => [(half[0] >> mip).max(1), (half[1] >> mip).max(1)],
+                Extent::HalfScissor => [
+                    half_scissor[2] - half_scissor[0],
+                    half_scissor[3] - half_scissor[1],
+                ],
+                Extent::FullScissor => [
+                    full_scissor[2] - full_scissor[0],
+                    full_scissor[3] - full_scissor[1],
+                ],
+            }
+        };
+        // (pass, io) in order.
+        let mut order: Vec<(Pass, Io)> = vec![(Pass::PrepareDepths, Io::default())];
+        let f = perm.features();
+        if f.contains(Features::DEPTH_MIPS) {
+            for mip in 1..assao_model::kernel::DEPTH_MIP_LEVELS {
+                order.push((
+                    Pass::DepthMip,
+                    Io {
+                        mip,
+                        ..Io::default()
+                    },
+                ));
+            }
+        }
+        if f.contains(Features::ADAPTIVE) {
+            order.push((
+                Pass::AdaptiveBase,
+                Io {
+                    ao_out: FINAL,
+                    ..Io::default()
+                },
+            ));
+            order.push((Pass::ImportanceGenerate, Io::importance(1, 0)));
+            order.push((Pass::ImportancePostA, Io::importance(0, 1)));
+            order.push((Pass::ImportancePostB, Io::importance(1, 0)));
+        }
+        let blurs: Vec<Pass> = perm.blur_schedule(key.blur_passes).collect();
+        let mut current = if blurs.is_empty() { FINAL } else { PING };
+        order.push((
+            Pass::Generate,
+            Io {
+                ao_out: current,
+                ..Io::default()
+            },
+        ));
+        for (i, blur) in blurs.iter().enumerate() {
+            let out = if i + 1 == blurs.len() {
+                FINAL
+            } else if current == PING {
+                PONG
+            } else {
+                PING
+            };
+            order.push((
+                *blur,
+                Io {
+                    ao_in: current,
+                    ao_out: out,
+                    ..Io::default()
+                },
+            ));
+            current = out;
+        }
+        let apply = *perm.passes().last().expect("apply is last");
+        order.push((apply, Io::default()));
+
+        order
+            .into_iter()
+            .map(|(pass, io)| {
+                let pass_key = perm.key(pass).expect("the permutation runs it").project();
+                let pipeline = self.pipelines.get(&pass_key);
+                let entries: Vec<wgpu::BindGroupEntry> = pipeline
+                    .bindings
+                    .iter()
+                    .map(|b| wgpu::BindGroupEntry {
+                        binding: b.binding,
+                        resource: self.resource(r, key, b.resource, &io),
+                    })
+                    .collect();
+                let label = label(pass);
+                let bind_group = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some(label),
+                    layout: &pipeline.layout,
+                    entries: &entries,
+                });
+                let dispatch = pass.dispatch();
+                let workgroups =
+                    dispatch.workgroups(extent_of(dispatch.extent, io.mip), perm.slice_count());
+                let writes = match pass {
+                    Pass::PrepareDepths => Written::Depths(0),
+                    Pass::DepthMip => Written::Depths(io.mip),
+                    Pass::ImportanceGenerate | Pass::ImportancePostB => Written::Importance,
+                    Pass::ImportancePostA => Written::ImportancePong,
+                    Pass::ApplySmart | Pass::ApplyNonSmart | Pass::ApplyNonSmartHalf => {
+                        Written::Output
+                    }
+                    _ => [Written::Ping, Written::Pong, Written::Final][io.ao_out],
+                };
+                Step {
+                    info: StepInfo {
+                        pass,
+                        key: pass_key,
+                        writes,
+                        workgroups,
+                    },
+                    label,
+                    bind_group,
+                }
+            })
+            .collect()
+    }
+
+    fn resource<'a>(
+        &'a self,
+        r: &'a Resources,
+        key: &'a PlanKey,
+        resource: Resource,
+        io: &Io,
+    ) -> wgpu::BindingResource<'a> {
+        use wgpu::BindingResource as B;
+        let imp = |i: usize| {
+            &r.importance
+                .as_ref()
+                .expect("importance maps exist on the adaptive path")[i]
+                .1
+        };
+        let reconstructed = || {
+            &r.normals
+                .as_ref()
+                .expect("reconstructed normals exist when normals are not supplied")
+                .1
+        };
+        match resource {
+            Resource::Constants => self.uniforms.as_entire_binding(),
+            Resource::SourceDepth => B::TextureView(&key.depth),
+            Resource::Normals => B::TextureView(key.normals.as_ref().unwrap_or_else(reconstructed)),
+            Resource::ReconstructedNormals => B::TextureView(reconstructed()),
+            Resource::Depths => B::TextureView(&r.depths_all),
+            Resource::DepthsLevel0 => B::TextureView(&r.depths_level[0]),
+            Resource::DepthMipSource => B::TextureView(&r.depths_level[io.mip as usize - 1]),
+            Resource::DepthMipTarget => B::TextureView(&r.depths_level[io.mip as usize]),
+            Resource::AoIn => B::TextureView(&r.ao_views[io.ao_in]),
+            Resource::AoOut => B::TextureView(&r.ao_views[io.ao_out]),
+            Resource::FinalAo => B::TextureView(&r.ao_views[FINAL]),
+            Resource::ImportanceIn => B::TextureView(imp(io.imp_in)),
+            Resource::ImportanceOut => B::TextureView(imp(io.imp_out)),
+            Resource::LoadCounter => self.counter.as_entire_binding(),
+            Resource::Output => B::TextureView(&r.output_view),
+            Resource::LinearClampSampler => B::Sampler(&self.sampler),
+        }
+    }
+
+    /// The effect's AO texture (rgba8unorm W×H; R = G = B = AO, A = 1), once a frame was
+    /// recorded. Pixels outside the scissor hold 1.
+    pub fn output(&self) -> Option<&wgpu::Texture> {
+        self.resources.as_ref().map(|r| &r.output)
+    }
+
+    /// The dispatches of the last recorded frame, in order.
+    pub fn steps(&self) -> impl Iterator<Item = StepInfo> + '_ {
+        self.plan.iter().flat_map(|p| p.steps.iter().map(|s| s.info))
+    }
+
+    /// The intermediate textures, for inspection (tests, debugging, `assao` tools).
+    pub fn intermediates(&self) -> Option<Intermediates<'_>> {
+        self.resources.as_ref().map(|r| Intermediates {
+            depths: &r.depths,
+            normals: r.normals.as_ref().map(|n| &n.0),
+            ping: &r.ao[PING],
+            pong: &r.ao[PONG],
+            final_ao: &r.ao[FINAL],
+            importance: r.importance.as_ref().map(|i| &i[0].0),
+            importance_pong: r.importance.as_ref().map(|i| &i[1].0),
+            load_counter: &self.counter,
+            output: &r.output,
+        })
+    }
+
+    /// Texture memory the effect holds, in bytes.
+    pub fn allocated_bytes(&self) -> u64 {
+        self.resources.as_ref().map_or(0, |r| r.bytes) + constants_size() as u64 + 4
+    }
+
+    /// Number of compute pipelines created so far (each pass key once).
+    pub fn pipeline_count(&self) -> usize {
+        self.pipelines.len()
+    }
+}
+
+/// Read access to the effect's intermediates.
+pub struct Intermediates<'a> {
+    /// Deinterleaved view depths: 4 layers (slices), 4 MIP levels, Hw×Hh.
+    pub depths: &'a wgpu::Texture,
+    /// Reconstructed normals (n × 0.5 + 0.5), W×H, when normals are not supplied.
+    pub normals: Option<&'a wgpu::Texture>,
+    pub ping: &'a wgpu::Texture,
+    pub pong: &'a wgpu::Texture,
+    pub final_ao: &'a wgpu::Texture,
+    pub importance: Option<&'a wgpu::Texture>,
+    pub importance_pong: Option<&'a wgpu::Texture>,
+    pub load_counter: &'a wgpu::Buffer,
+    pub output: &'a wgpu::Texture,
+}
+
+/// Which AO arrays, importance maps and MIP level a step binds.
+#[derive(Clone, Copy, Default)]
+struct Io {
+    ao_in: usize,
+    ao_out: usize,
+    imp_in: usize,
+    imp_out: usize,
+    mip: u32,
+}
+
+impl Io {
+    fn importance(imp_in: usize, imp_out: usize) -> Io {
+        Io {
+            imp_in,
+            imp_out,
+            ..Io::default()
+        }
+    }
+}
+
+fn label(pass: Pass) -> &'static str {
+    match pass {
+        Pass::PrepareDepths => "assao_prepare_depths",
+        Pass::DepthMip => "assao_depth_mip",
+        Pass::AdaptiveBase => "assao_adaptive_base",
+        Pass::ImportanceGenerate => "assao_importance_generate",
+        Pass::ImportancePostA => "assao_importance_post_a",
+        Pass::ImportancePostB => "assao_importance_post_b",
+        Pass::Generate => "assao_generate",
+        Pass::BlurSmart => "assao_blur_smart",
+        Pass::BlurWide => "assao_blur_wide",
+        Pass::BlurNonSmart => "assao_blur_non_smart",
+        Pass::ApplySmart => "assao_apply_smart",
+        Pass::ApplyNonSmart => "assao_apply_non_smart",
+        Pass::ApplyNonSmartHalf => "assao_apply_non_smart_half",
+    }
+}
+
+fn supports_f16_storage(device: &wgpu::Device) -> bool {
+    device
+        .features()
+        .contains(wgpu::Features::TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES)
+}
+
+fn size2(t: &wgpu::Texture) -> [u32; 2] {
+    [t.width(), t.height()]
+}
+
+fn check_input(
+    what: &'static str,
+    t: &wgpu::Texture,
+    viewport: [u32; 2],
+) -> Result<(), Error> {
+    if !t.usage().contains(wgpu::TextureUsages::TEXTURE_BINDING) {
+        return Err(Error::Usage { what });
+    }
+    if t.sample_count() != 1 {
+        return Err(Error::Multisampled {
+            what,
+            samples: t.sample_count(),
+        });
+    }
+    let size = size2(t);
+    if size[0] < viewport[0] || size[1] < viewport[1] {
+        return Err(Error::TooSmall {
+            what,
+            size,
+            viewport,
+        });
+    }
+    Ok(())
+}
+
+fn check_frame(frame: &Frame) -> Result<(), Error> {
+    let [w, h] = frame.viewport;
+    let max = uniforms::MAX_VIEWPORT;
+    if !(1..=max).contains(&w) || !(1..=max).contains(&h) {
+        return Err(uniforms::InputError::Viewport(w, h).into());
+    }
+    let depth = frame.depth.texture();
+    match depth.format() {
+        wgpu::TextureFormat::Depth32Float
+        | wgpu::TextureFormat::Depth24Plus
+        | wgpu::TextureFormat::R32Float => {}
+        other => return Err(Error::DepthFormat(other)),
+    }
+    check_input("depth", depth, frame.viewport)?;
+    if let Some(n) = &frame.normals {
+        let t = n.view.texture();
+        match t.format().sample_type(None, None) {
+            Some(wgpu::TextureSampleType::Float { .. }) => {}
+            _ => return Err(Error::NormalsFormat(t.format())),
+        }
+        check_input("normals", t, frame.viewport)?;
+    }
+    Ok(())
+}

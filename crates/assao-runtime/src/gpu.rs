@@ -1,0 +1,180 @@
+//! Small helpers for programs without a window: a device with the features the effect can use,
+//! and texture read-back.
+
+use std::fmt;
+
+/// The adapter a device came from, as every report prints it.
+#[derive(Clone, Debug)]
+pub struct AdapterSummary {
+    pub name: String,
+    pub driver: String,
+    pub driver_info: String,
+    pub backend: String,
+    pub device_type: String,
+}
+
+impl fmt::Display for AdapterSummary {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{} ({}; driver {} {}; {})",
+            self.name, self.device_type, self.driver, self.driver_info, self.backend
+        )
+    }
+}
+
+/// Why no device could be created.
+#[derive(Debug, thiserror::Error)]
+pub enum DeviceError {
+    #[error("no GPU adapter found (on Linux without a GPU install Mesa's lavapipe: apt-get install mesa-vulkan-drivers): {0}")]
+    NoAdapter(#[from] wgpu::RequestAdapterError),
+    #[error("the adapter refused a device: {0}")]
+    Device(#[from] wgpu::RequestDeviceError),
+}
+
+/// A headless device with the optional features the toolkit uses when the adapter has them
+/// (R16Float storage through adapter-specific format features, timestamp queries). Honours
+/// `WGPU_BACKEND`, `WGPU_ADAPTER_NAME` and `WGPU_POWER_PREF`.
+pub fn request_device() -> Result<(wgpu::Adapter, wgpu::Device, wgpu::Queue), DeviceError> {
+    let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+    let adapter = pollster::block_on(wgpu::util::initialize_adapter_from_env_or_default(
+        &instance, None,
+    ))?;
+    let wanted = wgpu::Features::TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES
+        | wgpu::Features::TIMESTAMP_QUERY
+        | wgpu::Features::TIMESTAMP_QUERY_INSIDE_ENCODERS;
+    let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+        label: Some("assao"),
+        required_features: adapter.features() & wanted,
+        required_limits: wgpu::Limits::default(),
+        ..Default::default()
+    }))?;
+    Ok((adapter, device, queue))
+}
+
+/// Name, driver and backend of an adapter.
+pub fn summary(adapter: &wgpu::Adapter) -> AdapterSummary {
+    let info = adapter.get_info();
+    AdapterSummary {
+        name: info.name,
+        driver: info.driver,
+        driver_info: info.driver_info,
+        backend: format!("{:?}", info.backend),
+        device_type: format!("{:?}", info.device_type),
+    }
+}
+
+/// Reads one MIP level of one layer of a texture back to the CPU: tightly packed rows, top row
+/// first, in the texture's texel format. Waits for the GPU.
+pub fn read_texture(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    texture: &wgpu::Texture,
+    layer: u32,
+    mip: u32,
+) -> Vec<u8> {
+    let texel = texture
+        .format()
+        .block_copy_size(Some(wgpu::TextureAspect::All))
+        .expect("a colour format") as usize;
+    let w = (texture.width() >> mip).max(1) as usize;
+    let h = (texture.height() >> mip).max(1) as usize;
+    let row = w * texel;
+    let padded = row.div_ceil(256) * 256;
+    let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("assao_readback"),
+        size: (padded * h) as u64,
+        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+        mapped_at_creation: false,
+    });
+    let mut encoder = device.create_command_encoder(&Default::default());
+    encoder.copy_texture_to_buffer(
+        wgpu::TexelCopyTextureInfo {
+            texture,
+            mip_level: mip,
+            origin: wgpu::Origin3d {
+                x: 0,
+                y: 0,
+                z: layer,
+            },
+            aspect: wgpu::TextureAspect::All,
+        },
+        wgpu::TexelCopyBufferInfo {
+            buffer: &buffer,
+            layout: wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(padded as u32),
+                rows_per_image: Some(h as u32),
+            },
+        },
+        wgpu::Extent3d {
+            width: w as u32,
+            height: h as u32,
+            depth_or_array_layers: 1,
+        },
+    );
+    queue.submit([encoder.finish()]);
+    let bytes = read_buffer_all(device, &buffer);
+    let mut out = Vec::with_capacity(row * h);
+    for y in 0..h {
+        out.extend_from_slice(&bytes[y * padded..y * padded + row]);
+    }
+    out
+}
+
+/// Reads a whole buffer (which needs COPY_SRC) back to the CPU. Waits for the GPU.
+pub fn read_buffer(device: &wgpu::Device, queue: &wgpu::Queue, source: &wgpu::Buffer) -> Vec<u8> {
+    let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("assao_readback"),
+        size: source.size(),
+        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+        mapped_at_creation: false,
+    });
+    let mut encoder = device.create_command_encoder(&Default::default());
+    encoder.copy_buffer_to_buffer(source, 0, &buffer, 0, source.size());
+    queue.submit([encoder.finish()]);
+    read_buffer_all(device, &buffer)
+}
+
+fn read_buffer_all(device: &wgpu::Device, buffer: &wgpu::Buffer) -> Vec<u8> {
+    let slice = buffer.slice(..);
+    slice.map_async(wgpu::MapMode::Read, |r| r.expect("map the read-back buffer"));
+    device
+        .poll(wgpu::PollType::wait_indefinitely())
+        .expect("wait for the GPU");
+    let bytes = slice.get_mapped_range().expect("mapped").to_vec();
+    buffer.unmap();
+    bytes
+}
+
+/// Uploads a 2D texture with the given texel bytes (tightly packed rows).
+pub fn upload_texture(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    label: &str,
+    size: [u32; 2],
+    format: wgpu::TextureFormat,
+    usage: wgpu::TextureUsages,
+    bytes: &[u8],
+) -> wgpu::Texture {
+    use wgpu::util::DeviceExt;
+    device.create_texture_with_data(
+        queue,
+        &wgpu::TextureDescriptor {
+            label: Some(label),
+            size: wgpu::Extent3d {
+                width: size[0],
+                height: size[1],
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format,
+            usage: usage | wgpu::TextureUsages::COPY_DST,
+            view_formats: &[],
+        },
+        wgpu::util::TextureDataOrder::LayerMajor,
+        bytes,
+    )
+}
