@@ -22,15 +22,20 @@ fn main() {
             }
         }
     }
-    let mut table = String::from("/// (pass key slug, WGSL), sorted by slug.\npub static EMBEDDED: &[(&str, &str)] = &[\n");
+    let mut table = String::from(
+        "/// (pass key slug, WGSL), sorted by slug.\npub static EMBEDDED: &[(&str, &str)] = &[\n",
+    );
     for (slug, key) in &modules {
         let wgsl = assao_templates::render(&templates, key)
             .unwrap_or_else(|e| panic!("rendering {slug}: {e}"))
             .text;
         let file = format!("{slug}.wgsl");
         std::fs::write(out.join(&file), format!("// Key: {slug}\n{wgsl}")).expect("write module");
-        writeln!(table, "    ({slug:?}, include_str!(concat!(env!(\"OUT_DIR\"), \"/{file}\"))),")
-            .expect("string");
+        writeln!(
+            table,
+            "    ({slug:?}, include_str!(concat!(env!(\"OUT_DIR\"), \"/{file}\"))),"
+        )
+        .expect("string");
     }
     table.push_str("];\n");
     std::fs::write(out.join("embedded.rs"), table).expect("write table");

@@ -15,8 +15,8 @@ pub struct Gpu {
 pub fn gpu() -> &'static Gpu {
     static GPU: OnceLock<Gpu> = OnceLock::new();
     GPU.get_or_init(|| {
-        let (adapter, device, queue) = gpu::request_device()
-            .unwrap_or_else(|e| panic!("GPU tests need an adapter: {e}"));
+        let (adapter, device, queue) =
+            gpu::request_device().unwrap_or_else(|e| panic!("GPU tests need an adapter: {e}"));
         eprintln!("GPU tests on {}", gpu::summary(&adapter));
         Gpu {
             adapter,
@@ -78,5 +78,112 @@ impl Gpu {
             .chunks_exact(4)
             .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
             .collect()
+    }
+}
+
+const DEPTH_BLIT: &str = r#"
+@group(0) @binding(0) var src: texture_2d<f32>;
+@vertex
+fn vs(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
+    let t = vec2<f32>(f32((i << 1u) & 2u), f32(i & 2u));
+    return vec4<f32>(t.x * 2.0 - 1.0, 1.0 - t.y * 2.0, 0.0, 1.0);
+}
+@fragment
+fn fs(@builtin(position) p: vec4<f32>) -> @builtin(frag_depth) f32 {
+    return textureLoad(src, vec2<i32>(p.xy), 0).x;
+}
+"#;
+
+impl Gpu {
+    /// A depth texture (Depth32Float or Depth24Plus) holding `values`, written by a full-screen
+    /// pass (depth formats cannot be copy destinations).
+    pub fn depth_texture(
+        &self,
+        size: [u32; 2],
+        values: &[f32],
+        format: wgpu::TextureFormat,
+    ) -> wgpu::Texture {
+        if format == wgpu::TextureFormat::R32Float {
+            return self.r32_texture(size, values);
+        }
+        let d = &self.device;
+        let src = self.r32_texture(size, values);
+        let target = d.create_texture(&wgpu::TextureDescriptor {
+            label: Some("test_depth"),
+            size: wgpu::Extent3d {
+                width: size[0],
+                height: size[1],
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+            view_formats: &[],
+        });
+        let module = d.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("test_depth_blit"),
+            source: wgpu::ShaderSource::Wgsl(DEPTH_BLIT.into()),
+        });
+        let pipeline = d.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("test_depth_blit"),
+            layout: None,
+            vertex: wgpu::VertexState {
+                module: &module,
+                entry_point: Some("vs"),
+                compilation_options: Default::default(),
+                buffers: &[],
+            },
+            primitive: Default::default(),
+            depth_stencil: Some(wgpu::DepthStencilState {
+                format,
+                depth_write_enabled: Some(true),
+                depth_compare: Some(wgpu::CompareFunction::Always),
+                stencil: Default::default(),
+                bias: Default::default(),
+            }),
+            multisample: Default::default(),
+            fragment: Some(wgpu::FragmentState {
+                module: &module,
+                entry_point: Some("fs"),
+                compilation_options: Default::default(),
+                targets: &[],
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+        let group = d.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("test_depth_blit"),
+            layout: &pipeline.get_bind_group_layout(0),
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: wgpu::BindingResource::TextureView(&src.create_view(&Default::default())),
+            }],
+        });
+        let view = target.create_view(&Default::default());
+        let mut enc = d.create_command_encoder(&Default::default());
+        {
+            let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("test_depth_blit"),
+                color_attachments: &[],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &view,
+                    depth_ops: Some(wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(0.0),
+                        store: wgpu::StoreOp::Store,
+                    }),
+                    stencil_ops: None,
+                }),
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            pass.set_pipeline(&pipeline);
+            pass.set_bind_group(0, &group, &[]);
+            pass.draw(0..3, 0..1);
+        }
+        self.queue.submit([enc.finish()]);
+        target
     }
 }

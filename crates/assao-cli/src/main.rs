@@ -5,15 +5,21 @@
 //! assao build                      # presets/ -> bundle/
 //! assao build --presets my.ron --out my-bundle
 //! assao build --check bundle       # exit 1 if bundle/ is stale
+//! assao render --scene ball_on_floor --preset high --size 640x360 --out ao.png
+//! assao run --depth depth.exr --fov-y 60 --near 0.1 --out ao.png
+//! assao sheet --out contact-sheet.png
 //! ```
 
-use anyhow::{bail, Context as _, Result};
-use assao_compiler::{Bundle, BundleInputs, TemplateSet};
+mod build;
+mod engine;
+mod images;
+mod projection;
+mod render;
+mod run;
+
+use anyhow::Result;
 use clap::{Parser, Subcommand};
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use std::io::IsTerminal;
 use std::path::PathBuf;
-use std::time::Instant;
 
 #[derive(Parser)]
 #[command(
@@ -44,90 +50,31 @@ enum Command {
         #[arg(long, value_name = "DIR")]
         check: Option<PathBuf>,
     },
+    /// Render a scene's AO (built-in scene name or a scene RON file) to an image.
+    Render(render::RenderArgs),
+    /// A contact sheet: every built-in scene (rows) under every built-in preset (columns).
+    Sheet(render::SheetArgs),
+    /// Apply ASSAO to your own depth (and normal) buffers from EXR or 16-bit PNG files.
+    Run(run::RunArgs),
 }
 
 fn main() {
-    if let Err(e) = run(Cli::parse()) {
+    if let Err(e) = dispatch(Cli::parse()) {
         eprintln!("error: {e:#}");
         std::process::exit(1);
     }
 }
 
-fn run(cli: Cli) -> Result<()> {
+fn dispatch(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Build {
             presets,
             templates,
             out,
             check,
-        } => build(presets, templates, out, check),
+        } => build::build(presets, templates, out, check),
+        Command::Render(args) => render::render(args),
+        Command::Sheet(args) => render::sheet(args),
+        Command::Run(args) => run::run(args),
     }
-}
-
-fn build(
-    presets: PathBuf,
-    templates: Option<PathBuf>,
-    out: PathBuf,
-    check: Option<PathBuf>,
-) -> Result<()> {
-    let started = Instant::now();
-    let local = PathBuf::from("templates");
-    let templates = match templates.or_else(|| local.is_dir().then_some(local)) {
-        Some(dir) => TemplateSet::from_dir(&dir)
-            .with_context(|| format!("reading templates from {}", dir.display()))?,
-        None => TemplateSet::embedded()?,
-    };
-    let inputs = BundleInputs::load(&presets, templates)
-        .with_context(|| format!("reading presets from {}", presets.display()))?;
-    let count = inputs.modules().len() as u64;
-    let bar = ProgressBar::with_draw_target(
-        Some(count),
-        if std::io::stderr().is_terminal() {
-            ProgressDrawTarget::stderr()
-        } else {
-            ProgressDrawTarget::hidden()
-        },
-    );
-    bar.set_style(
-        ProgressStyle::with_template(
-            "{spinner} compiling {pos}/{len} modules {wide_bar} {elapsed}",
-        )
-        .unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
-    let bundle = Bundle::build(&inputs, &|| bar.inc(1));
-    bar.finish_and_clear();
-    let bundle = bundle?;
-    let modules = bundle.manifest.modules.len();
-    let files = bundle.files.len();
-    match check {
-        Some(dir) => {
-            let diffs = bundle.check(&dir)?;
-            if diffs.is_empty() {
-                println!(
-                    "{} is up to date ({modules} modules, {files} files)",
-                    dir.display()
-                );
-            } else {
-                for d in &diffs {
-                    println!("{d}");
-                }
-                bail!(
-                    "{} is out of date with the templates and presets ({} differences); run `assao build --out {}`",
-                    dir.display(),
-                    diffs.len(),
-                    dir.display()
-                );
-            }
-        }
-        None => {
-            bundle.write(&out)?;
-            println!(
-                "wrote {} ({} presets, {modules} modules, {files} files) in {:.2} s",
-                out.display(),
-                inputs.presets.len(),
-                started.elapsed().as_secs_f64()
-            );
-        }
-    }
-    Ok(())
 }

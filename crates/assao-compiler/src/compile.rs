@@ -2,9 +2,9 @@
 
 use crate::reflect::Layout;
 use crate::targets::{self, Emitted, Target};
-use assao_templates::{Rendered, TemplateSet};
 use crate::Error;
 use assao_model::PassKey;
+use assao_templates::{Rendered, TemplateSet};
 use std::collections::BTreeMap;
 
 /// Everything produced for one pass key.

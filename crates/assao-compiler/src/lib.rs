@@ -25,9 +25,9 @@ mod error;
 pub mod reflect;
 pub mod targets;
 
+pub use assao_templates::Context;
+pub use assao_templates::{TemplateSet, TEMPLATE_FILES};
 pub use bundle::{Bundle, BundleInputs};
 pub use compile::{compile, generator, parse_and_validate, render, CompiledModule};
-pub use assao_templates::Context;
 pub use error::Error;
 pub use targets::{Emitted, Target};
-pub use assao_templates::{TemplateSet, TEMPLATE_FILES};

@@ -153,6 +153,11 @@ pub const FIELDS: &[Field] = &[
         F32,
         "largest stored view depth; at or beyond it a pixel is sky",
     ),
+    f(
+        "depth_mip_max_level",
+        F32,
+        "the last depth MIP level: 3, or less for half sizes below 8 texels",
+    ),
     f("load_counter_avg_div", F32, "9 / (Qw * Qh * 255)"),
     f("adaptive_sample_count_limit", F32, "AdaptiveQualityLimit"),
     f("inv_sharpness", F32, "clamp(1 - Sharpness, 0, 1)"),

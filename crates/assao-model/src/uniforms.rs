@@ -130,6 +130,14 @@ pub fn sizes(viewport: [u32; 2]) -> [[u32; 2]; 3] {
     [viewport, half, quarter]
 }
 
+/// MIP levels of the deinterleaved depths: [`kernel::DEPTH_MIP_LEVELS`], or fewer when the
+/// half size is below 8 texels (a texture's MIP chain ends at 1×1).
+pub fn depth_mip_levels(viewport: [u32; 2]) -> u32 {
+    let [_, half, _] = sizes(viewport);
+    let full_chain = 32 - half[0].max(half[1]).leading_zeros();
+    kernel::DEPTH_MIP_LEVELS.min(full_chain)
+}
+
 /// (full-resolution scissor, half-resolution scissor), each `[min x, min y, max x, max y]`
 /// with exclusive maxima (spec §5.9).
 pub fn scissors(viewport: [u32; 2], scissor: Option<[u32; 4]>) -> ([u32; 4], [u32; 4]) {
@@ -299,6 +307,10 @@ pub fn pack_constants_into(
         inputs.depth.precision_offset_mod(),
     );
     out.f32("max_view_depth", inputs.depth.max_view_depth());
+    out.f32(
+        "depth_mip_max_level",
+        (depth_mip_levels(inputs.viewport) - 1) as f32,
+    );
     out.f32(
         "load_counter_avg_div",
         (kernel::LOAD_COUNTER_STRIDE * kernel::LOAD_COUNTER_STRIDE) as f32

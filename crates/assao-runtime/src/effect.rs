@@ -70,11 +70,7 @@ pub struct Frame<'a> {
 }
 
 /// What the settings and the frame select (spec §1.4, §2).
-pub fn select(
-    preset: &Preset,
-    frame_has_normals: bool,
-    depth: DepthPrecision,
-) -> Permutation {
+pub fn select(preset: &Preset, frame_has_normals: bool, depth: DepthPrecision) -> Permutation {
     let normals = if frame_has_normals {
         NormalSource::Supplied
     } else {
@@ -146,7 +142,11 @@ pub struct Effect {
 
 impl Effect {
     /// Creates the effect. Pipelines and textures are created on first use.
-    pub fn new(device: &wgpu::Device, queue: &wgpu::Queue, desc: EffectDesc) -> Result<Self, Error> {
+    pub fn new(
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        desc: EffectDesc,
+    ) -> Result<Self, Error> {
         if desc.depth_precision == DepthPrecision::F16 && !supports_f16_storage(device) {
             return Err(Error::F16Unsupported);
         }
@@ -219,7 +219,9 @@ impl Effect {
         let (unpack, world_to_view) = match &frame.normals {
             Some(n) => (
                 [n.unpack_mul, n.unpack_add],
-                n.world_to_view.unwrap_or(glam::Mat3::IDENTITY).to_cols_array_2d(),
+                n.world_to_view
+                    .unwrap_or(glam::Mat3::IDENTITY)
+                    .to_cols_array_2d(),
             ),
             None => ([2.0, -1.0], glam::Mat3::IDENTITY.to_cols_array_2d()),
         };
@@ -265,7 +267,8 @@ impl Effect {
             let steps = self.build_steps(&key);
             self.plan = Some(Plan { key, steps });
         }
-        self.queue.write_buffer(&self.uniforms, 0, &self.uniform_bytes);
+        self.queue
+            .write_buffer(&self.uniforms, 0, &self.uniform_bytes);
 
         let resources = self.resources.as_ref().expect("created above");
         encoder.push_debug_group("assao");
@@ -305,7 +308,10 @@ impl Effect {
 
     fn build_steps(&self, key: &PlanKey) -> Vec<Step> {
         let perm = key.permutation;
-        let r = self.resources.as_ref().expect("resources exist when planning");
+        let r = self
+            .resources
+            .as_ref()
+            .expect("resources exist when planning");
         let [_, half, quarter] = uniforms::sizes(r.shape.viewport);
         let (full_scissor, half_scissor) = key.scissors;
         let extent_of = |extent: Extent, mip: u32| -> [u32; 2] {
@@ -327,7 +333,7 @@ impl Effect {
         let mut order: Vec<(Pass, Io)> = vec![(Pass::PrepareDepths, Io::default())];
         let f = perm.features();
         if f.contains(Features::DEPTH_MIPS) {
-            for mip in 1..assao_model::kernel::DEPTH_MIP_LEVELS {
+            for mip in 1..uniforms::depth_mip_levels(r.shape.viewport) {
                 order.push((
                     Pass::DepthMip,
                     Io {
@@ -473,7 +479,9 @@ impl Effect {
 
     /// The dispatches of the last recorded frame, in order.
     pub fn steps(&self) -> impl Iterator<Item = StepInfo> + '_ {
-        self.plan.iter().flat_map(|p| p.steps.iter().map(|s| s.info))
+        self.plan
+            .iter()
+            .flat_map(|p| p.steps.iter().map(|s| s.info))
     }
 
     /// The intermediate textures, for inspection (tests, debugging, `assao` tools).
@@ -565,11 +573,7 @@ fn size2(t: &wgpu::Texture) -> [u32; 2] {
     [t.width(), t.height()]
 }
 
-fn check_input(
-    what: &'static str,
-    t: &wgpu::Texture,
-    viewport: [u32; 2],
-) -> Result<(), Error> {
+fn check_input(what: &'static str, t: &wgpu::Texture, viewport: [u32; 2]) -> Result<(), Error> {
     if !t.usage().contains(wgpu::TextureUsages::TEXTURE_BINDING) {
         return Err(Error::Usage { what });
     }
@@ -605,6 +609,19 @@ fn check_frame(frame: &Frame) -> Result<(), Error> {
     }
     check_input("depth", depth, frame.viewport)?;
     if let Some(n) = &frame.normals {
+        let matrix = n.world_to_view.unwrap_or(glam::Mat3::IDENTITY);
+        let values = [
+            ("normals unpack_mul", n.unpack_mul),
+            ("normals unpack_add", n.unpack_add),
+        ];
+        for (what, value) in values
+            .into_iter()
+            .chain(matrix.to_cols_array().map(|v| ("normals world_to_view", v)))
+        {
+            if !value.is_finite() {
+                return Err(Error::NotFinite { what, value });
+            }
+        }
         let t = n.view.texture();
         match t.format().sample_type(None, None) {
             Some(wgpu::TextureSampleType::Float { .. }) => {}

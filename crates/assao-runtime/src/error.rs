@@ -13,7 +13,9 @@ pub enum Error {
     Projection(#[from] ProjectionError),
     #[error(transparent)]
     Input(#[from] InputError),
-    #[error("depth input: format {0:?} is not supported; use Depth32Float, Depth24Plus or R32Float")]
+    #[error(
+        "depth input: format {0:?} is not supported; use Depth32Float, Depth24Plus or R32Float"
+    )]
     DepthFormat(TextureFormat),
     #[error("{what} input: the texture is {size:?} but the viewport is {viewport:?}; it must cover the viewport")]
     TooSmall {
@@ -29,7 +31,9 @@ pub enum Error {
     NormalsFormat(TextureFormat),
     #[error("composite target: format {0:?} is not a float colour render target")]
     CompositeFormat(TextureFormat),
-    #[error("composite target is {size:?} but the viewport is {viewport:?}; it must cover the viewport")]
+    #[error(
+        "composite target is {size:?} but the viewport is {viewport:?}; it must cover the viewport"
+    )]
     CompositeTooSmall { size: [u32; 2], viewport: [u32; 2] },
     #[error("f16 depth storage needs R16Float storage textures: enable Features::TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES on an adapter that supports them, or use DepthPrecision::F32")]
     F16Unsupported,
@@ -37,4 +41,13 @@ pub enum Error {
     NotEmbedded { slug: String },
     #[error("{path}: {message}")]
     Bundle { path: String, message: String },
+    #[error("{what}: {got} values for a {size:?} image, expected {expected}")]
+    BufferLength {
+        what: &'static str,
+        size: [u32; 2],
+        expected: usize,
+        got: usize,
+    },
+    #[error("{what} = {value} is not finite")]
+    NotFinite { what: &'static str, value: f32 },
 }

@@ -36,7 +36,8 @@ pub enum DeviceError {
 /// (R16Float storage through adapter-specific format features, timestamp queries). Honours
 /// `WGPU_BACKEND`, `WGPU_ADAPTER_NAME` and `WGPU_POWER_PREF`.
 pub fn request_device() -> Result<(wgpu::Adapter, wgpu::Device, wgpu::Queue), DeviceError> {
-    let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+    let instance =
+        wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
     let adapter = pollster::block_on(wgpu::util::initialize_adapter_from_env_or_default(
         &instance, None,
     ))?;
@@ -138,7 +139,9 @@ pub fn read_buffer(device: &wgpu::Device, queue: &wgpu::Queue, source: &wgpu::Bu
 
 fn read_buffer_all(device: &wgpu::Device, buffer: &wgpu::Buffer) -> Vec<u8> {
     let slice = buffer.slice(..);
-    slice.map_async(wgpu::MapMode::Read, |r| r.expect("map the read-back buffer"));
+    slice.map_async(wgpu::MapMode::Read, |r| {
+        r.expect("map the read-back buffer")
+    });
     device
         .poll(wgpu::PollType::wait_indefinitely())
         .expect("wait for the GPU");

@@ -37,6 +37,7 @@ mod composite;
 mod effect;
 mod error;
 pub mod gpu;
+pub mod offline;
 mod pipelines;
 mod resources;
 pub mod shaders;

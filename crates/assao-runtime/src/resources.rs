@@ -39,16 +39,26 @@ pub(crate) struct Resources {
     pub bytes: u64,
 }
 
-fn texture(
-    device: &wgpu::Device,
-    label: &str,
+/// What one intermediate texture is.
+struct Spec<'a> {
+    label: &'a str,
     size: [u32; 2],
     layers: u32,
     mips: u32,
     format: wgpu::TextureFormat,
+    /// Also a render attachment (for the one-time clear).
     render: bool,
-    bytes: &mut u64,
-) -> wgpu::Texture {
+}
+
+fn texture(device: &wgpu::Device, spec: Spec, bytes: &mut u64) -> wgpu::Texture {
+    let Spec {
+        label,
+        size,
+        layers,
+        mips,
+        format,
+        render,
+    } = spec;
     let mut usage = wgpu::TextureUsages::TEXTURE_BINDING
         | wgpu::TextureUsages::STORAGE_BINDING
         | wgpu::TextureUsages::COPY_SRC;
@@ -104,15 +114,19 @@ impl Resources {
             DepthPrecision::F16 => wgpu::TextureFormat::R16Float,
             DepthPrecision::F32 => wgpu::TextureFormat::R32Float,
         };
-        let mips = assao_model::kernel::DEPTH_MIP_LEVELS;
+        // Four levels (spec §1.1), or as many as a tiny half size has.
+        let mips = assao_model::uniforms::depth_mip_levels(shape.viewport);
+        let spec = |label, size, layers, mips, format, render| Spec {
+            label,
+            size,
+            layers,
+            mips,
+            format,
+            render,
+        };
         let depths = texture(
             device,
-            "assao_depths",
-            half,
-            4,
-            mips,
-            depth_format,
-            false,
+            spec("assao_depths", half, 4, mips, depth_format, false),
             &mut bytes,
         );
         let depths_all = view(&depths, "assao_depths_all", D2Array, None, None);
@@ -120,7 +134,8 @@ impl Resources {
             .map(|k| view(&depths, "assao_depths_level", D2Array, Some(k), None))
             .collect();
         let rgba8 = wgpu::TextureFormat::Rgba8Unorm;
-        let ao = AO_NAMES.map(|name| texture(device, name, half, 4, 1, rgba8, true, &mut bytes));
+        let ao =
+            AO_NAMES.map(|name| texture(device, spec(name, half, 4, 1, rgba8, true), &mut bytes));
         let ao_views = [0, 1, 2].map(|i| view(&ao[i], AO_NAMES[i], D2Array, None, None));
         let ao_layer_views = ao
             .iter()
@@ -129,12 +144,7 @@ impl Resources {
         let normals = shape.reconstruct_normals.then(|| {
             let t = texture(
                 device,
-                "assao_normals",
-                full,
-                1,
-                1,
-                rgba8,
-                false,
+                spec("assao_normals", full, 1, 1, rgba8, false),
                 &mut bytes,
             );
             let v = view(&t, "assao_normals", D2, None, None);
@@ -142,12 +152,16 @@ impl Resources {
         });
         let importance = shape.adaptive.then(|| {
             ["assao_importance", "assao_importance_pong"].map(|name| {
-                let t = texture(device, name, quarter, 1, 1, rgba8, false, &mut bytes);
+                let t = texture(device, spec(name, quarter, 1, 1, rgba8, false), &mut bytes);
                 let v = view(&t, name, D2, None, None);
                 (t, v)
             })
         });
-        let output = texture(device, "assao_output", full, 1, 1, rgba8, true, &mut bytes);
+        let output = texture(
+            device,
+            spec("assao_output", full, 1, 1, rgba8, true),
+            &mut bytes,
+        );
         let output_view = view(&output, "assao_output", D2, None, None);
         Resources {
             shape,

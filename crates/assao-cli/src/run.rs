@@ -1,0 +1,98 @@
+//! `assao run`: ASSAO on a user's own depth (and normal) buffers.
+
+use crate::engine::{EffectArgs, Engine};
+use crate::images;
+use crate::projection::ProjectionArgs;
+use anyhow::{bail, Context as _, Result};
+use assao_runtime::offline::OfflineInput;
+use std::path::PathBuf;
+
+#[derive(clap::Args, Debug)]
+pub struct RunArgs {
+    /// Depth buffer: EXR (first channel, raw device depth) or 16-bit greyscale PNG (/65535).
+    #[arg(long)]
+    pub depth: PathBuf,
+    /// View-space normals: EXR or PNG RGB, decoded as value × MUL + ADD (see --normals-unpack).
+    /// Without it normals are reconstructed from depth.
+    #[arg(long)]
+    pub normals: Option<PathBuf>,
+    /// MUL,ADD of the normal decoding.
+    #[arg(long, default_value = "2,-1", value_name = "MUL,ADD")]
+    pub normals_unpack: String,
+    /// The normals are right-handed (z out of the screen): flip z.
+    #[arg(long)]
+    pub normals_rh: bool,
+    #[command(flatten)]
+    pub projection: ProjectionArgs,
+    /// Full-resolution scissor LEFT,TOP,RIGHT,BOTTOM (exclusive); AO is computed inside only.
+    #[arg(long, value_name = "L,T,R,B")]
+    pub scissor: Option<String>,
+    #[command(flatten)]
+    pub effect: EffectArgs,
+    /// Output image: .png (8-bit grey) or .exr.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+fn numbers<const N: usize>(what: &str, text: &str) -> Result<[f32; N]> {
+    let values: Vec<f32> = text
+        .split(',')
+        .map(|v| v.trim().parse::<f32>())
+        .collect::<Result<_, _>>()
+        .with_context(|| format!("{what} {text}: expected {N} comma-separated numbers"))?;
+    values.try_into().map_err(|v: Vec<f32>| {
+        anyhow::anyhow!("{what} {text}: expected {N} numbers, got {}", v.len())
+    })
+}
+
+pub fn run(args: RunArgs) -> Result<()> {
+    let preset = args.effect.preset()?;
+    let settings = args.effect.settings(&preset)?;
+    let (depth, size) = images::load_depth(&args.depth)?;
+    let normals = match &args.normals {
+        Some(path) => {
+            let (n, nsize) = images::load_normals(path)?;
+            if nsize != size {
+                bail!(
+                    "{}: normals are {}x{} but the depth is {}x{}",
+                    path.display(),
+                    nsize[0],
+                    nsize[1],
+                    size[0],
+                    size[1]
+                );
+            }
+            Some(n)
+        }
+        None => None,
+    };
+    let unpack: [f32; 2] = numbers("--normals-unpack", &args.normals_unpack)?;
+    let scissor = match &args.scissor {
+        Some(s) => Some(numbers::<4>("--scissor", s)?.map(|v| v.max(0.0) as u32)),
+        None => None,
+    };
+    let (projection, clip_depth) = args.projection.build(size)?;
+    let input = OfflineInput {
+        depth: &depth,
+        size,
+        normals: normals.as_deref(),
+        normals_unpack: unpack,
+        normals_world_to_view: args
+            .normals_rh
+            .then(|| glam::Mat3::from_diagonal(glam::Vec3::new(1.0, 1.0, -1.0))),
+        projection,
+        clip_depth,
+        scissor,
+    };
+    let mut engine = Engine::new(args.effect.cpu)?;
+    let ao = engine.ao(&input, &preset, &settings)?;
+    images::save_grey(&args.out, size, &ao)?;
+    println!(
+        "wrote {} ({}x{}, preset {})",
+        args.out.display(),
+        size[0],
+        size[1],
+        preset.name
+    );
+    Ok(())
+}

@@ -1,0 +1,315 @@
+//! Scene files: RON parsing, validation, located errors and the built-in scenes.
+
+use super::locate::{Pos, SpanIndex};
+use super::{Camera, Primitive, Scene};
+use glam::DVec3;
+use std::path::Path;
+
+/// A scene file that could not be used, with where and why.
+///
+/// The position is that of the offending value (type errors, as ron reports them), of the
+/// field's name (unknown, repeated and invalid fields), or of the struct that lacks a
+/// required field. `field` is a path such as `camera.near` or `primitives[2].radius`.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("{file}:{line}:{column}: {}{message}", field.as_ref().map(|f| format!("field `{f}`: ")).unwrap_or_default())]
+pub struct SceneError {
+    pub file: String,
+    pub line: usize,
+    pub column: usize,
+    pub field: Option<String>,
+    pub message: String,
+}
+
+/// A value that breaks a rule of [`Scene::validate`].
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("field `{field}`: {message}")]
+pub struct InvalidScene {
+    /// Path of the field, as in [`SceneError::field`].
+    pub field: String,
+    pub message: String,
+}
+
+/// The built-in scenes (file stem, source), compiled in from the repository's `scenes/`,
+/// sorted by name.
+pub const BUILTIN_SOURCES: &[(&str, &str)] = &[
+    (
+        "ball_on_floor",
+        include_str!("../../../../scenes/ball_on_floor.ron"),
+    ),
+    (
+        "oblique_plane",
+        include_str!("../../../../scenes/oblique_plane.ron"),
+    ),
+    ("pillars", include_str!("../../../../scenes/pillars.ron")),
+    (
+        "room_corner",
+        include_str!("../../../../scenes/room_corner.ron"),
+    ),
+    ("sky", include_str!("../../../../scenes/sky.ron")),
+    ("stairs", include_str!("../../../../scenes/stairs.ron")),
+];
+
+/// Fields whose value is a vector `(x, y, z)`, for a hint when one is written otherwise.
+const VECTOR_FIELDS: &[&str] = &[
+    "position",
+    "look_at",
+    "up",
+    "point",
+    "normal",
+    "center",
+    "half_extents",
+    "rotation_degrees",
+];
+
+impl Scene {
+    /// Parses and validates a scene. `file` only names the file in errors.
+    pub fn parse(file: &str, source: &str) -> Result<Scene, SceneError> {
+        let scene: Scene = ron::Options::default()
+            .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
+            .from_str(source)
+            .map_err(|e| from_ron(file, source, &e))?;
+        scene.validate().map_err(|e| {
+            let (line, column) = SpanIndex::scan(source).position_of(&e.field);
+            SceneError {
+                file: file.to_owned(),
+                line,
+                column,
+                field: Some(e.field),
+                message: e.message,
+            }
+        })?;
+        Ok(scene)
+    }
+
+    /// Reads and parses a scene file; errors name the file as `path` displays.
+    pub fn load(path: &Path) -> Result<Scene, SceneError> {
+        let file = path.display().to_string();
+        let source = std::fs::read_to_string(path).map_err(|e| SceneError {
+            file: file.clone(),
+            line: 1,
+            column: 1,
+            field: None,
+            message: format!("cannot read the file: {e}"),
+        })?;
+        Scene::parse(&file, &source)
+    }
+
+    /// Every scene of the repository's `scenes/`, sorted by name.
+    pub fn builtin() -> Vec<Scene> {
+        let mut scenes: Vec<Scene> = BUILTIN_SOURCES
+            .iter()
+            .map(|(name, source)| {
+                Scene::parse(&format!("scenes/{name}.ron"), source)
+                    .unwrap_or_else(|e| panic!("built-in scene is invalid (a tool bug): {e}"))
+            })
+            .collect();
+        scenes.sort_by(|a, b| a.name.cmp(&b.name));
+        scenes
+    }
+
+    /// The built-in scene with that name.
+    pub fn builtin_named(name: &str) -> Option<Scene> {
+        Scene::builtin().into_iter().find(|s| s.name == name)
+    }
+
+    /// Checks every rule a scene file must follow: a name of lower-case letters, digits,
+    /// `_` and `-`; finite numbers; `look_at` ≠ `position`; `up` non-zero and not parallel
+    /// to the view direction; fov in (0, 180); near > 0; far > near; plane normals non-zero;
+    /// radii and half extents > 0. (The tracer never hits a primitive that breaks these
+    /// rules; the camera rules keep the view basis and the projection well defined.)
+    pub fn validate(&self) -> Result<(), InvalidScene> {
+        let bad = |field: &str, message: String| InvalidScene {
+            field: field.to_owned(),
+            message,
+        };
+        if self.name.is_empty()
+            || !self
+                .name
+                .chars()
+                .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_' || c == '-')
+        {
+            return Err(bad(
+                "name",
+                format!(
+                    "`{}` must be lower-case letters, digits, `_` or `-`",
+                    self.name
+                ),
+            ));
+        }
+        check_camera(&self.camera)
+            .map_err(|(field, message)| bad(&format!("camera.{field}"), message))?;
+        for (i, p) in self.primitives.iter().enumerate() {
+            check_primitive(p)
+                .map_err(|(field, message)| bad(&format!("primitives[{i}].{field}"), message))?;
+        }
+        Ok(())
+    }
+}
+
+type Problem = (&'static str, String);
+
+fn finite(field: &'static str, v: [f64; 3]) -> Result<DVec3, Problem> {
+    let v = DVec3::from(v);
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err((field, format!("{v} is not finite")))
+    }
+}
+
+/// `v` must be finite and in (lo, hi), `what` naming the range in the message.
+fn in_range(field: &'static str, v: f64, lo: f64, hi: f64, what: &str) -> Result<(), Problem> {
+    if v > lo && v < hi {
+        Ok(())
+    } else {
+        Err((field, format!("{v} is outside its valid range {what}")))
+    }
+}
+
+fn check_camera(c: &Camera) -> Result<(), Problem> {
+    let position = finite("position", c.position)?;
+    let look_at = finite("look_at", c.look_at)?;
+    let up = finite("up", c.up)?;
+    let forward = look_at - position;
+    if forward == DVec3::ZERO {
+        return Err((
+            "look_at",
+            "equals `position`, so the camera has no view direction".into(),
+        ));
+    }
+    if forward.normalize_or_zero() == DVec3::ZERO {
+        return Err(("look_at", "is too far from `position`".into()));
+    }
+    if up.length() == 0.0 {
+        return Err(("up", "is zero".into()));
+    }
+    // The sine of the angle between up and the view direction; below this the image's
+    // orientation is numerically meaningless.
+    let sine = forward.normalize().cross(up.normalize()).length();
+    if sine.is_nan() || sine <= 1e-6 {
+        return Err(("up", "is parallel to the view direction".into()));
+    }
+    in_range(
+        "fov_y_degrees",
+        c.fov_y_degrees,
+        0.0,
+        180.0,
+        "(0, 180) degrees",
+    )?;
+    in_range("near", c.near, 0.0, f64::INFINITY, "(0, inf)")?;
+    if let Some(far) = c.far {
+        if !(far > c.near && far.is_finite()) {
+            return Err((
+                "far",
+                format!("{far} must be finite and greater than near ({})", c.near),
+            ));
+        }
+    } else if !c.far_plane().is_finite() {
+        return Err((
+            "near",
+            format!(
+                "{} × near, the default far plane, is not finite",
+                Camera::DEFAULT_FAR_OVER_NEAR
+            ),
+        ));
+    }
+    Ok(())
+}
+
+fn check_primitive(p: &Primitive) -> Result<(), Problem> {
+    match p {
+        Primitive::Plane { point, normal } => {
+            finite("point", *point)?;
+            if finite("normal", *normal)?.normalize_or_zero() == DVec3::ZERO {
+                return Err(("normal", "must be non-zero".into()));
+            }
+        }
+        Primitive::Sphere { center, radius } => {
+            finite("center", *center)?;
+            in_range("radius", *radius, 0.0, f64::INFINITY, "(0, inf)")?;
+        }
+        Primitive::Box {
+            center,
+            half_extents,
+            rotation_degrees,
+        } => {
+            finite("center", *center)?;
+            let h = finite("half_extents", *half_extents)?;
+            if h.min_element() <= 0.0 {
+                return Err((
+                    "half_extents",
+                    format!("{h} must be positive on every axis"),
+                ));
+            }
+            finite("rotation_degrees", *rotation_degrees)?;
+        }
+    }
+    Ok(())
+}
+
+/// A ron error, given the field it happened in.
+fn from_ron(file: &str, source: &str, e: &ron::error::SpannedError) -> SceneError {
+    use ron::error::Error;
+    let index = SpanIndex::scan(source);
+    let at: Pos = index.snap((e.span.start.line, e.span.start.col));
+    let inner = index.innermost(at);
+    let inner_path = inner.map(|e| e.path.clone());
+    let join = |parent: Option<&str>, name: &str| match parent {
+        Some(p) if !p.is_empty() => format!("{p}.{name}"),
+        _ => name.to_owned(),
+    };
+    let list = |names: &[&str]| {
+        names
+            .iter()
+            .map(|n| format!("`{n}`"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let ((line, column), field, message) = match &e.code {
+        Error::MissingStructField { field, .. } => {
+            // ron points at the closing bracket; point at the struct instead.
+            let start = inner.map_or(index.root, |e| e.start);
+            (
+                start,
+                Some(join(inner_path.as_deref(), field)),
+                "missing".to_owned(),
+            )
+        }
+        Error::NoSuchStructField {
+            expected, found, ..
+        } => (
+            at,
+            inner_path,
+            format!(
+                "unknown field `{found}`; expected one of {}",
+                list(expected)
+            ),
+        ),
+        Error::DuplicateStructField { .. } => (at, inner_path, "given twice".to_owned()),
+        Error::NoSuchEnumVariant {
+            expected, found, ..
+        } => (
+            at,
+            inner_path,
+            format!(
+                "unknown variant `{found}`; expected one of {}",
+                list(expected)
+            ),
+        ),
+        Error::ExpectedStructLike | Error::ExpectedArray
+            if inner_path
+                .as_deref()
+                .is_some_and(|p| VECTOR_FIELDS.contains(&p.rsplit('.').next().unwrap_or(p))) =>
+        {
+            (at, inner_path, "expected a vector `(x, y, z)`".to_owned())
+        }
+        code => (at, inner_path, code.to_string()),
+    };
+    SceneError {
+        file: file.to_owned(),
+        line,
+        column,
+        field: field.filter(|f| !f.is_empty()),
+        message,
+    }
+}

@@ -1,0 +1,450 @@
+//! Where each field of a RON document is: a small tolerant scanner that records, for every
+//! `name: value` of a struct and every element of a list, its path (`camera.near`,
+//! `primitives[2].radius`) and the span from the name (or the element's first character)
+//! to the value's last character. It reads any text without failing, so that errors of
+//! malformed files can be given a field too.
+//!
+//! Lines and columns are 1-based and count characters, as ron's error positions do.
+
+/// (line, column).
+pub(super) type Pos = (usize, usize);
+
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub(super) struct Entry {
+    pub path: String,
+    pub depth: usize,
+    pub start: Pos,
+    /// Inclusive.
+    pub end: Pos,
+}
+
+#[derive(Debug, Default)]
+pub(super) struct SpanIndex {
+    pub entries: Vec<Entry>,
+    /// Where the top-level value starts, (1, 1) for an empty document.
+    pub root: Pos,
+    /// (start, end) of every token, in order.
+    tokens: Vec<(Pos, Pos)>,
+}
+
+/// Deeper nesting is not indexed (ron refuses it anyway).
+const MAX_DEPTH: usize = 128;
+
+impl SpanIndex {
+    pub fn scan(source: &str) -> SpanIndex {
+        let tokens = tokenize(source);
+        let mut scanner = Scanner {
+            tokens: &tokens,
+            at: 0,
+            last_end: (1, 1),
+            nesting: 0,
+            entries: Vec::new(),
+        };
+        scanner.skip_attributes();
+        let root = scanner.peek().map_or((1, 1), |t| t.start);
+        scanner.value("", 0);
+        SpanIndex {
+            entries: scanner.entries,
+            root,
+            tokens: tokens.iter().map(|t| (t.start, t.end)).collect(),
+        }
+    }
+
+    /// `at`, or if it falls between tokens (ron reports some errors at the blank before a
+    /// value), the start of the next token.
+    pub fn snap(&self, at: Pos) -> Pos {
+        match self.tokens.iter().find(|&&(_, end)| end >= at) {
+            Some(&(start, _)) if start > at => start,
+            _ => at,
+        }
+    }
+
+    /// The first entry with this path.
+    pub fn find(&self, path: &str) -> Option<&Entry> {
+        self.entries.iter().find(|e| e.path == path)
+    }
+
+    /// Where `path` is, or the nearest enclosing entry that exists (a defaulted field has
+    /// no text of its own), or the document's start.
+    pub fn position_of(&self, path: &str) -> Pos {
+        let mut p = path;
+        loop {
+            if let Some(e) = self.find(p) {
+                return e.start;
+            }
+            match p.rfind(['.', '[']) {
+                Some(cut) => p = &p[..cut],
+                None => return self.root,
+            }
+        }
+    }
+
+    /// The deepest entry whose span contains `at`.
+    pub fn innermost(&self, at: Pos) -> Option<&Entry> {
+        self.entries
+            .iter()
+            .filter(|e| e.start <= at && at <= e.end)
+            .max_by_key(|e| e.depth)
+    }
+}
+
+#[derive(Clone, Debug, PartialEq)]
+enum Kind {
+    Ident(String),
+    Punct(char),
+    /// Numbers, strings, characters and anything unexpected.
+    Atom,
+}
+
+#[derive(Clone, Debug)]
+struct Token {
+    kind: Kind,
+    start: Pos,
+    end: Pos,
+}
+
+struct Scanner<'t> {
+    tokens: &'t [Token],
+    at: usize,
+    last_end: Pos,
+    /// Open brackets around the current token.
+    nesting: usize,
+    entries: Vec<Entry>,
+}
+
+impl Scanner<'_> {
+    fn peek(&self) -> Option<&Token> {
+        self.tokens.get(self.at)
+    }
+
+    fn peek_kind(&self, ahead: usize) -> Option<&Kind> {
+        self.tokens.get(self.at + ahead).map(|t| &t.kind)
+    }
+
+    fn bump(&mut self) {
+        if let Some(t) = self.tokens.get(self.at) {
+            self.last_end = t.end;
+            self.at += 1;
+        }
+    }
+
+    fn is_punct(&self, ahead: usize, c: char) -> bool {
+        self.peek_kind(ahead) == Some(&Kind::Punct(c))
+    }
+
+    /// `#![enable(...)]` lines before the value.
+    fn skip_attributes(&mut self) {
+        while self.is_punct(0, '#') {
+            self.bump();
+            if self.is_punct(0, '!') {
+                self.bump();
+            }
+            if self.is_punct(0, '[') {
+                self.skip_group('[', ']');
+            }
+        }
+    }
+
+    /// Skips a balanced group starting at `open`.
+    fn skip_group(&mut self, open: char, close: char) {
+        let mut level = 0usize;
+        while let Some(t) = self.peek() {
+            let kind = t.kind.clone();
+            self.bump();
+            if kind == Kind::Punct(open) {
+                level += 1;
+            } else if kind == Kind::Punct(close) {
+                level = level.saturating_sub(1);
+                if level == 0 {
+                    return;
+                }
+            }
+        }
+    }
+
+    /// One value at `path`; consumes nothing if the next token cannot start one.
+    fn value(&mut self, path: &str, depth: usize) {
+        if self.nesting > MAX_DEPTH {
+            self.bump();
+            return;
+        }
+        self.nesting += 1;
+        match self.peek_kind(0) {
+            Some(Kind::Ident(_)) if self.is_punct(1, '(') => {
+                self.bump();
+                self.parens(path, depth);
+            }
+            Some(Kind::Punct('(')) => self.parens(path, depth),
+            Some(Kind::Punct('[')) => self.list(path, depth),
+            Some(Kind::Punct('{')) => self.skip_group('{', '}'),
+            Some(Kind::Ident(_) | Kind::Atom) => self.bump(),
+            _ => {}
+        }
+        self.nesting -= 1;
+    }
+
+    /// `( ... )`: named fields (recorded), or tuple elements and `Some(..)` contents (part of
+    /// the enclosing entry).
+    fn parens(&mut self, path: &str, depth: usize) {
+        self.bump();
+        while let Some(t) = self.peek() {
+            let start = t.start;
+            match &t.kind {
+                Kind::Punct(')') => {
+                    self.bump();
+                    return;
+                }
+                Kind::Punct(',') => self.bump(),
+                Kind::Ident(name) if self.is_punct(1, ':') => {
+                    let child = if path.is_empty() {
+                        name.clone()
+                    } else {
+                        format!("{path}.{name}")
+                    };
+                    self.bump();
+                    self.bump();
+                    self.recorded(child, start, depth + 1);
+                }
+                _ => self.element(path, depth),
+            }
+        }
+    }
+
+    /// `[ ... ]`, each element recorded as `path[i]`.
+    fn list(&mut self, path: &str, depth: usize) {
+        self.bump();
+        let mut index = 0;
+        while let Some(t) = self.peek() {
+            let start = t.start;
+            match t.kind {
+                Kind::Punct(']') => {
+                    self.bump();
+                    return;
+                }
+                Kind::Punct(',') => self.bump(),
+                _ => {
+                    self.recorded(format!("{path}[{index}]"), start, depth + 1);
+                    index += 1;
+                }
+            }
+        }
+    }
+
+    fn recorded(&mut self, path: String, start: Pos, depth: usize) {
+        let slot = self.entries.len();
+        self.entries.push(Entry {
+            path: path.clone(),
+            depth,
+            start,
+            end: start,
+        });
+        self.element(&path, depth);
+        self.entries[slot].end = self.last_end.max(start);
+    }
+
+    /// A value, making progress even on a token that cannot start one.
+    fn element(&mut self, path: &str, depth: usize) {
+        let before = self.at;
+        self.value(path, depth);
+        if self.at == before {
+            self.bump();
+        }
+    }
+}
+
+fn tokenize(source: &str) -> Vec<Token> {
+    let chars: Vec<char> = source.chars().collect();
+    let mut positions = Vec::with_capacity(chars.len() + 1);
+    let (mut line, mut col) = (1, 1);
+    for &c in &chars {
+        positions.push((line, col));
+        if c == '\n' {
+            (line, col) = (line + 1, 1);
+        } else {
+            col += 1;
+        }
+    }
+    positions.push((line, col));
+
+    let mut tokens = Vec::new();
+    let mut i = 0;
+    while i < chars.len() {
+        let c = chars[i];
+        let start = i;
+        let next = chars.get(i + 1).copied();
+        let kind = if c.is_whitespace() {
+            i += 1;
+            continue;
+        } else if c == '/' && next == Some('/') {
+            while i < chars.len() && chars[i] != '\n' {
+                i += 1;
+            }
+            continue;
+        } else if c == '/' && next == Some('*') {
+            i = skip_block_comment(&chars, i);
+            continue;
+        } else if let Some(end) = string_end(&chars, i) {
+            i = end;
+            Kind::Atom
+        } else if c.is_alphabetic() || c == '_' {
+            i += 1;
+            if c == 'r' && chars.get(i) == Some(&'#') {
+                i += 1;
+            }
+            while i < chars.len() && (chars[i].is_alphanumeric() || chars[i] == '_') {
+                i += 1;
+            }
+            Kind::Ident(chars[start..i].iter().collect::<String>().replace("r#", ""))
+        } else if c.is_ascii_digit() || matches!(c, '-' | '+' | '.') {
+            i += 1;
+            while i < chars.len() {
+                let d = chars[i];
+                let exponent_sign = matches!(d, '+' | '-') && matches!(chars[i - 1], 'e' | 'E');
+                if d.is_alphanumeric() || d == '_' || d == '.' || exponent_sign {
+                    i += 1;
+                } else {
+                    break;
+                }
+            }
+            Kind::Atom
+        } else if "()[]{}:,#!".contains(c) {
+            i += 1;
+            Kind::Punct(c)
+        } else {
+            i += 1;
+            Kind::Atom
+        };
+        tokens.push(Token {
+            kind,
+            start: positions[start],
+            end: positions[i - 1],
+        });
+    }
+    tokens
+}
+
+/// Index after a (nested) block comment starting at `i`.
+fn skip_block_comment(chars: &[char], mut i: usize) -> usize {
+    let mut level = 0usize;
+    while i < chars.len() {
+        if chars[i] == '/' && chars.get(i + 1) == Some(&'*') {
+            level += 1;
+            i += 2;
+        } else if chars[i] == '*' && chars.get(i + 1) == Some(&'/') {
+            level -= 1;
+            i += 2;
+            if level == 0 {
+                return i;
+            }
+        } else {
+            i += 1;
+        }
+    }
+    i
+}
+
+/// If a string, byte string, raw string or character literal starts at `i`, the index after
+/// it (or the end of the text if it is unclosed).
+fn string_end(chars: &[char], i: usize) -> Option<usize> {
+    let mut j = i;
+    if chars[j] == 'b' && matches!(chars.get(j + 1), Some('"' | '\'' | 'r')) {
+        j += 1;
+    }
+    if chars[j] == 'r' && matches!(chars.get(j + 1), Some('"' | '#')) {
+        let mut hashes = 0;
+        j += 1;
+        while chars.get(j) == Some(&'#') {
+            hashes += 1;
+            j += 1;
+        }
+        if chars.get(j) != Some(&'"') {
+            return None;
+        }
+        j += 1;
+        while j < chars.len() {
+            if chars[j] == '"' && (1..=hashes).all(|k| chars.get(j + k) == Some(&'#')) {
+                return Some(j + 1 + hashes);
+            }
+            j += 1;
+        }
+        return Some(chars.len());
+    }
+    let quote = chars[j];
+    if quote != '"' && quote != '\'' {
+        return None;
+    }
+    j += 1;
+    while j < chars.len() {
+        match chars[j] {
+            '\\' => j += 2,
+            c if c == quote => return Some(j + 1),
+            _ => j += 1,
+        }
+    }
+    Some(chars.len())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const SOURCE: &str = r#"// comment with (parens: and) a "quote
+#![enable(implicit_some)]
+(
+    name: "a \" b", /* block ( */
+    camera: (position: (1, -2.5e-3, 3), near: 0.1, far: Some(5)),
+    primitives: [
+        Sphere(center: (0, 0, 0), radius: 1),
+        Box(center: (0, 0, 0), half_extents: (1, 1, 1)),
+    ],
+)"#;
+
+    #[test]
+    fn records_fields_and_elements_with_positions() {
+        let index = SpanIndex::scan(SOURCE);
+        let at = |path: &str| {
+            let e = index.find(path).unwrap_or_else(|| panic!("{path} missing"));
+            (e.start, e.end)
+        };
+        assert_eq!(index.root, (3, 1));
+        assert_eq!(at("name"), ((4, 5), (4, 18)));
+        assert_eq!(at("camera.position").0, (5, 14));
+        assert_eq!(at("camera.near"), ((5, 41), (5, 49)));
+        assert_eq!(at("camera.far"), ((5, 52), (5, 63)));
+        assert_eq!(at("camera"), ((5, 5), (5, 64)));
+        assert_eq!(at("primitives[0]").0, (7, 9));
+        assert_eq!(at("primitives[0].radius").0, (7, 35));
+        assert_eq!(at("primitives[1].half_extents").0, (8, 32));
+        assert_eq!(index.find("primitives[2]"), None);
+        assert_eq!(index.innermost((5, 47)).unwrap().path, "camera.near");
+        assert_eq!(index.innermost((5, 64)).unwrap().path, "camera");
+        assert_eq!(index.innermost((10, 1)), None);
+        assert_eq!(index.position_of("camera.up"), (5, 5));
+        assert_eq!(index.position_of("nothing.here"), (3, 1));
+        assert_eq!(index.snap((5, 40)), (5, 41));
+        assert_eq!(index.snap((5, 42)), (5, 42));
+        assert_eq!(index.snap((4, 30)), (5, 5), "past a block comment");
+        assert_eq!(index.snap((99, 1)), (99, 1));
+    }
+
+    #[test]
+    fn survives_malformed_text() {
+        for source in [
+            "",
+            "(",
+            ")))",
+            "(a: (b: [1, 2, (c: ",
+            "(a: \"unclosed",
+            "/* unclosed",
+            "(a: b: c:, :: ,, [)] )",
+            "(a: ".repeat(100_000).as_str(),
+            "[".repeat(100_000).as_str(),
+            "(".repeat(100_000).as_str(),
+            "S(".repeat(100_000).as_str(),
+        ] {
+            let _ = SpanIndex::scan(source);
+        }
+        let index = SpanIndex::scan("(a: 1 b: 2)");
+        assert_eq!(index.find("b").unwrap().start, (1, 7));
+    }
+}

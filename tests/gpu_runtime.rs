@@ -1,0 +1,529 @@
+//! The runtime's contract on a real wgpu device (lavapipe in CI): input formats, the scissor,
+//! composites, f16 storage, bundle loading, caching across resizes and preset switches, and
+//! errors for bad inputs. Every GPU call runs inside validation error scopes.
+mod common;
+
+use assao_reference::scene::{DepthConvention, Scene};
+use assao_runtime::{
+    Composite, CompositeMode, DepthPrecision, Effect, EffectDesc, Error, Frame, NormalsInput,
+    Preset, Settings, ShaderSource,
+};
+use common::gpu;
+
+/// A scene's depth (R32Float) and encoded normals (Rgba8Unorm) as GPU textures.
+struct Inputs {
+    depth: wgpu::TextureView,
+    normals: wgpu::TextureView,
+    projection: glam::Mat4,
+    size: [u32; 2],
+}
+
+fn inputs(scene: &str, size: [u32; 2], format: wgpu::TextureFormat) -> Inputs {
+    let g = gpu();
+    let render = Scene::builtin_named(scene)
+        .unwrap()
+        .render(size, DepthConvention::default());
+    let bytes: Vec<[u8; 3]> = render
+        .normals_view
+        .iter()
+        .map(|n| n.map(|c| ((c * 0.5 + 0.5).clamp(0.0, 1.0) * 255.0).round() as u8))
+        .collect();
+    Inputs {
+        depth: g
+            .depth_texture(size, &render.device_depth, format)
+            .create_view(&Default::default()),
+        normals: g
+            .rgba8_texture(size, &bytes)
+            .create_view(&Default::default()),
+        projection: render.projection,
+        size,
+    }
+}
+
+impl Inputs {
+    fn frame(&self, supplied: bool) -> Frame<'_> {
+        Frame {
+            depth: &self.depth,
+            normals: supplied.then(|| NormalsInput::new(&self.normals)),
+            projection: self.projection,
+            clip_depth: Default::default(),
+            viewport: self.size,
+            scissor: None,
+            composite: None,
+        }
+    }
+}
+
+fn record(effect: &mut Effect, preset: &Preset, settings: &Settings, frame: &Frame) {
+    let g = gpu();
+    g.checked(&preset.name, || {
+        let mut enc = g.device.create_command_encoder(&Default::default());
+        effect.record(&mut enc, preset, settings, frame).unwrap();
+        g.queue.submit([enc.finish()]);
+    });
+}
+
+fn ao_bytes(effect: &Effect) -> Vec<u8> {
+    gpu()
+        .read(effect.output().unwrap(), 0, 0)
+        .chunks_exact(4)
+        .map(|c| c[0])
+        .collect()
+}
+
+fn new_effect(desc: EffectDesc) -> Effect {
+    let g = gpu();
+    Effect::new(&g.device, &g.queue, desc).unwrap()
+}
+
+#[test]
+fn every_depth_format_gives_the_same_ao() {
+    let preset = Preset::builtin_named("high").unwrap();
+    let mut results = Vec::new();
+    for format in [
+        wgpu::TextureFormat::R32Float,
+        wgpu::TextureFormat::Depth32Float,
+        wgpu::TextureFormat::Depth24Plus,
+    ] {
+        let input = inputs("ball_on_floor", [48, 32], format);
+        let mut effect = new_effect(EffectDesc::default());
+        record(&mut effect, &preset, &preset.settings, &input.frame(false));
+        results.push((format, ao_bytes(&effect)));
+    }
+    let occluded = results[0].1.iter().filter(|&&v| v < 250).count();
+    assert!(occluded > 20, "the ball casts AO: {occluded} pixels");
+    // Depth32Float holds the same floats; Depth24Plus quantises depth to 24 bits (lavapipe
+    // stores it as D32 or X8D24), which may move a few AO values by a step.
+    assert_eq!(results[0].1, results[1].1, "Depth32Float = R32Float");
+    let differ = results[0]
+        .1
+        .iter()
+        .zip(&results[2].1)
+        .filter(|(a, b)| a.abs_diff(**b) > 1)
+        .count();
+    assert!(
+        differ * 100 <= results[0].1.len(),
+        "Depth24Plus: {differ} pixels differ by > 1"
+    );
+}
+
+#[test]
+fn pixels_outside_the_scissor_are_untouched() {
+    let g = gpu();
+    let input = inputs("room_corner", [64, 48], wgpu::TextureFormat::R32Float);
+    let scissor = [10, 7, 41, 30];
+    for preset in Preset::builtin() {
+        // The caller's colour target: filled with a colour, composited (multiply) in the scissor.
+        let colour: Vec<u8> = [200u8, 100, 50, 77].repeat(64 * 48);
+        let target = assao_runtime::gpu::upload_texture(
+            &g.device,
+            &g.queue,
+            "test_target",
+            [64, 48],
+            wgpu::TextureFormat::Rgba8Unorm,
+            wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+            &colour,
+        );
+        let view = target.create_view(&Default::default());
+        let mut frame = input.frame(true);
+        frame.scissor = Some(scissor);
+        frame.composite = Some(Composite {
+            target: &view,
+            mode: CompositeMode::Multiply,
+        });
+        let mut effect = new_effect(EffectDesc::default());
+        record(&mut effect, &preset, &preset.settings, &frame);
+        let ao = ao_bytes(&effect);
+        let out = g.read(&target, 0, 0);
+        let mut inside_dark = 0;
+        for y in 0..48u32 {
+            for x in 0..64u32 {
+                let i = (y * 64 + x) as usize;
+                let px = &out[4 * i..4 * i + 4];
+                let inside = x >= scissor[0] && x < scissor[2] && y >= scissor[1] && y < scissor[3];
+                if !inside {
+                    assert_eq!(
+                        ao[i], 255,
+                        "{}: AO outside the scissor at ({x},{y})",
+                        preset.name
+                    );
+                    assert_eq!(
+                        px,
+                        &[200, 100, 50, 77],
+                        "{}: target outside the scissor at ({x},{y})",
+                        preset.name
+                    );
+                } else {
+                    // Multiply: colour × AO, alpha kept.
+                    let want = (200.0 * ao[i] as f32 / 255.0).round();
+                    assert!(
+                        (px[0] as f32 - want).abs() <= 1.0,
+                        "{}: multiply at ({x},{y}): {} vs {want}",
+                        preset.name,
+                        px[0]
+                    );
+                    assert_eq!(px[3], 77, "{}: alpha kept", preset.name);
+                    inside_dark += (ao[i] < 250) as u32;
+                }
+            }
+        }
+        assert!(
+            inside_dark > 0,
+            "{}: the corner is occluded inside the scissor",
+            preset.name
+        );
+    }
+}
+
+#[test]
+fn opaque_composite_writes_the_ao() {
+    let g = gpu();
+    let input = inputs("stairs", [40, 30], wgpu::TextureFormat::R32Float);
+    let target = assao_runtime::gpu::upload_texture(
+        &g.device,
+        &g.queue,
+        "test_target",
+        [40, 30],
+        wgpu::TextureFormat::Rgba16Float,
+        wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+        &[0u8; 40 * 30 * 8],
+    );
+    let view = target.create_view(&Default::default());
+    let mut frame = input.frame(false);
+    frame.composite = Some(Composite {
+        target: &view,
+        mode: CompositeMode::Opaque,
+    });
+    let preset = Preset::builtin_named("medium").unwrap();
+    let mut effect = new_effect(EffectDesc::default());
+    record(&mut effect, &preset, &preset.settings, &frame);
+    let ao = ao_bytes(&effect);
+    let out = g.read(&target, 0, 0);
+    for (i, px) in out.chunks_exact(8).enumerate() {
+        let r = f32::from(half::f16::from_le_bytes([px[0], px[1]]));
+        let a = f32::from(half::f16::from_le_bytes([px[6], px[7]]));
+        assert!(
+            (r - ao[i] as f32 / 255.0).abs() < 2e-3,
+            "pixel {i}: {r} vs {}",
+            ao[i]
+        );
+        assert_eq!(a, 1.0);
+    }
+}
+
+#[test]
+fn f16_depth_storage_matches_f32_closely() {
+    let g = gpu();
+    if !g
+        .device
+        .features()
+        .contains(wgpu::Features::TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES)
+    {
+        panic!("the test adapter must support R16Float storage (lavapipe does)");
+    }
+    let input = inputs("pillars", [64, 40], wgpu::TextureFormat::R32Float);
+    for preset in Preset::builtin() {
+        let mut a = new_effect(EffectDesc::default());
+        let mut b = new_effect(EffectDesc {
+            depth_precision: DepthPrecision::F16,
+            ..Default::default()
+        });
+        record(&mut a, &preset, &preset.settings, &input.frame(true));
+        record(&mut b, &preset, &preset.settings, &input.frame(true));
+        let (a, b) = (ao_bytes(&a), ao_bytes(&b));
+        // f16 keeps 11 significant bits: depths move by up to 0.05 %, which the 0.9992 pull and
+        // relative thresholds absorb (spec §8 item 1); allow a few steps on a few pixels.
+        let far = a
+            .iter()
+            .zip(&b)
+            .filter(|(x, y)| x.abs_diff(**y) > 3)
+            .count();
+        assert!(
+            far * 50 <= a.len(),
+            "{}: {far} pixels differ by > 3 between f16 and f32",
+            preset.name
+        );
+    }
+}
+
+#[test]
+fn a_bundle_directory_gives_the_embedded_result() {
+    let dir = tempfile::tempdir().unwrap();
+    let bundle_dir = dir.path().join("bundle");
+    let inputs_ = assao_compiler::BundleInputs::builtin().unwrap();
+    assao_compiler::Bundle::build(&inputs_, &|| {})
+        .unwrap()
+        .write(&bundle_dir)
+        .unwrap();
+    let input = inputs("sky", [50, 30], wgpu::TextureFormat::R32Float);
+    for preset in Preset::builtin() {
+        let mut embedded = new_effect(EffectDesc::default());
+        let mut loaded = new_effect(EffectDesc {
+            shaders: ShaderSource::Bundle(bundle_dir.clone()),
+            ..Default::default()
+        });
+        record(
+            &mut embedded,
+            &preset,
+            &preset.settings,
+            &input.frame(false),
+        );
+        record(&mut loaded, &preset, &preset.settings, &input.frame(false));
+        assert_eq!(ao_bytes(&embedded), ao_bytes(&loaded), "{}", preset.name);
+    }
+    // A custom preset is not embedded: the error says how to get it.
+    let custom = Preset::parse(
+        "custom",
+        "custom.ron",
+        r#"(base: "high", features: (depth_mips: false))"#,
+    )
+    .unwrap();
+    let mut effect = new_effect(EffectDesc::default());
+    let g = gpu();
+    let mut enc = g.device.create_command_encoder(&Default::default());
+    let err = effect
+        .record(&mut enc, &custom, &custom.settings, &input.frame(false))
+        .unwrap_err();
+    assert!(matches!(err, Error::NotEmbedded { .. }), "{err}");
+    assert!(err.to_string().contains("assao build"), "{err}");
+}
+
+#[test]
+fn resizing_and_switching_presets_reuses_pipelines_and_reports_no_error() {
+    let sizes = [[32, 24], [67, 45], [17, 9], [64, 64], [1, 1], [2, 3]];
+    let inputs: Vec<Inputs> = sizes
+        .iter()
+        .map(|&s| inputs("ball_on_floor", s, wgpu::TextureFormat::R32Float))
+        .collect();
+    let presets = Preset::builtin();
+    let mut effect = new_effect(EffectDesc::default());
+    for round in 0..3 {
+        for (i, input) in inputs.iter().enumerate() {
+            for (p, preset) in presets.iter().enumerate() {
+                let supplied = (i + p + round) % 2 == 0;
+                let mut settings = preset.settings;
+                settings.blur_pass_count = ((i + p) % 7) as u32;
+                record(&mut effect, preset, &settings, &input.frame(supplied));
+                let out = ao_bytes(&effect);
+                assert_eq!(out.len(), (input.size[0] * input.size[1]) as usize);
+            }
+        }
+        if round == 0 {
+            continue;
+        }
+        // Every key was seen in round 0: later rounds create no pipeline.
+        assert_eq!(effect.pipeline_count(), pipelines_after_round0(&presets));
+    }
+    // Memory follows the current size only.
+    let last = effect.allocated_bytes();
+    let mut small = new_effect(EffectDesc::default());
+    record(
+        &mut small,
+        &presets[4],
+        &presets[4].settings,
+        &inputs[5].frame(false),
+    );
+    assert_eq!(
+        last,
+        small.allocated_bytes(),
+        "no memory kept from larger sizes"
+    );
+}
+
+fn pipelines_after_round0(presets: &[Preset]) -> usize {
+    let mut keys = std::collections::BTreeSet::new();
+    for preset in presets {
+        for normals in assao_model::NormalSource::ALL {
+            for key in preset.permutation(*normals, DepthPrecision::F32).keys() {
+                keys.insert(key.project().slug());
+            }
+        }
+    }
+    keys.len()
+}
+
+#[test]
+fn a_steady_frame_creates_nothing() {
+    let input = inputs("stairs", [33, 21], wgpu::TextureFormat::R32Float);
+    let preset = Preset::builtin_named("highest").unwrap();
+    let mut effect = new_effect(EffectDesc::default());
+    record(&mut effect, &preset, &preset.settings, &input.frame(true));
+    let first = ao_bytes(&effect);
+    let pipelines = effect.pipeline_count();
+    for _ in 0..5 {
+        record(&mut effect, &preset, &preset.settings, &input.frame(true));
+    }
+    assert_eq!(effect.pipeline_count(), pipelines);
+    assert_eq!(ao_bytes(&effect), first, "the same inputs give the same AO");
+}
+
+#[test]
+fn world_space_normals_through_the_matrix_equal_view_space_normals() {
+    // A known rotation Q: supplying n_w = Qᵀ·n_v (8-bit) with world_to_view = Q must equal
+    // supplying Q·n_w directly (column-vector convention); Qᵀ instead must not.
+    let g = gpu();
+    let scene = Scene::builtin_named("ball_on_floor").unwrap();
+    let size = [48, 32];
+    let render = scene.render(size, DepthConvention::default());
+    let q = glam::Mat3::from_axis_angle(glam::Vec3::new(1.0, 2.0, 3.0).normalize(), 0.6);
+    let world: Vec<[u8; 3]> = render
+        .normals_view
+        .iter()
+        .map(|n| {
+            let w = q.transpose() * glam::Vec3::from(*n);
+            w.to_array()
+                .map(|c| ((c * 0.5 + 0.5).clamp(0.0, 1.0) * 255.0).round() as u8)
+        })
+        .collect();
+    let view: Vec<u8> = world
+        .iter()
+        .map(|b| q * glam::Vec3::from(b.map(|v| v as f32 / 255.0 * 2.0 - 1.0)))
+        .flat_map(|n| [n.x, n.y, n.z, 0.0])
+        .flat_map(|v: f32| v.to_le_bytes())
+        .collect();
+    let world_tex = g.rgba8_texture(size, &world);
+    let view_tex = assao_runtime::gpu::upload_texture(
+        &g.device,
+        &g.queue,
+        "test_view_normals",
+        size,
+        wgpu::TextureFormat::Rgba32Float,
+        wgpu::TextureUsages::TEXTURE_BINDING,
+        &view,
+    );
+    let depth = g
+        .r32_texture(size, &render.device_depth)
+        .create_view(&Default::default());
+    let world_view = world_tex.create_view(&Default::default());
+    let view_view = view_tex.create_view(&Default::default());
+    let preset = Preset::builtin_named("high").unwrap();
+    let run = |normals: NormalsInput| {
+        let mut effect = new_effect(EffectDesc::default());
+        let frame = Frame {
+            depth: &depth,
+            normals: Some(normals),
+            projection: render.projection,
+            clip_depth: Default::default(),
+            viewport: size,
+            scissor: None,
+            composite: None,
+        };
+        record(&mut effect, &preset, &preset.settings, &frame);
+        ao_bytes(&effect)
+    };
+    let through_matrix = run(NormalsInput {
+        world_to_view: Some(q),
+        ..NormalsInput::new(&world_view)
+    });
+    let direct = run(NormalsInput {
+        unpack_mul: 1.0,
+        unpack_add: 0.0,
+        ..NormalsInput::new(&view_view)
+    });
+    let differ = through_matrix
+        .iter()
+        .zip(&direct)
+        .filter(|(a, b)| a.abs_diff(**b) > 1)
+        .count();
+    assert_eq!(differ, 0, "{differ} pixels differ");
+    let transposed = run(NormalsInput {
+        world_to_view: Some(q.transpose()),
+        ..NormalsInput::new(&world_view)
+    });
+    let changed = transposed
+        .iter()
+        .zip(&direct)
+        .filter(|(a, b)| a.abs_diff(**b) > 8)
+        .count();
+    assert!(
+        changed > 10,
+        "the transposed rotation must change the AO ({changed} pixels)"
+    );
+}
+
+#[test]
+fn bad_inputs_are_errors_that_name_the_problem() {
+    let g = gpu();
+    let input = inputs("sky", [32, 16], wgpu::TextureFormat::R32Float);
+    let preset = Preset::builtin_named("low").unwrap();
+    let mut effect = new_effect(EffectDesc::default());
+    let mut try_record = |settings: &Settings, frame: &Frame| {
+        let mut enc = g.device.create_command_encoder(&Default::default());
+        effect
+            .record(&mut enc, &preset, settings, frame)
+            .unwrap_err()
+            .to_string()
+    };
+    let mut s = preset.settings;
+    s.radius = f32::NAN;
+    assert!(try_record(&s, &input.frame(false)).contains("radius"));
+    let mut s = preset.settings;
+    s.blur_pass_count = 7;
+    let e = try_record(&s, &input.frame(false));
+    assert!(e.contains("blur_pass_count") && e.contains("[0, 6]"), "{e}");
+    let mut f = input.frame(false);
+    f.viewport = [33, 16];
+    assert!(try_record(&preset.settings, &f).contains("depth input"));
+    let mut f = input.frame(false);
+    f.projection = glam::camera::lh::proj::directx::orthographic(-1.0, 1.0, -1.0, 1.0, 0.1, 10.0);
+    assert!(try_record(&preset.settings, &f).contains("orthographic"));
+    let mut f = input.frame(true);
+    f.normals = Some(NormalsInput {
+        unpack_mul: f32::INFINITY,
+        ..NormalsInput::new(&input.normals)
+    });
+    assert!(try_record(&preset.settings, &f).contains("unpack_mul"));
+    let wrong = g
+        .rgba8_texture([32, 16], &[[0, 0, 0]; 32 * 16])
+        .create_view(&Default::default());
+    let mut f = input.frame(false);
+    f.depth = &wrong;
+    assert!(try_record(&preset.settings, &f).contains("Rgba8Unorm"));
+}
+
+#[test]
+fn gl_style_projection_matches_its_zero_to_one_equivalent() {
+    // The same depth buffer described by an OpenGL [-1, 1] matrix (with ClipDepth::
+    // NegativeOneToOne) and by the D3D [0, 1] matrix gives the same AO.
+    let g = gpu();
+    let size = [40, 30];
+    let (near, far, fov) = (0.1f32, 100.0f32, 1.0f32);
+    let aspect = 40.0 / 30.0;
+    let d3d = glam::camera::lh::proj::directx::perspective(fov, aspect, near, far);
+    let gl = glam::camera::lh::proj::opengl::perspective(fov, aspect, near, far);
+    // A tilted plane: view z = 3 + y_ndc.
+    let depth: Vec<f32> = (0..size[0] * size[1])
+        .map(|i| {
+            let y = 1.0 - 2.0 * ((i / size[0]) as f32 + 0.5) / size[1] as f32;
+            let z = 3.0 + y;
+            let c = d3d * glam::Vec4::new(0.0, 0.0, z, 1.0);
+            c.z / c.w
+        })
+        .collect();
+    let view = g.r32_texture(size, &depth).create_view(&Default::default());
+    let preset = Preset::builtin_named("medium").unwrap();
+    let mut out = Vec::new();
+    for (m, clip) in [
+        (d3d, assao_runtime::ClipDepth::ZeroToOne),
+        (gl, assao_runtime::ClipDepth::NegativeOneToOne),
+    ] {
+        let mut effect = new_effect(EffectDesc::default());
+        let frame = Frame {
+            depth: &view,
+            normals: None,
+            projection: m,
+            clip_depth: clip,
+            viewport: size,
+            scissor: None,
+            composite: None,
+        };
+        record(&mut effect, &preset, &preset.settings, &frame);
+        out.push(ao_bytes(&effect));
+    }
+    let differ = out[0]
+        .iter()
+        .zip(&out[1])
+        .filter(|(a, b)| a.abs_diff(**b) > 1)
+        .count();
+    assert_eq!(differ, 0);
+}

@@ -1,0 +1,492 @@
+//! The GPU passes (through the runtime, on lavapipe in CI) against the independent CPU oracle,
+//! pass by pass, for every preset × normals supplied or reconstructed × left- or right-handed ×
+//! standard or reversed Z, on the built-in scenes at small sizes (odd ones included).
+//!
+//! Tolerances (each stage compares 8-bit values or f32 depths; `within` is in 1/255 steps):
+//! - Depths: relative 2e-6 (one f32 division, 1 ulp each side) at level 0; the MIP smart
+//!   average adds a few more roundings: 2e-5.
+//! - Reconstructed normals: bytes within 1 (quantisation boundary) on 99 % of pixels; a pixel
+//!   next to a depth discontinuity may differ more, because the edge weight is a saturate of a
+//!   depth difference measured by two different float evaluations; the stage max is 255 but
+//!   its effect on AO is bounded by the AO tolerances below.
+//! - AO stages: within 1/255 on 99.5 % of texels, never more than `max` (see `tolerance`):
+//!   an 8-bit rounding boundary gives 1; a tap whose offset lies within float error of a
+//!   rounding half (round-half-even on both sides, but computed in a different order) picks a
+//!   neighbouring texel and moves one texel's AO by up to a few steps; a 2-bit edge at its
+//!   rounding boundary changes a blur weight by 1/3.
+//! - Final output: within 1/255 on 99.9 % of pixels, never beyond 3/255.
+//! - Passes that read through the bilinear sampler (non-smart blur, non-smart apply, importance
+//!   smoothing): within 1/255 on 97 %, never beyond 3/255. Vulkan lets an implementation
+//!   quantise filter weights (`subTexelPrecisionBits`, as few as 4 bits) and filter at low
+//!   precision; the oracle filters exactly. lavapipe filters rgba8unorm in 8-bit integer
+//!   arithmetic and rounds each lerp half up, so its results come out a fraction of a step
+//!   higher (measured with ASSAO_TEST_VERBOSE=1: mean +0.03 to +0.13 steps per non-smart blur
+//!   or apply, +0.23 to +0.36 per importance smoothing, whose taps all sit at fraction 1/2).
+//! - The importance map after both smoothings: within 2 steps on 99 %, never beyond 3 (two
+//!   chained smoothings of the above).
+// Channel and slice indices address the GPU and the CPU arrays alike.
+#![allow(clippy::needless_range_loop)]
+mod common;
+
+use assao_reference::oracle::{self, Intermediates};
+use assao_reference::scene::{DepthConvention, FarPlane, Handedness, Scene, ZRange};
+use assao_runtime::{Effect, EffectDesc, Frame, NormalsInput, Pass, Preset, Written};
+use common::gpu;
+
+#[derive(Clone, Copy, Debug)]
+struct Tolerance {
+    /// Differences up to this many 1/255 steps are "within".
+    within: f32,
+    /// Fraction of compared texels that must be within.
+    fraction: f64,
+    /// No texel may differ more.
+    max: f32,
+}
+
+const AO: Tolerance = Tolerance {
+    within: 1.0,
+    fraction: 0.995,
+    max: 48.0,
+};
+const OUTPUT: Tolerance = Tolerance {
+    within: 1.0,
+    fraction: 0.999,
+    max: 3.0,
+};
+const BILINEAR: Tolerance = Tolerance {
+    within: 1.0,
+    fraction: 0.97,
+    max: 3.0,
+};
+const IMPORTANCE: Tolerance = Tolerance {
+    within: 2.0,
+    fraction: 0.99,
+    max: 3.0,
+};
+const NORMALS: Tolerance = Tolerance {
+    within: 1.0,
+    fraction: 0.99,
+    max: 255.0,
+};
+
+/// Compares two equally sized planes of values over `region` ([x0, y0, x1, y1)); returns a
+/// description of the failure with the worst texels.
+fn compare(
+    what: &str,
+    size: [u32; 2],
+    region: [u32; 4],
+    gpu: impl Fn(usize) -> f32,
+    cpu: impl Fn(usize) -> f32,
+    tol: Tolerance,
+) -> Result<(), String> {
+    let mut worst: Vec<(f32, u32, u32, f32, f32)> = Vec::new();
+    let (mut n, mut within, mut signed) = (0usize, 0usize, 0f64);
+    for y in region[1]..region[3] {
+        for x in region[0]..region[2] {
+            let i = (y * size[0] + x) as usize;
+            let (g, c) = (gpu(i), cpu(i));
+            let d = if g.is_nan() || c.is_nan() {
+                f32::INFINITY
+            } else {
+                (g - c).abs()
+            };
+            n += 1;
+            if d.is_finite() {
+                signed += (g - c) as f64;
+            }
+            if d <= tol.within {
+                within += 1;
+            } else {
+                worst.push((d, x, y, g, c));
+            }
+        }
+    }
+    worst.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let max = worst.first().map_or(0.0, |w| w.0);
+    let ok_fraction = within as f64 >= tol.fraction * n as f64;
+    let bias = signed / n.max(1) as f64;
+    if std::env::var_os("ASSAO_TEST_VERBOSE").is_some() {
+        eprintln!("{what}: {within}/{n} within, max {max}, mean gpu - cpu {bias:.4}");
+    }
+    if ok_fraction && max <= tol.max {
+        return Ok(());
+    }
+    let list: Vec<String> = worst
+        .iter()
+        .take(6)
+        .map(|(d, x, y, g, c)| format!("({x},{y}) gpu {g} cpu {c} (diff {d})"))
+        .collect();
+    Err(format!(
+        "{what}: {within}/{n} within {} ({:.3} %, need {:.1} %), max diff {max} (limit {}), mean gpu - cpu {bias:.3}; worst: {}",
+        tol.within,
+        100.0 * within as f64 / n.max(1) as f64,
+        100.0 * tol.fraction,
+        tol.max,
+        list.join("; ")
+    ))
+}
+
+struct Case {
+    preset: Preset,
+    scene: Scene,
+    size: [u32; 2],
+    supplied: bool,
+    conv: DepthConvention,
+}
+
+impl Case {
+    fn name(&self) -> String {
+        format!(
+            "{} {} {}x{} {} {}",
+            self.preset.name,
+            self.scene.name,
+            self.size[0],
+            self.size[1],
+            if self.supplied {
+                "supplied"
+            } else {
+                "reconstructed"
+            },
+            self.conv.name()
+        )
+    }
+}
+
+/// Reads a 4-layer rgba8 AO array: per layer (R, G) bytes.
+fn read_ao(t: &wgpu::Texture) -> Vec<Vec<[u8; 2]>> {
+    (0..4)
+        .map(|l| {
+            gpu()
+                .read(t, l, 0)
+                .chunks_exact(4)
+                .map(|c| [c[0], c[1]])
+                .collect()
+        })
+        .collect()
+}
+
+fn texture_of<'a>(i: &assao_runtime::Intermediates<'a>, w: Written) -> &'a wgpu::Texture {
+    match w {
+        Written::Ping => i.ping,
+        Written::Pong => i.pong,
+        Written::Final => i.final_ao,
+        other => panic!("not an AO array: {other:?}"),
+    }
+}
+
+fn run_case(case: &Case) -> Vec<String> {
+    let g = gpu();
+    let render = case.scene.render(case.size, case.conv);
+    let [w, h] = case.size;
+    let rh = case.conv.handedness == Handedness::Right;
+    // Supplied normals as an engine would hold them: 8-bit, in the convention's own view space;
+    // right-handed ones go through the world-to-view matrix (a z flip).
+    let native = if rh {
+        &render.normals_view_native
+    } else {
+        &render.normals_view
+    };
+    let bytes: Vec<[u8; 3]> = native
+        .iter()
+        .map(|n| n.map(|c| ((c * 0.5 + 0.5).clamp(0.0, 1.0) * 255.0).round() as u8))
+        .collect();
+    let encoded: Vec<[f32; 3]> = bytes.iter().map(|b| b.map(|v| v as f32 / 255.0)).collect();
+    let matrix = if rh {
+        glam::Mat3::from_diagonal(glam::Vec3::new(1.0, 1.0, -1.0))
+    } else {
+        glam::Mat3::IDENTITY
+    };
+
+    let settings = case.preset.settings;
+    let cpu = oracle::run(&oracle::Input {
+        depth: &render.device_depth,
+        depth_size: case.size,
+        viewport: case.size,
+        normals: case.supplied.then_some(encoded.as_slice()),
+        normals_unpack: [2.0, -1.0],
+        normals_world_to_view: matrix.to_cols_array_2d(),
+        projection: render.projection.to_cols_array_2d(),
+        scissor: None,
+        preset: &case.preset,
+        settings: &settings,
+        depth_precision: assao_runtime::DepthPrecision::F32,
+    })
+    .expect("oracle");
+
+    let depth = g.r32_texture(case.size, &render.device_depth);
+    let depth_view = depth.create_view(&Default::default());
+    let normals = g.rgba8_texture(case.size, &bytes);
+    let normals_view = normals.create_view(&Default::default());
+    let frame = Frame {
+        depth: &depth_view,
+        normals: case.supplied.then(|| NormalsInput {
+            world_to_view: Some(matrix),
+            ..NormalsInput::new(&normals_view)
+        }),
+        projection: render.projection,
+        clip_depth: Default::default(),
+        viewport: case.size,
+        scissor: None,
+        composite: None,
+    };
+    let mut effect = Effect::new(&g.device, &g.queue, EffectDesc::default()).expect("effect");
+    let mut failures = Vec::new();
+    let record = |effect: &mut Effect, steps: usize| {
+        g.checked(&case.name(), || {
+            let mut enc = g.device.create_command_encoder(&Default::default());
+            effect
+                .record_steps(&mut enc, &case.preset, &settings, &frame, steps)
+                .expect("record");
+            g.queue.submit([enc.finish()]);
+        });
+    };
+
+    // The adaptive base is overwritten by the last blur: capture it first.
+    if case
+        .preset
+        .features
+        .contains(assao_model::Features::ADAPTIVE)
+    {
+        record(&mut effect, usize::MAX);
+        let steps: Vec<_> = effect.steps().collect();
+        let upto = steps
+            .iter()
+            .position(|s| s.pass == Pass::AdaptiveBase)
+            .unwrap()
+            + 1;
+        record(&mut effect, upto);
+        let base = read_ao(effect.intermediates().unwrap().final_ao);
+        let want = cpu.base.as_ref().expect("oracle base");
+        for s in 0..4 {
+            for c in 0..2 {
+                let r = compare(
+                    &format!("adaptive base slice {s} channel {c}"),
+                    cpu.half_size,
+                    cpu.half_scissor,
+                    |i| base[s][i][c] as f32,
+                    |i| want[s].data[i][c] as f32,
+                    AO,
+                );
+                failures.extend(r.err());
+            }
+        }
+    }
+    record(&mut effect, usize::MAX);
+    failures.extend(compare_frame(&effect, &cpu));
+    // Every pixel finite and in [0, 1] is implied by 8-bit storage; check the output is a
+    // plausible AO image (alpha 1).
+    let out = g.read(effect.output().unwrap(), 0, 0);
+    if out.chunks_exact(4).any(|c| c[3] != 255) {
+        failures.push("output alpha is not 1".into());
+    }
+    let _ = (w, h);
+    failures
+        .into_iter()
+        .map(|f| format!("{}: {f}", case.name()))
+        .collect()
+}
+
+fn compare_frame(effect: &Effect, cpu: &Intermediates) -> Vec<String> {
+    let g = gpu();
+    let i = effect.intermediates().unwrap();
+    let steps: Vec<_> = effect.steps().collect();
+    let mut failures = Vec::new();
+    let hs = cpu.half_scissor;
+
+    // Deinterleaved depths, every computed slice and level.
+    for (s, levels) in cpu.depths.iter().enumerate() {
+        let Some(levels) = levels else { continue };
+        for (level, plane) in levels.iter().enumerate() {
+            let gpu_depth = g.read_f32(i.depths, s as u32, level as u32);
+            let rel = if level == 0 { 2e-6 } else { 2e-5 };
+            let r = compare(
+                &format!("depths slice {s} level {level}"),
+                plane.size,
+                [0, 0, plane.size[0], plane.size[1]],
+                |k| gpu_depth[k],
+                |k| plane.data[k],
+                Tolerance {
+                    within: 0.0,
+                    fraction: 1.0,
+                    max: 0.0,
+                },
+            );
+            // Relative comparison: rescale both by the CPU value.
+            if r.is_err() {
+                let r = compare(
+                    &format!("depths slice {s} level {level} (relative x1e6)"),
+                    plane.size,
+                    [0, 0, plane.size[0], plane.size[1]],
+                    |k| (gpu_depth[k] / plane.data[k] - 1.0) * 1e6,
+                    |_| 0.0,
+                    Tolerance {
+                        within: rel * 1e6,
+                        fraction: 1.0,
+                        max: rel * 1e6,
+                    },
+                );
+                failures.extend(r.err());
+            }
+        }
+    }
+    if let (Some(gpu_n), Some(cpu_n)) = (i.normals, &cpu.reconstructed_normals) {
+        let n = g.read(gpu_n, 0, 0);
+        // Only the pixels the passes read (every pixel unless on the checkerboard).
+        for c in 0..3 {
+            let r = compare(
+                &format!("reconstructed normals channel {c}"),
+                cpu_n.size,
+                [0, 0, cpu_n.size[0], cpu_n.size[1]],
+                |k| n[4 * k + c] as f32,
+                |k| cpu_n.data[k][c] as f32,
+                NORMALS,
+            );
+            failures.extend(r.err());
+        }
+    }
+    // Generate output and every blur iteration that was not overwritten later.
+    let ao_steps: Vec<_> = steps
+        .iter()
+        .filter(|s| matches!(s.writes, Written::Ping | Written::Pong | Written::Final))
+        .filter(|s| s.pass != Pass::AdaptiveBase)
+        .collect();
+    for (k, step) in ao_steps.iter().enumerate() {
+        if ao_steps[k + 1..]
+            .iter()
+            .any(|later| later.writes == step.writes)
+        {
+            continue;
+        }
+        let want: &[Option<oracle::Plane<[u8; 2]>>; 4] = if k == 0 {
+            &cpu.generated
+        } else {
+            &cpu.blurred[k - 1]
+        };
+        let got = read_ao(texture_of(&i, step.writes));
+        let tol = if step.pass == Pass::BlurNonSmart {
+            BILINEAR
+        } else {
+            AO
+        };
+        for (s, plane) in want.iter().enumerate() {
+            let Some(plane) = plane else { continue };
+            for c in 0..2 {
+                let r = compare(
+                    &format!("{} (step {k}) slice {s} channel {c}", step.pass),
+                    plane.size,
+                    hs,
+                    |t| got[s][t][c] as f32,
+                    |t| plane.data[t][c] as f32,
+                    tol,
+                );
+                failures.extend(r.err());
+            }
+        }
+    }
+    if let (Some(imp), Some(cpu_imp)) = (i.importance, &cpu.importance) {
+        let pong = g.read(i.importance_pong.unwrap(), 0, 0);
+        let map = g.read(imp, 0, 0);
+        for (name, got, want, tol) in [
+            ("importance post A", &pong, &cpu_imp[1], BILINEAR),
+            ("importance post B", &map, &cpu_imp[2], IMPORTANCE),
+        ] {
+            let r = compare(
+                name,
+                want.size,
+                [0, 0, want.size[0], want.size[1]],
+                |k| got[4 * k] as f32,
+                |k| want.data[k] as f32,
+                tol,
+            );
+            failures.extend(r.err());
+        }
+        let counter = assao_runtime::gpu::read_buffer(&g.device, &g.queue, i.load_counter);
+        let counter = u32::from_le_bytes([counter[0], counter[1], counter[2], counter[3]]);
+        let want = cpu.load_counter.unwrap();
+        // Each counted texel's importance may differ by IMPORTANCE.max steps.
+        let texels = cpu.quarter_size[0].div_ceil(3) * cpu.quarter_size[1].div_ceil(3);
+        if counter.abs_diff(want) > texels * IMPORTANCE.max as u32 {
+            failures.push(format!("load counter: gpu {counter} cpu {want}"));
+        }
+    }
+    let out = g.read(i.output, 0, 0);
+    let smart_apply = steps.iter().any(|s| s.pass == Pass::ApplySmart);
+    let r = compare(
+        "output",
+        cpu.output.size,
+        cpu.full_scissor,
+        |k| out[4 * k] as f32,
+        |k| cpu.output.data[k] as f32,
+        if smart_apply { OUTPUT } else { BILINEAR },
+    );
+    failures.extend(r.err());
+    failures
+}
+
+/// Every preset × normals × handedness × Z, cycling through the scenes and sizes.
+fn cases() -> Vec<Case> {
+    let scenes = Scene::builtin();
+    let sizes = [[67, 45], [64, 48], [45, 67], [33, 19]];
+    let mut out = Vec::new();
+    let mut k = 0;
+    for preset in Preset::builtin() {
+        for supplied in [true, false] {
+            for handedness in [Handedness::Left, Handedness::Right] {
+                for z in [ZRange::Standard, ZRange::Reversed] {
+                    out.push(Case {
+                        preset: preset.clone(),
+                        scene: scenes[k % scenes.len()].clone(),
+                        size: sizes[k % sizes.len()],
+                        supplied,
+                        conv: DepthConvention {
+                            handedness,
+                            z,
+                            far: if k % 3 == 0 {
+                                FarPlane::Infinite
+                            } else {
+                                FarPlane::Finite
+                            },
+                        },
+                    });
+                    k += 1;
+                }
+            }
+        }
+    }
+    out
+}
+
+fn run_preset(name: &str) {
+    let failures: Vec<String> = cases()
+        .iter()
+        .filter(|c| c.preset.name == name)
+        .flat_map(run_case)
+        .collect();
+    assert!(
+        failures.is_empty(),
+        "{} failures:\n{}",
+        failures.len(),
+        failures.join("\n")
+    );
+}
+
+#[test]
+fn lowest_matches_cpu() {
+    run_preset("lowest");
+}
+#[test]
+fn low_matches_cpu() {
+    run_preset("low");
+}
+#[test]
+fn medium_matches_cpu() {
+    run_preset("medium");
+}
+#[test]
+fn high_matches_cpu() {
+    run_preset("high");
+}
+#[test]
+fn highest_matches_cpu() {
+    run_preset("highest");
+}
