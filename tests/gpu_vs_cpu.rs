@@ -132,6 +132,8 @@ struct Case {
     size: [u32; 2],
     supplied: bool,
     conv: DepthConvention,
+    scissor: Option<[u32; 4]>,
+    depth: assao_runtime::DepthPrecision,
 }
 
 impl Case {
@@ -150,6 +152,25 @@ impl Case {
             self.conv.name()
         )
     }
+}
+
+/// How the test device rounds f32 to f16 on a storage write (Vulkan allows nearest or toward
+/// zero): measured once by storing a value halfway-plus between two f16 numbers.
+fn f16_rounding() -> oracle::F16Rounding {
+    static ROUNDING: std::sync::OnceLock<oracle::F16Rounding> = std::sync::OnceLock::new();
+    *ROUNDING.get_or_init(|| {
+        let g = gpu();
+        // 1 + 0.75 f16 ulp: nearest gives 1 + ulp, toward zero gives 1. Stored as a depth
+        // through prepare with an identity-like projection is awkward; write it directly.
+        let value = 1.0 + 0.75 * 2f32.powi(-10);
+        let stored = g.store_r16float(value);
+        eprintln!("f16 stores on this device: {value} -> {stored}");
+        if stored > 1.0 {
+            oracle::F16Rounding::NearestEven
+        } else {
+            oracle::F16Rounding::TowardZero
+        }
+    })
 }
 
 /// Reads a 4-layer rgba8 AO array: per layer (R, G) bytes.
@@ -199,6 +220,7 @@ fn run_case(case: &Case) -> Vec<String> {
 
     let settings = case.preset.settings;
     let cpu = oracle::run(&oracle::Input {
+        f16_rounding: f16_rounding(),
         depth: &render.device_depth,
         depth_size: case.size,
         viewport: case.size,
@@ -206,10 +228,10 @@ fn run_case(case: &Case) -> Vec<String> {
         normals_unpack: [2.0, -1.0],
         normals_world_to_view: matrix.to_cols_array_2d(),
         projection: render.projection.to_cols_array_2d(),
-        scissor: None,
+        scissor: case.scissor,
         preset: &case.preset,
         settings: &settings,
-        depth_precision: assao_runtime::DepthPrecision::F32,
+        depth_precision: case.depth,
     })
     .expect("oracle");
 
@@ -226,10 +248,14 @@ fn run_case(case: &Case) -> Vec<String> {
         projection: render.projection,
         clip_depth: Default::default(),
         viewport: case.size,
-        scissor: None,
+        scissor: case.scissor,
         composite: None,
     };
-    let mut effect = Effect::new(&g.device, &g.queue, EffectDesc::default()).expect("effect");
+    let desc = EffectDesc {
+        depth_precision: case.depth,
+        ..Default::default()
+    };
+    let mut effect = Effect::new(&g.device, &g.queue, desc).expect("effect");
     let mut failures = Vec::new();
     let record = |effect: &mut Effect, steps: usize| {
         g.checked(&case.name(), || {
@@ -447,10 +473,28 @@ fn cases() -> Vec<Case> {
                                 FarPlane::Finite
                             },
                         },
+                        scissor: None,
+                        depth: assao_runtime::DepthPrecision::F32,
                     });
                     k += 1;
                 }
             }
+        }
+        // A scissor (the "expand resolution" use, spec §5.9) and f16 depth storage.
+        for (scissor, depth) in [
+            (Some([9, 6, 50, 37]), assao_runtime::DepthPrecision::F32),
+            (None, assao_runtime::DepthPrecision::F16),
+        ] {
+            out.push(Case {
+                preset: preset.clone(),
+                scene: scenes[k % scenes.len()].clone(),
+                size: [61, 43],
+                supplied: k % 2 == 0,
+                conv: DepthConvention::default(),
+                scissor,
+                depth,
+            });
+            k += 1;
         }
     }
     out

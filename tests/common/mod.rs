@@ -73,11 +73,19 @@ impl Gpu {
         gpu::read_texture(&self.device, &self.queue, texture, layer, mip)
     }
 
+    /// An r32float or r16float texture's values as f32.
     pub fn read_f32(&self, texture: &wgpu::Texture, layer: u32, mip: u32) -> Vec<f32> {
-        self.read(texture, layer, mip)
-            .chunks_exact(4)
-            .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
-            .collect()
+        let bytes = self.read(texture, layer, mip);
+        match texture.format() {
+            wgpu::TextureFormat::R16Float => bytes
+                .chunks_exact(2)
+                .map(|c| f32::from(half::f16::from_le_bytes([c[0], c[1]])))
+                .collect(),
+            _ => bytes
+                .chunks_exact(4)
+                .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+                .collect(),
+        }
     }
 }
 
@@ -185,5 +193,61 @@ impl Gpu {
         }
         self.queue.submit([enc.finish()]);
         target
+    }
+}
+
+impl Gpu {
+    /// Writes `value` through an r16float storage texture from a compute shader and reads it
+    /// back: how this device rounds f32 → f16 on store.
+    pub fn store_r16float(&self, value: f32) -> f32 {
+        let d = &self.device;
+        let texture = d.create_texture(&wgpu::TextureDescriptor {
+            label: Some("test_f16_store"),
+            size: wgpu::Extent3d {
+                width: 1,
+                height: 1,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: wgpu::TextureFormat::R16Float,
+            usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &[],
+        });
+        let source = format!(
+            "@group(0) @binding(0) var t: texture_storage_2d<r16float, write>;\n\
+             @compute @workgroup_size(1) fn main() {{ textureStore(t, vec2<i32>(0), vec4<f32>({value:e}, 0.0, 0.0, 0.0)); }}"
+        );
+        let module = d.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("test_f16_store"),
+            source: wgpu::ShaderSource::Wgsl(source.into()),
+        });
+        let pipeline = d.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some("test_f16_store"),
+            layout: None,
+            module: &module,
+            entry_point: Some("main"),
+            compilation_options: Default::default(),
+            cache: None,
+        });
+        let view = texture.create_view(&Default::default());
+        let group = d.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("test_f16_store"),
+            layout: &pipeline.get_bind_group_layout(0),
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: wgpu::BindingResource::TextureView(&view),
+            }],
+        });
+        let mut enc = d.create_command_encoder(&Default::default());
+        {
+            let mut pass = enc.begin_compute_pass(&Default::default());
+            pass.set_pipeline(&pipeline);
+            pass.set_bind_group(0, &group, &[]);
+            pass.dispatch_workgroups(1, 1, 1);
+        }
+        self.queue.submit([enc.finish()]);
+        self.read_f32(&texture, 0, 0)[0]
     }
 }

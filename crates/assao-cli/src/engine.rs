@@ -137,6 +137,7 @@ impl Engine {
                     preset,
                     settings,
                     depth_precision: assao_runtime::DepthPrecision::F32,
+                    f16_rounding: Default::default(),
                 })?;
                 Ok(out.output.data)
             }

@@ -239,10 +239,6 @@ impl Effect {
             c.check(frame.viewport)?;
         }
 
-        for key in permutation.keys() {
-            self.pipelines
-                .get_or_create(&self.device, &self.desc.shaders, &key.project())?;
-        }
         let shape = Shape {
             viewport: frame.viewport,
             depth: self.desc.depth_precision,
@@ -264,6 +260,10 @@ impl Effect {
             scissors,
         };
         if self.plan.as_ref().map(|p| &p.key) != Some(&key) {
+            for key in permutation.keys() {
+                self.pipelines
+                    .get_or_create(&self.device, &self.desc.shaders, &key.project())?;
+            }
             let steps = self.build_steps(&key);
             self.plan = Some(Plan { key, steps });
         }

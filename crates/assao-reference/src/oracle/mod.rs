@@ -82,6 +82,17 @@ pub struct Input<'a> {
     pub preset: &'a Preset,
     pub settings: &'a Settings,
     pub depth_precision: DepthPrecision,
+    /// How an f32 becomes an f16 when stored: Vulkan lets an implementation round to nearest
+    /// or toward zero (lavapipe does the latter), so the oracle can do either.
+    pub f16_rounding: F16Rounding,
+}
+
+/// The rounding of f32 → f16 conversions on store.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum F16Rounding {
+    #[default]
+    NearestEven,
+    TowardZero,
 }
 
 impl<'a> Input<'a> {
@@ -105,6 +116,7 @@ impl<'a> Input<'a> {
             preset,
             settings: &preset.settings,
             depth_precision: DepthPrecision::F32,
+            f16_rounding: F16Rounding::NearestEven,
         }
     }
 }

@@ -3,15 +3,24 @@
 
 use super::sampling::{safe_normalize, unorm8, Plane};
 use super::setup::{mip_sizes, Ctx};
-use super::Input;
+use super::{F16Rounding, Input};
 use assao_model::{kernel, DepthPrecision, Features};
 use glam::{Mat3, Vec2, Vec3};
 
 /// Stores a linear depth as the depth texture holds it (f32, or rounded to f16).
-pub(super) fn store(z: f32, precision: DepthPrecision) -> f32 {
+pub(super) fn store(z: f32, precision: DepthPrecision, rounding: F16Rounding) -> f32 {
     match precision {
         DepthPrecision::F32 => z,
-        DepthPrecision::F16 => half::f16::from_f32(z).to_f32(),
+        DepthPrecision::F16 => {
+            let nearest = half::f16::from_f32(z);
+            let back = nearest.to_f32();
+            // Toward zero: step back one f16 when nearest rounding went away from zero.
+            if rounding == F16Rounding::TowardZero && back.abs() > z.abs() && z.is_finite() {
+                half::f16::from_bits(nearest.to_bits() - 1).to_f32()
+            } else {
+                back
+            }
+        }
     }
 }
 
@@ -28,20 +37,21 @@ pub(super) fn linear_depths(ctx: &Ctx, input: &Input) -> Plane<f32> {
 /// Prepare + MIPs: per computed slice, its levels as stored (1, or 4 with DEPTH_MIPS).
 pub(super) fn depths(ctx: &Ctx, input: &Input, lin: &Plane<f32>) -> [Option<Vec<Plane<f32>>>; 4] {
     let precision = input.depth_precision;
+    let rounding = input.f16_rounding;
     std::array::from_fn(|p| {
         if !ctx.slices[p] {
             return None;
         }
         let level0 = Plane::from_fn(ctx.half, |x, y| {
             let (fx, fy) = ctx.slice_pixel(p, x as i64, y as i64);
-            store(lin.get(fx, fy), precision)
+            store(lin.get(fx, fy), precision, rounding)
         });
         let mut levels = vec![level0];
         if ctx.has(Features::DEPTH_MIPS) {
             let sizes = mip_sizes(ctx.half);
             for size in &sizes[1..] {
                 let prev = levels.last().expect("level 0 exists");
-                let next = mip_level(ctx, prev, *size, precision);
+                let next = mip_level(ctx, prev, *size, precision, rounding);
                 levels.push(next);
             }
         }
@@ -58,6 +68,7 @@ fn mip_level(
     prev: &Plane<f32>,
     size: [u32; 2],
     precision: DepthPrecision,
+    rounding: F16Rounding,
 ) -> Plane<f32> {
     Plane::from_fn(size, |x, y| {
         let (x2, y2) = (2 * x as i64, 2 * y as i64);
@@ -77,7 +88,7 @@ fn mip_level(
             sum += w * di;
             wsum += w;
         }
-        store(sum / wsum.max(1.0e-30), precision)
+        store(sum / wsum.max(1.0e-30), precision, rounding)
     })
 }
 
