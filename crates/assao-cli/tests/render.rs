@@ -1,0 +1,283 @@
+//! `assao render`, `assao run` and `assao sheet` end to end, on the GPU (lavapipe in CI) and
+//! with `--cpu`; user-input errors name the file or option.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn assao(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_assao"))
+        .current_dir(repo())
+        .args(args)
+        .output()
+        .expect("run assao")
+}
+
+fn text(out: &Output) -> String {
+    format!(
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    )
+}
+
+fn ok(out: &Output) -> String {
+    let t = text(out);
+    assert!(out.status.success(), "{t}");
+    t
+}
+
+fn fails(out: &Output, needle: &str) {
+    let t = text(out);
+    assert!(!out.status.success(), "expected a failure: {t}");
+    assert!(t.contains(needle), "expected `{needle}` in: {t}");
+    assert!(!t.contains("panicked"), "no panic on user input: {t}");
+}
+
+fn grey(path: &Path) -> image::GrayImage {
+    image::open(path).unwrap().to_luma8()
+}
+
+#[test]
+fn render_on_gpu_and_cpu_agree() {
+    let dir = tempfile::tempdir().unwrap();
+    let gpu = dir.path().join("gpu.png");
+    let cpu = dir.path().join("cpu.png");
+    let args = [
+        "render",
+        "--scene",
+        "ball_on_floor",
+        "--preset",
+        "medium",
+        "--size",
+        "96x54",
+    ];
+    ok(&assao(
+        &[&args[..], &["--out", gpu.to_str().unwrap()]].concat(),
+    ));
+    ok(&assao(
+        &[&args[..], &["--cpu", "--out", cpu.to_str().unwrap()]].concat(),
+    ));
+    let (g, c) = (grey(&gpu), grey(&cpu));
+    assert_eq!(g.dimensions(), (96, 54));
+    let close = g
+        .pixels()
+        .zip(c.pixels())
+        .filter(|(a, b)| a.0[0].abs_diff(b.0[0]) <= 1)
+        .count();
+    // Same tolerance as tests/gpu_vs_cpu.rs for the final output.
+    assert!(
+        close * 1000 >= 999 * 96 * 54,
+        "{close} of {} within 1",
+        96 * 54
+    );
+    assert!(
+        g.pixels().any(|p| p.0[0] < 200),
+        "the ball's contact shadow is visible"
+    );
+}
+
+#[test]
+fn run_reads_exr_and_16_bit_png_depth() {
+    let dir = tempfile::tempdir().unwrap();
+    // A floor-and-ball frame from the scene module, written as an engine would dump it.
+    let scene = assao_reference::scene::Scene::builtin_named("ball_on_floor").unwrap();
+    let (w, h) = (80u32, 48u32);
+    let conv = assao_reference::scene::DepthConvention::default();
+    let render = scene.render([w, h], conv);
+    let exr = dir.path().join("depth.exr");
+    let rgb: Vec<f32> = render
+        .device_depth
+        .iter()
+        .flat_map(|&d| [d, d, d])
+        .collect();
+    image::Rgb32FImage::from_raw(w, h, rgb)
+        .unwrap()
+        .save(&exr)
+        .unwrap();
+    let png = dir.path().join("depth16.png");
+    let levels: Vec<u16> = render
+        .device_depth
+        .iter()
+        .map(|&d| (d * 65535.0).round() as u16)
+        .collect();
+    image::ImageBuffer::<image::Luma<u16>, _>::from_raw(w, h, levels)
+        .unwrap()
+        .save(&png)
+        .unwrap();
+    let fov = scene.camera.fov_y_degrees.to_string();
+    let near = scene.camera.near.to_string();
+    let far = scene.camera.far_plane().to_string();
+    let projection = ["--fov-y", &fov, "--near", &near, "--far", &far];
+    let out_exr = dir.path().join("ao_exr.png");
+    let out_png = dir.path().join("ao_png.png");
+    let out_scene = dir.path().join("ao_scene.png");
+    ok(&assao(
+        &[
+            &["run", "--depth", exr.to_str().unwrap(), "--preset", "high"][..],
+            &projection,
+            &["--out", out_exr.to_str().unwrap()],
+        ]
+        .concat(),
+    ));
+    ok(&assao(
+        &[
+            &["run", "--depth", png.to_str().unwrap(), "--preset", "high"][..],
+            &projection,
+            &["--out", out_png.to_str().unwrap()],
+        ]
+        .concat(),
+    ));
+    ok(&assao(&[
+        "render",
+        "--scene",
+        "ball_on_floor",
+        "--preset",
+        "high",
+        "--size",
+        "80x48",
+        "--normals",
+        "reconstructed",
+        "--out",
+        out_scene.to_str().unwrap(),
+    ]));
+    // EXR holds the exact floats: the same AO as rendering the scene directly (the CLI's
+    // projection is glam's f32 matrix, the scene's the f64 one rounded: a step at most).
+    let (a, s) = (grey(&out_exr), grey(&out_scene));
+    let far_off = a
+        .pixels()
+        .zip(s.pixels())
+        .filter(|(x, y)| x.0[0].abs_diff(y.0[0]) > 2)
+        .count();
+    assert!(
+        far_off * 100 <= (w * h) as usize,
+        "{far_off} pixels differ by more than 2"
+    );
+    // 16 bits of device depth are coarse near the far plane but the image is still AO.
+    let b = grey(&out_png);
+    assert!(b.pixels().any(|p| p.0[0] < 200));
+}
+
+#[test]
+fn sheet_has_a_tile_per_scene_and_preset() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("sheet.png");
+    let log = ok(&assao(&[
+        "sheet",
+        "--size",
+        "48x32",
+        "--out",
+        out.to_str().unwrap(),
+    ]));
+    assert!(log.contains("rows = scenes"), "{log}");
+    let img = grey(&out);
+    let scenes = assao_reference::scene::Scene::builtin().len() as u32;
+    // 5 presets × 48 px + 6 gutters of 2 px.
+    assert_eq!(
+        img.dimensions(),
+        (5 * 48 + 6 * 2, scenes * 32 + (scenes + 1) * 2)
+    );
+}
+
+#[test]
+fn user_errors_name_their_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("x.png");
+    let o = out.to_str().unwrap();
+    fails(
+        &assao(&["render", "--scene", "nope", "--out", o]),
+        "built-in scene",
+    );
+    fails(
+        &assao(&["render", "--scene", "sky", "--size", "0x5", "--out", o]),
+        "--size 0x5",
+    );
+    fails(
+        &assao(&["render", "--scene", "sky", "--preset", "ultra", "--out", o]),
+        "--preset ultra",
+    );
+    fails(
+        &assao(&["render", "--scene", "sky", "--set", "radius=-1", "--out", o]),
+        "radius",
+    );
+    fails(
+        &assao(&["render", "--scene", "sky", "--set", "colour=1", "--out", o]),
+        "unknown setting `colour`",
+    );
+    let bad_scene = dir.path().join("bad.ron");
+    std::fs::write(&bad_scene, "(name: \"bad\", camera: (position: (0, 1, 5), look_at: (0, 0, 0), fov_y_degrees: 60, near: -1), primitives: [])").unwrap();
+    fails(
+        &assao(&["render", "--scene", bad_scene.to_str().unwrap(), "--out", o]),
+        "bad.ron:1",
+    );
+    let eight = dir.path().join("depth8.png");
+    image::GrayImage::from_pixel(8, 8, image::Luma([200]))
+        .save(&eight)
+        .unwrap();
+    fails(
+        &assao(&[
+            "run",
+            "--depth",
+            eight.to_str().unwrap(),
+            "--fov-y",
+            "60",
+            "--near",
+            "0.1",
+            "--out",
+            o,
+        ]),
+        "16-bit",
+    );
+    fails(
+        &assao(&[
+            "run",
+            "--depth",
+            "missing.exr",
+            "--fov-y",
+            "60",
+            "--near",
+            "0.1",
+            "--out",
+            o,
+        ]),
+        "missing.exr",
+    );
+    let exr = dir.path().join("d.exr");
+    image::Rgb32FImage::from_pixel(8, 8, image::Rgb([0.5, 0.5, 0.5]))
+        .save(&exr)
+        .unwrap();
+    fails(
+        &assao(&["run", "--depth", exr.to_str().unwrap(), "--out", o]),
+        "--fov-y",
+    );
+    fails(
+        &assao(&[
+            "run",
+            "--depth",
+            exr.to_str().unwrap(),
+            "--matrix",
+            "1,0,0",
+            "--out",
+            o,
+        ]),
+        "16 numbers",
+    );
+    fails(
+        &assao(&[
+            "run",
+            "--depth",
+            exr.to_str().unwrap(),
+            "--fov-y",
+            "200",
+            "--near",
+            "0.1",
+            "--out",
+            o,
+        ]),
+        "(0, 180)",
+    );
+    assert!(!out.exists(), "nothing written on failure");
+}
