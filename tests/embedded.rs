@@ -1,0 +1,31 @@
+//! The runtime's embedded shaders are exactly the default bundle's modules, rendered from the
+//! current templates (the build script cannot drift from `templates/`).
+
+use assao_model::PassKey;
+use assao_runtime::shaders;
+
+#[test]
+fn embedded_modules_are_the_templates_rendered() {
+    let templates = assao_templates::TemplateSet::embedded().unwrap();
+    let mut count = 0;
+    for slug in shaders::embedded_slugs() {
+        let key = PassKey::from_slug(slug).unwrap();
+        let rendered = assao_templates::render(&templates, &key).unwrap().text;
+        let embedded = shaders::embedded_wgsl(slug).unwrap();
+        assert_eq!(
+            embedded,
+            format!("// Key: {slug}\n{rendered}"),
+            "embedded module {slug} differs from the templates"
+        );
+        count += 1;
+    }
+    let bundle = assao_compiler::BundleInputs::builtin().unwrap();
+    let mut expected: Vec<String> = bundle.modules().iter().map(|k| k.slug()).collect();
+    expected.sort();
+    let embedded: Vec<&str> = shaders::embedded_slugs().collect();
+    assert_eq!(
+        embedded, expected,
+        "the embedded set is the default bundle's"
+    );
+    assert_eq!(count, 32);
+}
