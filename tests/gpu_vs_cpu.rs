@@ -324,6 +324,12 @@ fn compare_frame(effect: &Effect, cpu: &Intermediates) -> Vec<String> {
         let Some(levels) = levels else { continue };
         for (level, plane) in levels.iter().enumerate() {
             let gpu_depth = g.read_f32(i.depths, s as u32, level as u32);
+            if let Some(k) = gpu_depth.iter().position(|v| !(v.is_finite() && *v > 0.0)) {
+                failures.push(format!(
+                    "depths slice {s} level {level}: texel {k} holds {} (must be finite and positive)",
+                    gpu_depth[k]
+                ));
+            }
             let rel = if level == 0 { 2e-6 } else { 2e-5 };
             let r = compare(
                 &format!("depths slice {s} level {level}"),
