@@ -10,6 +10,7 @@
 //! assao sheet --out contact-sheet.png
 //! ```
 
+mod bench;
 mod build;
 mod engine;
 mod images;
@@ -56,6 +57,9 @@ enum Command {
     Sheet(render::SheetArgs),
     /// Apply ASSAO to your own depth (and normal) buffers from EXR or 16-bit PNG files.
     Run(run::RunArgs),
+    /// Speed against error: GPU time (timestamp queries) and error against the converged
+    /// estimator and ray-traced visibility, for every preset and configuration.
+    Bench(bench::BenchArgs),
 }
 
 fn main() {
@@ -76,5 +80,6 @@ fn dispatch(cli: Cli) -> Result<()> {
         Command::Render(args) => render::render(args),
         Command::Sheet(args) => render::sheet(args),
         Command::Run(args) => run::run(args),
+        Command::Bench(args) => bench::bench(args),
     }
 }

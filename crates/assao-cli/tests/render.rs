@@ -281,3 +281,56 @@ fn user_errors_name_their_input() {
     );
     assert!(!out.exists(), "nothing written on failure");
 }
+
+#[test]
+fn bench_writes_table_csv_and_plot_naming_the_adapter() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("report");
+    let cache = dir.path().join("cache");
+    let args = [
+        "bench",
+        "--quick",
+        "--sizes",
+        "48x32",
+        "--frames",
+        "3",
+        "--warmup",
+        "1",
+        "--error-size",
+        "32x18",
+        "--rays",
+        "16",
+        "--taps",
+        "16",
+        "--border",
+        "2",
+        "--scenes",
+        "ball_on_floor",
+        "--cache",
+        cache.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    ok(&assao(&args));
+    let md = std::fs::read_to_string(out.join("bench.md")).unwrap();
+    let csv = std::fs::read_to_string(out.join("bench.csv")).unwrap();
+    let svg = std::fs::read_to_string(out.join("bench.svg")).unwrap();
+    assert!(
+        md.contains("Adapter: **") && csv.starts_with("# adapter: ") && svg.contains("on "),
+        "adapter named"
+    );
+    // 5 presets × 2 normal sources, one size: 10 data rows after the comment and header.
+    assert_eq!(csv.lines().count(), 12, "{csv}");
+    for line in csv.lines().skip(2) {
+        let fields: Vec<&str> = line.split(',').collect();
+        let gpu_ms: f64 = fields[7].parse().unwrap();
+        let rmse: f64 = fields[17].parse().unwrap();
+        assert!(gpu_ms > 0.0 && (0.0..=1.0).contains(&rmse), "{line}");
+    }
+    assert!(svg.contains("<polyline"), "Pareto front drawn");
+    // The references are cached: a second run reads them instead of ray tracing again.
+    let files = std::fs::read_dir(&cache).unwrap().count();
+    assert!(files >= 2, "{files} cache files");
+    let second = ok(&assao(&args));
+    assert!(!second.contains("ray tracing"), "{second}");
+}

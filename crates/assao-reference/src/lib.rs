@@ -5,6 +5,11 @@
 //!   ray casting into device depth (any supported convention) and view-space normals.
 //! - [`oracle`]: every ASSAO pass in plain Rust (f32), written from the specification, with
 //!   every intermediate exposed; plus a converged many-tap estimator.
+//! - [`truth`]: radius-limited, cosine-weighted visibility ray traced against a scene's exact
+//!   geometry (the physical reference).
+//! - [`metrics`]: RMSE, maximum absolute error and PSNR over valid pixels.
 
+pub mod metrics;
 pub mod oracle;
 pub mod scene;
+pub mod truth;

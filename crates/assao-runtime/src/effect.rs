@@ -79,6 +79,13 @@ pub fn select(preset: &Preset, frame_has_normals: bool, depth: DepthPrecision) -
     preset.permutation(normals, depth)
 }
 
+/// Where [`Effect::record_timed`] writes its timestamps.
+#[derive(Clone, Copy, Debug)]
+pub struct Timestamps<'a> {
+    pub query_set: &'a wgpu::QuerySet,
+    pub first: u32,
+}
+
 /// Which texture a step writes (for inspection and tests).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Written {
@@ -202,6 +209,29 @@ impl Effect {
         self.record_steps(encoder, preset, settings, frame, usize::MAX)
     }
 
+    /// As [`Effect::record`], and writes a GPU timestamp at the beginning and end of every
+    /// pass into `timestamps.query_set` from index `timestamps.first` on (two per step, in
+    /// [`Effect::steps`] order; the device needs `Features::TIMESTAMP_QUERY`). Returns the
+    /// number of queries written.
+    pub fn record_timed(
+        &mut self,
+        encoder: &mut wgpu::CommandEncoder,
+        preset: &Preset,
+        settings: &Settings,
+        frame: &Frame,
+        timestamps: Timestamps,
+    ) -> Result<u32, Error> {
+        self.record_inner(
+            encoder,
+            preset,
+            settings,
+            frame,
+            usize::MAX,
+            Some(timestamps),
+        )?;
+        Ok(2 * self.plan.as_ref().map_or(0, |p| p.steps.len()) as u32)
+    }
+
     /// As [`Effect::record`], but only the first `count` dispatches (and no composite unless
     /// all ran): to inspect intermediates that later passes overwrite.
     pub fn record_steps(
@@ -211,6 +241,18 @@ impl Effect {
         settings: &Settings,
         frame: &Frame,
         count: usize,
+    ) -> Result<(), Error> {
+        self.record_inner(encoder, preset, settings, frame, count, None)
+    }
+
+    fn record_inner(
+        &mut self,
+        encoder: &mut wgpu::CommandEncoder,
+        preset: &Preset,
+        settings: &Settings,
+        frame: &Frame,
+        count: usize,
+        timestamps: Option<Timestamps>,
     ) -> Result<(), Error> {
         let permutation = select(preset, frame.normals.is_some(), self.desc.depth_precision);
         check_frame(frame)?;
@@ -277,11 +319,16 @@ impl Effect {
             self.cleared_scissor = Some(scissors.0);
         }
         let plan = self.plan.as_ref().expect("built above");
-        for step in plan.steps.iter().take(count) {
+        for (i, step) in plan.steps.iter().take(count).enumerate() {
             let pipeline = self.pipelines.get(&step.info.key);
+            let timestamp_writes = timestamps.map(|t| wgpu::ComputePassTimestampWrites {
+                query_set: t.query_set,
+                beginning_of_pass_write_index: Some(t.first + 2 * i as u32),
+                end_of_pass_write_index: Some(t.first + 2 * i as u32 + 1),
+            });
             let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
                 label: Some(step.label),
-                timestamp_writes: None,
+                timestamp_writes,
             });
             pass.push_debug_group(step.label);
             pass.set_pipeline(&pipeline.pipeline);

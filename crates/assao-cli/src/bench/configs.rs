@@ -1,0 +1,71 @@
+//! The configurations `assao bench` measures.
+
+use assao_runtime::{Preset, Settings};
+
+/// One point of the speed/error plot.
+#[derive(Clone, Debug)]
+pub struct Config {
+    pub preset: Preset,
+    pub settings: Settings,
+    pub supplied_normals: bool,
+}
+
+impl Config {
+    pub fn name(&self) -> String {
+        let mut name = format!(
+            "{} blur {} {}",
+            self.preset.name,
+            self.settings.blur_pass_count,
+            if self.supplied_normals {
+                "supplied"
+            } else {
+                "reconstructed"
+            }
+        );
+        if self.adaptive() {
+            name.push_str(&format!(
+                " limit {:.2}",
+                self.settings.adaptive_quality_limit
+            ));
+        }
+        name
+    }
+
+    pub fn adaptive(&self) -> bool {
+        self.preset
+            .features
+            .contains(assao_model::Features::ADAPTIVE)
+    }
+}
+
+/// Every preset × blur passes 0..=6 × normals, plus Highest's adaptive limit 0.1..=1.0 at its
+/// default blur; `quick`: every preset at its defaults × normals.
+pub fn all(quick: bool) -> Vec<Config> {
+    let mut out = Vec::new();
+    for preset in Preset::builtin() {
+        for supplied_normals in [true, false] {
+            let config = |settings: Settings| Config {
+                preset: preset.clone(),
+                settings,
+                supplied_normals,
+            };
+            if quick {
+                out.push(config(preset.settings));
+                continue;
+            }
+            for blur in 0..=assao_model::kernel::MAX_BLUR_PASSES {
+                let mut s = preset.settings;
+                s.blur_pass_count = blur;
+                out.push(config(s));
+            }
+            if preset.features.contains(assao_model::Features::ADAPTIVE) {
+                for tenth in 1..=10 {
+                    let mut s = preset.settings;
+                    s.adaptive_quality_limit = tenth as f32 / 10.0;
+                    out.push(config(s));
+                }
+            }
+        }
+    }
+    out
+}

@@ -1,0 +1,321 @@
+//! The two references (converged estimator, ray-traced visibility), their disk cache, and the
+//! errors of a configuration against both.
+
+use super::{BenchArgs, Config};
+use anyhow::{Context as _, Result};
+use assao_reference::metrics::{self, Stats};
+use assao_reference::oracle;
+use assao_reference::scene::{DepthConvention, Render, Scene};
+use assao_reference::truth::{self, TruthParams};
+use assao_runtime::offline::OfflineInput;
+use assao_runtime::{Preset, Settings};
+use sha2::{Digest, Sha256};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// The settings that make ASSAO's output comparable with visibility (ground-truth.md): the
+/// estimator is not remapped (effective strength 1, power 1, clamp 1) and nothing fades.
+pub fn comparable(settings: &Settings) -> Settings {
+    let mut s = *settings;
+    s.shadow_multiplier = 1.0 / assao_model::kernel::SHADOW_STRENGTH_SCALE;
+    s.shadow_power = 1.0;
+    s.shadow_clamp = 1.0;
+    // Far beyond any scene: the fade never applies.
+    s.fade_out_from = 1.0e20;
+    s.fade_out_to = 1.0e20;
+    s
+}
+
+/// The world radius the preset's shaders use (settings radius × the preset's multiplier).
+fn effective_radius(preset: &Preset, settings: &Settings) -> f64 {
+    settings.radius as f64 * preset.radius_multiplier as f64
+}
+
+/// Encoded (n × 0.5 + 0.5) normals of a render.
+fn encoded(render: &Render) -> Vec<[f32; 3]> {
+    render
+        .normals_view
+        .iter()
+        .map(|n| n.map(|c| c * 0.5 + 0.5))
+        .collect()
+}
+
+struct SceneData {
+    render: Render,
+    mask: Vec<bool>,
+}
+
+/// Every reference image, by scene; built once (or read from the cache).
+pub struct References {
+    size: [u32; 2],
+    scenes: Vec<SceneData>,
+    /// (scene index, radius bits) -> visibility.
+    truth: BTreeMap<(usize, u64), Vec<f32>>,
+    /// (scene index, preset name, supplied) -> converged AO.
+    converged: BTreeMap<(usize, String, bool), Vec<f32>>,
+    /// Preset name -> effective radius bits, for looking the truth up.
+    radius: BTreeMap<String, u64>,
+}
+
+/// Stable cache file name of a reference.
+fn cache_path(dir: &Path, kind: &str, parts: &[String]) -> PathBuf {
+    let mut h = Sha256::new();
+    h.update(format!(
+        "assao-bench-reference v1 {}\n",
+        env!("CARGO_PKG_VERSION")
+    ));
+    for p in parts {
+        h.update(p.as_bytes());
+        h.update([0]);
+    }
+    let hex: String = h.finalize()[..12]
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect();
+    dir.join(format!("{kind}-{hex}.f32"))
+}
+
+fn load_cached(path: &Path, len: usize) -> Option<Vec<f32>> {
+    let bytes = std::fs::read(path).ok()?;
+    (bytes.len() == 4 * len).then(|| {
+        bytes
+            .chunks_exact(4)
+            .map(|c| f32::from_le_bytes(c.try_into().expect("4 bytes")))
+            .collect()
+    })
+}
+
+fn store_cached(path: &Path, values: &[f32]) -> Result<()> {
+    let dir = path.parent().context("cache path")?;
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    let bytes: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
+    let temp = path.with_extension("partial");
+    std::fs::write(&temp, bytes).with_context(|| format!("writing {}", temp.display()))?;
+    std::fs::rename(&temp, path).with_context(|| format!("writing {}", path.display()))
+}
+
+impl References {
+    pub fn build(
+        scenes: &[Scene],
+        configs: &[Config],
+        size: [u32; 2],
+        args: &BenchArgs,
+    ) -> Result<References> {
+        let data: Vec<SceneData> = scenes
+            .iter()
+            .map(|s| {
+                let render = s.render(size, DepthConvention::default());
+                let mask = metrics::valid_mask(&render.view_depth, size, args.border);
+                SceneData { render, mask }
+            })
+            .collect();
+        let mut presets: BTreeMap<String, Preset> = BTreeMap::new();
+        for c in configs {
+            presets.insert(c.preset.name.clone(), c.preset.clone());
+        }
+        let scene_text = |s: &Scene| ron::to_string(s).unwrap_or_else(|_| s.name.clone());
+        let pixels = (size[0] * size[1]) as usize;
+
+        // Ray-traced visibility, one per scene and distinct radius.
+        let mut radius = BTreeMap::new();
+        let mut truth = BTreeMap::new();
+        for (name, preset) in &presets {
+            let r = effective_radius(preset, &preset.settings);
+            radius.insert(name.clone(), r.to_bits());
+            for (i, scene) in scenes.iter().enumerate() {
+                if truth.contains_key(&(i, r.to_bits())) {
+                    continue;
+                }
+                let path = cache_path(
+                    &args.cache,
+                    "truth",
+                    &[
+                        scene_text(scene),
+                        format!("{size:?}"),
+                        format!("{r:e}"),
+                        args.rays.to_string(),
+                    ],
+                );
+                let values = match load_cached(&path, pixels) {
+                    Some(v) => v,
+                    None => {
+                        eprintln!(
+                            "ray tracing {} at {}x{} (radius {r:.3}, {} rays)",
+                            scene.name, size[0], size[1], args.rays
+                        );
+                        let params = TruthParams {
+                            radius: r,
+                            rays: args.rays,
+                            ..TruthParams::default()
+                        };
+                        let t = truth::render_truth(scene, size, &params);
+                        store_cached(&path, &t.visibility)?;
+                        t.visibility
+                    }
+                };
+                truth.insert((i, r.to_bits()), values);
+            }
+        }
+
+        // Converged estimator, one per scene, preset and normal source (the estimator depends
+        // on the preset's radius multiplier, near limit and halo reduction).
+        let mut jobs = Vec::new();
+        for (name, preset) in &presets {
+            for (i, scene) in scenes.iter().enumerate() {
+                for supplied in [true, false] {
+                    let settings = comparable(&preset.settings);
+                    let path = cache_path(
+                        &args.cache,
+                        "converged",
+                        &[
+                            scene_text(scene),
+                            format!("{size:?}"),
+                            format!("{preset:?}"),
+                            format!("{settings:?}"),
+                            supplied.to_string(),
+                            args.taps.to_string(),
+                        ],
+                    );
+                    jobs.push((i, name.clone(), preset.clone(), settings, supplied, path));
+                }
+            }
+        }
+        let converged_list: Vec<Result<((usize, String, bool), Vec<f32>)>> =
+            std::thread::scope(|scope| {
+                let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+                let chunk = jobs.len().div_ceil(threads).max(1);
+                let handles: Vec<_> = jobs
+                    .chunks(chunk)
+                    .map(|part| {
+                        let data = &data;
+                        scope.spawn(move || {
+                            part.iter()
+                                .map(|(i, name, preset, settings, supplied, path)| {
+                                    if let Some(v) = load_cached(path, pixels) {
+                                        return Ok(((*i, name.clone(), *supplied), v));
+                                    }
+                                    let render = &data[*i].render;
+                                    let normals = supplied.then(|| encoded(render));
+                                    let input = oracle::Input {
+                                        normals: normals.as_deref(),
+                                        settings,
+                                        ..oracle::Input::new(
+                                            &render.device_depth,
+                                            size,
+                                            render.projection.to_cols_array_2d(),
+                                            preset,
+                                        )
+                                    };
+                                    let plane = oracle::converged(&input, args.taps)?;
+                                    store_cached(path, &plane.data)?;
+                                    Ok(((*i, name.clone(), *supplied), plane.data))
+                                })
+                                .collect::<Vec<_>>()
+                        })
+                    })
+                    .collect();
+                handles
+                    .into_iter()
+                    .flat_map(|h| h.join().expect("reference thread"))
+                    .collect()
+            });
+        let mut converged = BTreeMap::new();
+        for item in converged_list {
+            let (key, values) = item?;
+            converged.insert(key, values);
+        }
+        Ok(References {
+            size,
+            scenes: data,
+            truth,
+            converged,
+            radius,
+        })
+    }
+
+    fn pooled(&self, pick: impl Fn(usize) -> (Vec<f32>, Vec<f32>)) -> Stats {
+        let (mut a, mut b, mut mask) = (Vec::new(), Vec::new(), Vec::new());
+        for (i, scene) in self.scenes.iter().enumerate() {
+            let (x, y) = pick(i);
+            a.extend(x);
+            b.extend(y);
+            mask.extend(&scene.mask);
+        }
+        metrics::compare(&a, &b, &mask).expect("equal lengths by construction")
+    }
+
+    /// Converged estimator against visibility, per preset and normal source: the estimator's
+    /// own bias, pooled over the scenes.
+    pub fn model_bias(&self) -> Vec<(String, bool, Stats)> {
+        let mut out = Vec::new();
+        for (name, r) in &self.radius {
+            for supplied in [true, false] {
+                let stats = self.pooled(|i| {
+                    (
+                        self.converged[&(i, name.clone(), supplied)].clone(),
+                        self.truth[&(i, *r)].clone(),
+                    )
+                });
+                out.push((name.clone(), supplied, stats));
+            }
+        }
+        out
+    }
+}
+
+/// A configuration's errors, pooled over the scenes.
+#[derive(Clone, Debug)]
+pub struct Errors {
+    /// Against the converged estimator: sampling error.
+    pub vs_converged: Stats,
+    /// Against ray-traced visibility: model bias plus sampling error.
+    pub vs_truth: Stats,
+}
+
+/// Runs the configuration on the GPU at the error size on every scene (comparable settings)
+/// and compares with both references.
+pub fn measure(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    effect: &mut assao_runtime::Effect,
+    config: &Config,
+    refs: &References,
+) -> Result<Errors> {
+    let settings = comparable(&config.settings);
+    let mut outputs = Vec::new();
+    for scene in &refs.scenes {
+        let render = &scene.render;
+        let normals = config.supplied_normals.then(|| encoded(render));
+        let input = OfflineInput {
+            depth: &render.device_depth,
+            size: refs.size,
+            normals: normals.as_deref(),
+            normals_unpack: [2.0, -1.0],
+            normals_world_to_view: None,
+            projection: render.projection,
+            clip_depth: Default::default(),
+            scissor: None,
+        };
+        let bytes =
+            assao_runtime::offline::run(device, queue, effect, &input, &config.preset, &settings)?;
+        outputs.push(
+            bytes
+                .iter()
+                .map(|&b| b as f32 / 255.0)
+                .collect::<Vec<f32>>(),
+        );
+    }
+    let name = config.preset.name.clone();
+    let r = refs.radius[&name];
+    let vs_converged = refs.pooled(|i| {
+        (
+            outputs[i].clone(),
+            refs.converged[&(i, name.clone(), config.supplied_normals)].clone(),
+        )
+    });
+    let vs_truth = refs.pooled(|i| (outputs[i].clone(), refs.truth[&(i, r)].clone()));
+    Ok(Errors {
+        vs_converged,
+        vs_truth,
+    })
+}

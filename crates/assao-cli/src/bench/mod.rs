@@ -1,0 +1,153 @@
+//! `assao bench`: speed against error for every preset, from one command.
+//!
+//! For each configuration (preset × blur passes 0–6 × normals supplied or reconstructed, plus an
+//! adaptive-limit sweep at Highest) it measures, on the GPU:
+//! - GPU time per pass and in total from timestamp queries (median and spread over `--frames`
+//!   frames after `--warmup`), at each `--sizes` resolution, on every built-in scene;
+//! - CPU time to record a frame, and the texture memory the effect allocates;
+//!
+//! and, at `--error-size`, the error of the GPU's AO against (a) the converged estimator (the
+//! same estimator with many taps, full resolution, no blur: sampling error) and (b) ray-traced
+//! radius-limited visibility (model bias plus sampling error), with the settings that make (b)
+//! comparable (effective strength 1, power 1, clamp 1, no fade; ground-truth.md). References
+//! are cached on disk, keyed by scene, resolution, settings and ray or tap count.
+//!
+//! Outputs `bench.md`, `bench.csv` and `bench.svg` (GPU time against error, Pareto front
+//! marked) in `--out`, each naming the adapter, driver and backend.
+
+mod configs;
+mod errors;
+mod plot;
+mod report;
+mod timing;
+
+use anyhow::{Context as _, Result};
+use assao_reference::scene::Scene;
+use assao_runtime::gpu;
+use std::path::PathBuf;
+use std::time::Instant;
+
+pub use configs::Config;
+
+#[derive(clap::Args, Debug)]
+pub struct BenchArgs {
+    /// Timing resolutions.
+    #[arg(long, default_value = "1920x1080,3840x2160", value_delimiter = ',')]
+    pub sizes: Vec<String>,
+    /// Timed frames per configuration, scene and size (after the warm-up).
+    #[arg(long, default_value_t = 100)]
+    pub frames: u32,
+    #[arg(long, default_value_t = 10)]
+    pub warmup: u32,
+    /// Resolution at which errors are computed (the CPU references are costly).
+    #[arg(long, default_value = "256x144", value_name = "WxH")]
+    pub error_size: String,
+    /// Rays per pixel of the ray-traced reference.
+    #[arg(long, default_value_t = 1024)]
+    pub rays: u32,
+    /// Taps of the converged estimator.
+    #[arg(long, default_value_t = 512)]
+    pub taps: u32,
+    /// Pixels within this many of the image border are not counted in the errors (their
+    /// kernels leave the screen).
+    #[arg(long, default_value_t = 8)]
+    pub border: u32,
+    /// Only these scenes (default: every built-in scene).
+    #[arg(long, value_delimiter = ',')]
+    pub scenes: Vec<String>,
+    /// A reduced configuration set (each preset at its default settings, both normal sources):
+    /// for a quick look, not for the committed report.
+    #[arg(long)]
+    pub quick: bool,
+    /// Where the references are cached.
+    #[arg(long, default_value = ".assao-cache")]
+    pub cache: PathBuf,
+    /// Output directory for bench.md, bench.csv and bench.svg.
+    #[arg(long, default_value = "bench-report")]
+    pub out: PathBuf,
+}
+
+pub fn bench(args: BenchArgs) -> Result<()> {
+    let started = Instant::now();
+    let sizes: Vec<[u32; 2]> = args
+        .sizes
+        .iter()
+        .map(|s| crate::render::parse_size(s))
+        .collect::<Result<_>>()?;
+    let error_size = crate::render::parse_size(&args.error_size)?;
+    let scenes: Vec<Scene> = if args.scenes.is_empty() {
+        Scene::builtin()
+    } else {
+        args.scenes
+            .iter()
+            .map(|s| crate::render::load_scene(s))
+            .collect::<Result<_>>()?
+    };
+    let (adapter, device, queue) = gpu::request_device()?;
+    let summary = gpu::summary(&adapter);
+    eprintln!("GPU: {summary}");
+    if !device.features().contains(wgpu::Features::TIMESTAMP_QUERY) {
+        anyhow::bail!("the adapter has no timestamp queries ({summary}); `assao bench` needs them");
+    }
+    let configs = configs::all(args.quick);
+    eprintln!(
+        "{} configurations x {} scenes x {} sizes, {} timed frames each",
+        configs.len(),
+        scenes.len(),
+        sizes.len(),
+        args.frames
+    );
+
+    let references = errors::References::build(&scenes, &configs, error_size, &args)
+        .context("building the reference images")?;
+    eprintln!(
+        "references ready after {:.1} s",
+        started.elapsed().as_secs_f64()
+    );
+    let mut rows = Vec::new();
+    let mut timer = timing::Timer::new(&device, &queue)?;
+    let mut error_effect = assao_runtime::offline::effect(&device, &queue)?;
+    for (c, config) in configs.iter().enumerate() {
+        let errors = errors::measure(&device, &queue, &mut error_effect, config, &references)?;
+        let mut timings = Vec::new();
+        for &size in &sizes {
+            timings.push(timer.time(config, &scenes, size, args.warmup, args.frames)?);
+        }
+        eprintln!(
+            "[{}/{}] {}: {}",
+            c + 1,
+            configs.len(),
+            config.name(),
+            timings
+                .iter()
+                .map(|t| format!("{}x{} {:.3} ms", t.size[0], t.size[1], t.total.median_ms))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+        rows.push(report::Row {
+            config: config.clone(),
+            timings,
+            errors,
+        });
+    }
+    let meta = report::Meta {
+        adapter: summary,
+        command: std::env::args().collect::<Vec<_>>().join(" "),
+        frames: args.frames,
+        warmup: args.warmup,
+        error_size,
+        rays: args.rays,
+        taps: args.taps,
+        border: args.border,
+        scenes: scenes.iter().map(|s| s.name.clone()).collect(),
+        model_bias: references.model_bias(),
+        seconds: started.elapsed().as_secs_f64(),
+    };
+    report::write(&args.out, &meta, &rows)?;
+    println!(
+        "wrote {} (bench.md, bench.csv, bench.svg) in {:.0} s",
+        args.out.display(),
+        started.elapsed().as_secs_f64()
+    );
+    Ok(())
+}

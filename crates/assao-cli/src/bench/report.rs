@@ -1,0 +1,234 @@
+//! bench.md, bench.csv and bench.svg.
+
+use super::errors::Errors;
+use super::timing::Timing;
+use super::Config;
+use anyhow::{Context as _, Result};
+use assao_reference::metrics::Stats;
+use assao_runtime::gpu::AdapterSummary;
+use std::fmt::Write as _;
+use std::path::Path;
+
+pub struct Row {
+    pub config: Config,
+    pub timings: Vec<Timing>,
+    pub errors: Errors,
+}
+
+pub struct Meta {
+    pub adapter: AdapterSummary,
+    pub command: String,
+    pub frames: u32,
+    pub warmup: u32,
+    pub error_size: [u32; 2],
+    pub rays: u32,
+    pub taps: u32,
+    pub border: u32,
+    pub scenes: Vec<String>,
+    pub model_bias: Vec<(String, bool, Stats)>,
+    pub seconds: f64,
+}
+
+fn normals(supplied: bool) -> &'static str {
+    if supplied {
+        "supplied"
+    } else {
+        "reconstructed"
+    }
+}
+
+/// The effective blur iterations (spec §5.4 caps and floors the setting).
+fn blur_runs(c: &Config) -> usize {
+    c.preset
+        .permutation(
+            if c.supplied_normals {
+                assao_model::NormalSource::Supplied
+            } else {
+                assao_model::NormalSource::Reconstructed
+            },
+            assao_model::DepthPrecision::F32,
+        )
+        .blur_schedule(c.settings.blur_pass_count)
+        .count()
+}
+
+pub fn csv(meta: &Meta, rows: &[Row]) -> String {
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "# adapter: {}; driver: {} {}; backend: {}; command: {}",
+        meta.adapter.name,
+        meta.adapter.driver,
+        meta.adapter.driver_info,
+        meta.adapter.backend,
+        meta.command
+    );
+    out.push_str("preset,normals,blur_passes,blur_runs,adaptive_limit,width,height,gpu_ms_median,gpu_ms_p10,gpu_ms_p90,frames,record_us_median,memory_bytes,passes,rmse_vs_converged,max_vs_converged,psnr_vs_converged,rmse_vs_truth,max_vs_truth,psnr_vs_truth,bias_vs_truth\n");
+    for r in rows {
+        let c = &r.config;
+        for t in &r.timings {
+            let passes: Vec<String> = t
+                .passes
+                .iter()
+                .map(|(p, s)| format!("{}={:.4}", p.name(), s.median_ms))
+                .collect();
+            let e = &r.errors;
+            let _ = writeln!(
+                out,
+                "{},{},{},{},{},{},{},{:.4},{:.4},{:.4},{},{:.1},{},{},{:.5},{:.5},{:.2},{:.5},{:.5},{:.2},{:.5}",
+                c.preset.name,
+                normals(c.supplied_normals),
+                c.settings.blur_pass_count,
+                blur_runs(c),
+                if c.adaptive() { format!("{:.2}", c.settings.adaptive_quality_limit) } else { String::new() },
+                t.size[0],
+                t.size[1],
+                t.total.median_ms,
+                t.total.p10_ms,
+                t.total.p90_ms,
+                t.frames,
+                t.record_us,
+                t.memory_bytes,
+                passes.join(" "),
+                e.vs_converged.rmse,
+                e.vs_converged.max_abs,
+                e.vs_converged.psnr_db,
+                e.vs_truth.rmse,
+                e.vs_truth.max_abs,
+                e.vs_truth.psnr_db,
+                e.vs_truth.mean_signed,
+            );
+        }
+    }
+    out
+}
+
+pub fn markdown(meta: &Meta, rows: &[Row]) -> String {
+    let mut out = String::new();
+    let a = &meta.adapter;
+    let _ = writeln!(out, "# ASSAO speed against error\n");
+    let _ = writeln!(
+        out,
+        "- Adapter: **{}** ({}), driver {} {}, backend {}",
+        a.name, a.device_type, a.driver, a.driver_info, a.backend
+    );
+    let _ = writeln!(out, "- Command: `{}`", meta.command);
+    let _ = writeln!(
+        out,
+        "- GPU time: timestamp queries around every pass, first start to last end; median (p10–p90) of {} frames per scene after {} warm-up frames, pooled over the scenes {}. Each frame is its own submission. Settings: each preset's defaults (spec §2.1) except the blur passes, adaptive limit and normal source shown.",
+        meta.frames,
+        meta.warmup,
+        meta.scenes.join(", ")
+    );
+    let _ = writeln!(
+        out,
+        "- Errors at {}x{} on the same scenes, valid pixels only (sky excluded, {} px border excluded), pooled: against the converged estimator ({} taps, full resolution, no blur, f32) = sampling error, and against ray-traced radius-limited visibility ({} stratified rays per pixel) = model bias + sampling error. Both with the settings that make the second comparable: effective strength 1, power 1, clamp 1, no fade (ground-truth.md).",
+        meta.error_size[0], meta.error_size[1], meta.border, meta.taps, meta.rays
+    );
+    let _ = writeln!(out, "- Total run time {:.0} s.\n", meta.seconds);
+    let _ = writeln!(out, "![GPU time against error](bench.svg)\n");
+    let _ = writeln!(
+        out,
+        "## Model bias of the estimator (converged vs ray-traced)\n"
+    );
+    let _ = writeln!(
+        out,
+        "| preset | normals | RMSE | max | mean (ASSAO − truth) |\n|---|---|---|---|---|"
+    );
+    for (name, supplied, s) in &meta.model_bias {
+        let _ = writeln!(
+            out,
+            "| {name} | {} | {:.4} | {:.3} | {:+.4} |",
+            normals(*supplied),
+            s.rmse,
+            s.max_abs,
+            s.mean_signed
+        );
+    }
+    let sizes: Vec<[u32; 2]> = rows
+        .first()
+        .map(|r| r.timings.iter().map(|t| t.size).collect())
+        .unwrap_or_default();
+    let _ = writeln!(out, "\n## Every configuration\n");
+    let mut header = String::from("| preset | normals | blur (runs) | limit |");
+    let mut rule = String::from("|---|---|---|---|");
+    for s in &sizes {
+        let _ = write!(header, " GPU ms {}x{} |", s[0], s[1]);
+        rule.push_str("---|");
+    }
+    header.push_str(" record µs | memory MiB | RMSE vs converged | RMSE vs truth | max vs truth |");
+    rule.push_str("---|---|---|---|---|");
+    let _ = writeln!(out, "{header}\n{rule}");
+    for r in rows {
+        let c = &r.config;
+        let mut line = format!(
+            "| {} | {} | {} ({}) | {} |",
+            c.preset.name,
+            normals(c.supplied_normals),
+            c.settings.blur_pass_count,
+            blur_runs(c),
+            if c.adaptive() {
+                format!("{:.2}", c.settings.adaptive_quality_limit)
+            } else {
+                "–".into()
+            }
+        );
+        for t in &r.timings {
+            let _ = write!(
+                line,
+                " {:.3} ({:.3}–{:.3}) |",
+                t.total.median_ms, t.total.p10_ms, t.total.p90_ms
+            );
+        }
+        let last = r.timings.last();
+        let _ = write!(
+            line,
+            " {:.1} | {:.1} | {:.4} | {:.4} | {:.3} |",
+            last.map_or(0.0, |t| t.record_us),
+            last.map_or(0, |t| t.memory_bytes) as f64 / 1048576.0,
+            r.errors.vs_converged.rmse,
+            r.errors.vs_truth.rmse,
+            r.errors.vs_truth.max_abs
+        );
+        let _ = writeln!(out, "{line}");
+    }
+    let _ = writeln!(out, "\n## Per pass (median ms) at the defaults\n");
+    for r in rows
+        .iter()
+        .filter(|r| r.config.settings == r.config.preset.settings)
+    {
+        for t in &r.timings {
+            let passes: Vec<String> = t
+                .passes
+                .iter()
+                .map(|(p, s)| format!("{} {:.3}", p.name(), s.median_ms))
+                .collect();
+            let _ = writeln!(
+                out,
+                "- {} {} {}x{}: {}",
+                r.config.preset.name,
+                normals(r.config.supplied_normals),
+                t.size[0],
+                t.size[1],
+                passes.join(", ")
+            );
+        }
+    }
+    out
+}
+
+pub fn write(dir: &Path, meta: &Meta, rows: &[Row]) -> Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    let files = [
+        ("bench.md", markdown(meta, rows)),
+        ("bench.csv", csv(meta, rows)),
+        ("bench.svg", super::plot::svg(meta, rows)),
+    ];
+    for (name, text) in files {
+        let path = dir.join(name);
+        let temp = dir.join(format!(".{name}.partial"));
+        std::fs::write(&temp, text).with_context(|| format!("writing {}", temp.display()))?;
+        std::fs::rename(&temp, &path).with_context(|| format!("writing {}", path.display()))?;
+    }
+    Ok(())
+}

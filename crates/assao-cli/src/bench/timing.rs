@@ -1,0 +1,270 @@
+//! GPU time from timestamp queries (per pass and in total), CPU recording time and memory.
+
+use super::Config;
+use anyhow::{Context as _, Result};
+use assao_reference::scene::{DepthConvention, Scene};
+use assao_runtime::{gpu, Effect, EffectDesc, Frame, NormalsInput, Pass, Timestamps};
+use std::collections::{BTreeMap, HashMap};
+use std::time::Instant;
+
+/// Median and spread of a sample, in milliseconds.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Spread {
+    pub median_ms: f64,
+    pub p10_ms: f64,
+    pub p90_ms: f64,
+}
+
+impl Spread {
+    pub fn of(mut values: Vec<f64>) -> Spread {
+        if values.is_empty() {
+            return Spread::default();
+        }
+        values.sort_by(f64::total_cmp);
+        let at = |q: f64| values[((values.len() - 1) as f64 * q).round() as usize];
+        Spread {
+            median_ms: at(0.5),
+            p10_ms: at(0.1),
+            p90_ms: at(0.9),
+        }
+    }
+}
+
+/// One configuration at one size, pooled over the scenes.
+#[derive(Clone, Debug)]
+pub struct Timing {
+    pub size: [u32; 2],
+    /// From the first pass's start to the last pass's end.
+    pub total: Spread,
+    /// Per pass kind (several dispatches of a kind are summed per frame), in pipeline order.
+    pub passes: Vec<(Pass, Spread)>,
+    /// CPU time of `Effect::record_timed`, microseconds (median).
+    pub record_us: f64,
+    pub memory_bytes: u64,
+    pub frames: usize,
+}
+
+struct SceneTextures {
+    depth: wgpu::TextureView,
+    normals: wgpu::TextureView,
+    projection: glam::Mat4,
+}
+
+/// Keeps one effect per size and the scenes' input textures across configurations.
+pub struct Timer {
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    effects: HashMap<[u32; 2], Effect>,
+    inputs: HashMap<(String, [u32; 2]), SceneTextures>,
+    query_set: wgpu::QuerySet,
+    resolve: wgpu::Buffer,
+    readback: wgpu::Buffer,
+    period_ns: f64,
+}
+
+const QUERIES: u32 = 4096;
+
+impl Timer {
+    pub fn new(device: &wgpu::Device, queue: &wgpu::Queue) -> Result<Timer> {
+        let query_set = device.create_query_set(&wgpu::QuerySetDescriptor {
+            label: Some("assao_bench_timestamps"),
+            ty: wgpu::QueryType::Timestamp,
+            count: QUERIES,
+        });
+        let bytes = QUERIES as u64 * 8;
+        let resolve = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("assao_bench_resolve"),
+            size: bytes,
+            usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: false,
+        });
+        let readback = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("assao_bench_readback"),
+            size: bytes,
+            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+            mapped_at_creation: false,
+        });
+        Ok(Timer {
+            device: device.clone(),
+            queue: queue.clone(),
+            effects: HashMap::new(),
+            inputs: HashMap::new(),
+            query_set,
+            resolve,
+            readback,
+            period_ns: queue.get_timestamp_period() as f64,
+        })
+    }
+
+    fn inputs(&mut self, scene: &Scene, size: [u32; 2]) -> &SceneTextures {
+        let key = (scene.name.clone(), size);
+        let (device, queue) = (&self.device, &self.queue);
+        self.inputs.entry(key).or_insert_with(|| {
+            let render = scene.render(size, DepthConvention::default());
+            let depth: Vec<u8> = render
+                .device_depth
+                .iter()
+                .flat_map(|v| v.to_le_bytes())
+                .collect();
+            let normals: Vec<u8> = render
+                .normals_view
+                .iter()
+                .flat_map(|n| {
+                    let e = n.map(|c| ((c * 0.5 + 0.5).clamp(0.0, 1.0) * 255.0).round() as u8);
+                    [e[0], e[1], e[2], 255]
+                })
+                .collect();
+            let usage = wgpu::TextureUsages::TEXTURE_BINDING;
+            let depth = gpu::upload_texture(
+                device,
+                queue,
+                "assao_bench_depth",
+                size,
+                wgpu::TextureFormat::R32Float,
+                usage,
+                &depth,
+            );
+            let normals = gpu::upload_texture(
+                device,
+                queue,
+                "assao_bench_normals",
+                size,
+                wgpu::TextureFormat::Rgba8Unorm,
+                usage,
+                &normals,
+            );
+            SceneTextures {
+                depth: depth.create_view(&Default::default()),
+                normals: normals.create_view(&Default::default()),
+                projection: render.projection,
+            }
+        })
+    }
+
+    /// Times one configuration at one size over every scene.
+    pub fn time(
+        &mut self,
+        config: &Config,
+        scenes: &[Scene],
+        size: [u32; 2],
+        warmup: u32,
+        frames: u32,
+    ) -> Result<Timing> {
+        let mut totals = Vec::new();
+        let mut per_pass: BTreeMap<usize, (Pass, Vec<f64>)> = BTreeMap::new();
+        let mut record_us = Vec::new();
+        for scene in scenes {
+            self.inputs(scene, size);
+            let textures = &self.inputs[&(scene.name.clone(), size)];
+            let frame = Frame {
+                depth: &textures.depth,
+                normals: config
+                    .supplied_normals
+                    .then(|| NormalsInput::new(&textures.normals)),
+                projection: textures.projection,
+                clip_depth: Default::default(),
+                viewport: size,
+                scissor: None,
+                composite: None,
+            };
+            if !self.effects.contains_key(&size) {
+                let effect = Effect::new(&self.device, &self.queue, EffectDesc::default())?;
+                self.effects.insert(size, effect);
+            }
+            let effect = self.effects.get_mut(&size).expect("inserted");
+            // Warm-up: pipelines, resources and the plan are created here.
+            for _ in 0..warmup.max(1) {
+                let mut encoder = self.device.create_command_encoder(&Default::default());
+                effect.record(&mut encoder, &config.preset, &config.settings, &frame)?;
+                self.queue.submit([encoder.finish()]);
+            }
+            let steps: Vec<Pass> = effect.steps().map(|s| s.pass).collect();
+            let per_frame = 2 * steps.len() as u32;
+            let batch = (QUERIES / per_frame).max(1);
+            let mut done = 0;
+            while done < frames {
+                let count = batch.min(frames - done);
+                for f in 0..count {
+                    let mut encoder = self.device.create_command_encoder(&Default::default());
+                    let t = Instant::now();
+                    effect.record_timed(
+                        &mut encoder,
+                        &config.preset,
+                        &config.settings,
+                        &frame,
+                        Timestamps {
+                            query_set: &self.query_set,
+                            first: f * per_frame,
+                        },
+                    )?;
+                    record_us.push(t.elapsed().as_secs_f64() * 1e6);
+                    self.queue.submit([encoder.finish()]);
+                }
+                let ticks = read_queries(
+                    &self.device,
+                    &self.queue,
+                    &self.query_set,
+                    &self.resolve,
+                    &self.readback,
+                    count * per_frame,
+                )?;
+                let period = self.period_ns;
+                let ms = |a: u64, b: u64| b.saturating_sub(a) as f64 * period * 1e-6;
+                for f in 0..count as usize {
+                    let t = &ticks[f * per_frame as usize..(f + 1) * per_frame as usize];
+                    totals.push(ms(t[0], t[t.len() - 1]));
+                    let mut sums: BTreeMap<usize, (Pass, f64)> = BTreeMap::new();
+                    for (i, pass) in steps.iter().enumerate() {
+                        // Key passes by their first position so the order is the pipeline's.
+                        let first = steps.iter().position(|p| p == pass).expect("present");
+                        sums.entry(first).or_insert((*pass, 0.0)).1 += ms(t[2 * i], t[2 * i + 1]);
+                    }
+                    for (k, (pass, v)) in sums {
+                        per_pass.entry(k).or_insert((pass, Vec::new())).1.push(v);
+                    }
+                }
+                done += count;
+            }
+        }
+        let memory_bytes = self.effects[&size].allocated_bytes();
+        let frames_measured = totals.len();
+        Ok(Timing {
+            size,
+            total: Spread::of(totals),
+            passes: per_pass
+                .into_values()
+                .map(|(pass, v)| (pass, Spread::of(v)))
+                .collect(),
+            record_us: Spread::of(record_us).median_ms,
+            memory_bytes,
+            frames: frames_measured,
+        })
+    }
+}
+
+fn read_queries(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    query_set: &wgpu::QuerySet,
+    resolve: &wgpu::Buffer,
+    readback: &wgpu::Buffer,
+    count: u32,
+) -> Result<Vec<u64>> {
+    let mut encoder = device.create_command_encoder(&Default::default());
+    encoder.resolve_query_set(query_set, 0..count, resolve, 0);
+    encoder.copy_buffer_to_buffer(resolve, 0, readback, 0, count as u64 * 8);
+    queue.submit([encoder.finish()]);
+    let slice = readback.slice(..count as u64 * 8);
+    slice.map_async(wgpu::MapMode::Read, |_| {});
+    device
+        .poll(wgpu::PollType::wait_indefinitely())
+        .context("waiting for the GPU")?;
+    let ticks = {
+        let view = slice.get_mapped_range().context("mapping timestamps")?;
+        view.chunks_exact(8)
+            .map(|c| u64::from_le_bytes(c.try_into().expect("8 bytes")))
+            .collect()
+    };
+    readback.unmap();
+    Ok(ticks)
+}
