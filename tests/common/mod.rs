@@ -1,6 +1,8 @@
 //! Shared GPU test plumbing: one device per test binary, uploads, read-back, error scopes.
 #![allow(dead_code)]
 
+pub mod compare;
+
 use assao_runtime::gpu;
 use std::sync::OnceLock;
 

@@ -107,7 +107,10 @@ impl Settings {
 /// Checks one value against its spec (finite, in range, whole for integer settings).
 pub fn check_value(spec: &SettingSpec, value: f64) -> Result<(), SettingError> {
     let whole = !spec.integer || value.fract() == 0.0;
-    if value.is_finite() && value >= spec.min && value <= spec.max && whole {
+    // Settings are stored as f32: compare with the limits as f32 would hold them, so the
+    // documented ends (π, 1e30) are accepted after rounding.
+    let (min, max) = (spec.min as f32 as f64, spec.max as f32 as f64);
+    if value.is_finite() && value >= min && value <= max && whole {
         return Ok(());
     }
     Err(SettingError {

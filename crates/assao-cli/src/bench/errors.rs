@@ -45,6 +45,9 @@ struct SceneData {
     mask: Vec<bool>,
 }
 
+/// (scene index, preset name, normals supplied).
+type ConvergedKey = (usize, String, bool);
+
 /// Every reference image, by scene; built once (or read from the cache).
 pub struct References {
     size: [u32; 2],
@@ -52,7 +55,7 @@ pub struct References {
     /// (scene index, radius bits) -> visibility.
     truth: BTreeMap<(usize, u64), Vec<f32>>,
     /// (scene index, preset name, supplied) -> converged AO.
-    converged: BTreeMap<(usize, String, bool), Vec<f32>>,
+    converged: BTreeMap<ConvergedKey, Vec<f32>>,
     /// Preset name -> effective radius bits, for looking the truth up.
     radius: BTreeMap<String, u64>,
 }
@@ -180,7 +183,7 @@ impl References {
                 }
             }
         }
-        let converged_list: Vec<Result<((usize, String, bool), Vec<f32>)>> =
+        let converged_list: Vec<Result<(ConvergedKey, Vec<f32>)>> =
             std::thread::scope(|scope| {
                 let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
                 let chunk = jobs.len().div_ceil(threads).max(1);

@@ -145,11 +145,22 @@ impl Normals {
     }
 }
 
-/// Supplied-normal decode (spec §7.2, port convention 6): `M · (enc · mul + add)`, not normalised.
+/// Supplied-normal decode (spec §7.2, port convention 6): `M · (enc · mul + add)`, not
+/// normalised (§8 item 13), except that a non-finite result becomes the zero normal (no
+/// occlusion) and one whose largest component exceeds 2 is scaled down and normalised.
 pub(super) fn decode_supplied(input: &Input, enc: [f32; 3]) -> Vec3 {
     let [mul, add] = input.normals_unpack;
     let m = Mat3::from_cols_array_2d(&input.normals_world_to_view);
-    m * (Vec3::from_array(enc) * mul + Vec3::splat(add))
+    let n = m * (Vec3::from_array(enc) * mul + Vec3::splat(add));
+    if !n.is_finite() {
+        return Vec3::ZERO;
+    }
+    let largest = n.abs().max_element();
+    if largest > 2.0 {
+        let s = n / largest;
+        return s / s.length();
+    }
+    n
 }
 
 /// The generate pass's normal field and, when reconstructing, the stored rgba8 RGB bytes.

@@ -1,0 +1,118 @@
+//! Comparison of GPU and CPU planes with stated tolerances, shared by the GPU-vs-oracle tests
+//! (`gpu_vs_cpu.rs`, `stability.rs`). Where each tolerance comes from is written in
+//! `tests/gpu_vs_cpu.rs`'s module documentation.
+#![allow(dead_code)]
+
+use assao_reference::oracle;
+
+#[derive(Clone, Copy, Debug)]
+pub struct Tolerance {
+    /// Differences up to this many 1/255 steps are "within".
+    pub within: f32,
+    /// Fraction of compared texels that must be within.
+    pub fraction: f64,
+    /// No texel may differ more.
+    pub max: f32,
+}
+
+pub const AO: Tolerance = Tolerance {
+    within: 1.0,
+    fraction: 0.995,
+    max: 48.0,
+};
+pub const OUTPUT: Tolerance = Tolerance {
+    within: 1.0,
+    fraction: 0.999,
+    max: 3.0,
+};
+pub const BILINEAR: Tolerance = Tolerance {
+    within: 1.0,
+    fraction: 0.97,
+    max: 3.0,
+};
+pub const IMPORTANCE: Tolerance = Tolerance {
+    within: 2.0,
+    fraction: 0.99,
+    max: 3.0,
+};
+pub const NORMALS: Tolerance = Tolerance {
+    within: 1.0,
+    fraction: 0.99,
+    max: 255.0,
+};
+
+/// Compares two equally sized planes of values over `region` ([x0, y0, x1, y1)); returns a
+/// description of the failure with the worst texels.
+pub fn compare(
+    what: &str,
+    size: [u32; 2],
+    region: [u32; 4],
+    gpu: impl Fn(usize) -> f32,
+    cpu: impl Fn(usize) -> f32,
+    tol: Tolerance,
+) -> Result<(), String> {
+    let mut worst: Vec<(f32, u32, u32, f32, f32)> = Vec::new();
+    let (mut n, mut within, mut signed) = (0usize, 0usize, 0f64);
+    for y in region[1]..region[3] {
+        for x in region[0]..region[2] {
+            let i = (y * size[0] + x) as usize;
+            let (g, c) = (gpu(i), cpu(i));
+            let d = if g.is_nan() || c.is_nan() {
+                f32::INFINITY
+            } else {
+                (g - c).abs()
+            };
+            n += 1;
+            if d.is_finite() {
+                signed += (g - c) as f64;
+            }
+            if d <= tol.within {
+                within += 1;
+            } else {
+                worst.push((d, x, y, g, c));
+            }
+        }
+    }
+    worst.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let max = worst.first().map_or(0.0, |w| w.0);
+    let ok_fraction = within as f64 >= tol.fraction * n as f64;
+    let bias = signed / n.max(1) as f64;
+    if std::env::var_os("ASSAO_TEST_VERBOSE").is_some() {
+        eprintln!("{what}: {within}/{n} within, max {max}, mean gpu - cpu {bias:.4}");
+    }
+    if ok_fraction && max <= tol.max {
+        return Ok(());
+    }
+    let list: Vec<String> = worst
+        .iter()
+        .take(6)
+        .map(|(d, x, y, g, c)| format!("({x},{y}) gpu {g} cpu {c} (diff {d})"))
+        .collect();
+    Err(format!(
+        "{what}: {within}/{n} within {} ({:.3} %, need {:.1} %), max diff {max} (limit {}), mean gpu - cpu {bias:.3}; worst: {}",
+        tol.within,
+        100.0 * within as f64 / n.max(1) as f64,
+        100.0 * tol.fraction,
+        tol.max,
+        list.join("; ")
+    ))
+}
+
+/// How the test device rounds f32 to f16 on a storage write (Vulkan allows nearest or toward
+/// zero): measured once by storing a value halfway-plus between two f16 numbers.
+pub fn f16_rounding() -> oracle::F16Rounding {
+    static ROUNDING: std::sync::OnceLock<oracle::F16Rounding> = std::sync::OnceLock::new();
+    *ROUNDING.get_or_init(|| {
+        let g = super::gpu();
+        // 1 + 0.75 f16 ulp: nearest gives 1 + ulp, toward zero gives 1. Stored as a depth
+        // through prepare with an identity-like projection is awkward; write it directly.
+        let value = 1.0 + 0.75 * 2f32.powi(-10);
+        let stored = g.store_r16float(value);
+        eprintln!("f16 stores on this device: {value} -> {stored}");
+        if stored > 1.0 {
+            oracle::F16Rounding::NearestEven
+        } else {
+            oracle::F16Rounding::TowardZero
+        }
+    })
+}
