@@ -183,45 +183,44 @@ impl References {
                 }
             }
         }
-        let converged_list: Vec<Result<(ConvergedKey, Vec<f32>)>> =
-            std::thread::scope(|scope| {
-                let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-                let chunk = jobs.len().div_ceil(threads).max(1);
-                let handles: Vec<_> = jobs
-                    .chunks(chunk)
-                    .map(|part| {
-                        let data = &data;
-                        scope.spawn(move || {
-                            part.iter()
-                                .map(|(i, name, preset, settings, supplied, path)| {
-                                    if let Some(v) = load_cached(path, pixels) {
-                                        return Ok(((*i, name.clone(), *supplied), v));
-                                    }
-                                    let render = &data[*i].render;
-                                    let normals = supplied.then(|| encoded(render));
-                                    let input = oracle::Input {
-                                        normals: normals.as_deref(),
-                                        settings,
-                                        ..oracle::Input::new(
-                                            &render.device_depth,
-                                            size,
-                                            render.projection.to_cols_array_2d(),
-                                            preset,
-                                        )
-                                    };
-                                    let plane = oracle::converged(&input, args.taps)?;
-                                    store_cached(path, &plane.data)?;
-                                    Ok(((*i, name.clone(), *supplied), plane.data))
-                                })
-                                .collect::<Vec<_>>()
-                        })
+        let converged_list: Vec<Result<(ConvergedKey, Vec<f32>)>> = std::thread::scope(|scope| {
+            let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+            let chunk = jobs.len().div_ceil(threads).max(1);
+            let handles: Vec<_> = jobs
+                .chunks(chunk)
+                .map(|part| {
+                    let data = &data;
+                    scope.spawn(move || {
+                        part.iter()
+                            .map(|(i, name, preset, settings, supplied, path)| {
+                                if let Some(v) = load_cached(path, pixels) {
+                                    return Ok(((*i, name.clone(), *supplied), v));
+                                }
+                                let render = &data[*i].render;
+                                let normals = supplied.then(|| encoded(render));
+                                let input = oracle::Input {
+                                    normals: normals.as_deref(),
+                                    settings,
+                                    ..oracle::Input::new(
+                                        &render.device_depth,
+                                        size,
+                                        render.projection.to_cols_array_2d(),
+                                        preset,
+                                    )
+                                };
+                                let plane = oracle::converged(&input, args.taps)?;
+                                store_cached(path, &plane.data)?;
+                                Ok(((*i, name.clone(), *supplied), plane.data))
+                            })
+                            .collect::<Vec<_>>()
                     })
-                    .collect();
-                handles
-                    .into_iter()
-                    .flat_map(|h| h.join().expect("reference thread"))
-                    .collect()
-            });
+                })
+                .collect();
+            handles
+                .into_iter()
+                .flat_map(|h| h.join().expect("reference thread"))
+                .collect()
+        });
         let mut converged = BTreeMap::new();
         for item in converged_list {
             let (key, values) = item?;
