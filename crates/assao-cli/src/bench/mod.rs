@@ -59,6 +59,9 @@ pub struct BenchArgs {
     /// for a quick look, not for the committed report.
     #[arg(long)]
     pub quick: bool,
+    /// Measure only the errors (no timing): for machines without a GPU worth timing.
+    #[arg(long)]
+    pub errors_only: bool,
     /// Where the references are cached.
     #[arg(long, default_value = ".assao-cache")]
     pub cache: PathBuf,
@@ -69,11 +72,14 @@ pub struct BenchArgs {
 
 pub fn bench(args: BenchArgs) -> Result<()> {
     let started = Instant::now();
-    let sizes: Vec<[u32; 2]> = args
-        .sizes
-        .iter()
-        .map(|s| crate::render::parse_size(s))
-        .collect::<Result<_>>()?;
+    let sizes: Vec<[u32; 2]> = if args.errors_only {
+        Vec::new()
+    } else {
+        args.sizes
+            .iter()
+            .map(|s| crate::render::parse_size(s))
+            .collect::<Result<_>>()?
+    };
     let error_size = crate::render::parse_size(&args.error_size)?;
     let scenes: Vec<Scene> = if args.scenes.is_empty() {
         Scene::builtin()
@@ -86,7 +92,7 @@ pub fn bench(args: BenchArgs) -> Result<()> {
     let (adapter, device, queue) = gpu::request_device()?;
     let summary = gpu::summary(&adapter);
     eprintln!("GPU: {summary}");
-    if !device.features().contains(wgpu::Features::TIMESTAMP_QUERY) {
+    if !args.errors_only && !device.features().contains(wgpu::Features::TIMESTAMP_QUERY) {
         anyhow::bail!("the adapter has no timestamp queries ({summary}); `assao bench` needs them");
     }
     let configs = configs::all(args.quick);

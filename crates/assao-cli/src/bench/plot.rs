@@ -249,6 +249,12 @@ pub fn svg(meta: &Meta, rows: &[Row]) -> String {
             );
         }
     }
+    if sizes.is_empty() {
+        let _ = writeln!(
+            out,
+            r#"<text x="20" y="80" font-size="13">errors only (--errors-only): no GPU timing, see bench.md</text>"#
+        );
+    }
     let mut x = 10.0;
     let y = height - 16.0;
     for (name, c) in PRESET_COLOURS {

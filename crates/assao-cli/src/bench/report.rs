@@ -113,13 +113,20 @@ pub fn markdown(meta: &Meta, rows: &[Row]) -> String {
         a.name, a.device_type, a.driver, a.driver_info, a.backend
     );
     let _ = writeln!(out, "- Command: `{}`", meta.command);
-    let _ = writeln!(
-        out,
-        "- GPU time: timestamp queries around every pass, first start to last end; median (p10–p90) of {} frames per scene after {} warm-up frames, pooled over the scenes {}. Each frame is its own submission. Settings: each preset's defaults (spec §2.1) except the blur passes, adaptive limit and normal source shown.",
-        meta.frames,
-        meta.warmup,
-        meta.scenes.join(", ")
-    );
+    if rows.first().is_some_and(|r| r.timings.is_empty()) {
+        let _ = writeln!(
+            out,
+            "- **Errors only** (`--errors-only`): no GPU timing in this report."
+        );
+    } else {
+        let _ = writeln!(
+            out,
+            "- GPU time: timestamp queries around every pass, first start to last end; median (p10–p90) of {} frames per scene after {} warm-up frames, pooled over the scenes {}. Each frame is its own submission. Settings: each preset's defaults (spec §2.1) except the blur passes, adaptive limit and normal source shown.",
+            meta.frames,
+            meta.warmup,
+            meta.scenes.join(", ")
+        );
+    }
     let _ = writeln!(
         out,
         "- Errors at {}x{} on the same scenes, valid pixels only (sky excluded, {} px border excluded), pooled: against the converged estimator ({} taps, full resolution, no blur, f32) = sampling error, and against ray-traced radius-limited visibility ({} stratified rays per pixel) = model bias + sampling error. Both with the settings that make the second comparable: effective strength 1, power 1, clamp 1, no fade (ground-truth.md).",
