@@ -1,10 +1,12 @@
-//! `assao build`: presets + templates -> bundle directory.
+//! `assao build`: presets + templates -> bundle directory; with `--manifest`, only what an
+//! engine manifest reaches, printing what was left out and why.
 
 use anyhow::{bail, Context as _, Result};
+use assao_compiler::bundle::EngineEntry;
 use assao_compiler::{Bundle, BundleInputs, TemplateSet};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 pub fn build(
@@ -12,6 +14,7 @@ pub fn build(
     templates: Option<PathBuf>,
     out: PathBuf,
     check: Option<PathBuf>,
+    manifest: Option<PathBuf>,
 ) -> Result<()> {
     let started = Instant::now();
     let local = PathBuf::from("templates");
@@ -20,8 +23,12 @@ pub fn build(
             .with_context(|| format!("reading templates from {}", dir.display()))?,
         None => TemplateSet::embedded()?,
     };
-    let inputs = BundleInputs::load(&presets, templates)
-        .with_context(|| format!("reading presets from {}", presets.display()))?;
+    let inputs = match &manifest {
+        Some(file) => BundleInputs::from_engine_manifest(file, templates)
+            .with_context(|| format!("reading the engine manifest {}", file.display()))?,
+        None => BundleInputs::load(&presets, templates)
+            .with_context(|| format!("reading presets from {}", presets.display()))?,
+    };
     let count = inputs.modules().len() as u64;
     let bar = ProgressBar::with_draw_target(
         Some(count),
@@ -42,6 +49,9 @@ pub fn build(
     let bundle = bundle?;
     let modules = bundle.manifest.modules.len();
     let files = bundle.files.len();
+    if let (Some(file), Some(engine)) = (&manifest, &bundle.manifest.engine) {
+        print_engine(file, engine, inputs.presets.len(), modules, files);
+    }
     match check {
         Some(dir) => {
             let diffs = bundle.check(&dir)?;
@@ -73,4 +83,34 @@ pub fn build(
         }
     }
     Ok(())
+}
+
+/// What an engine manifest selected, against the full matrix, and what it left out and why.
+fn print_engine(file: &Path, e: &EngineEntry, presets: usize, modules: usize, files: usize) {
+    let names = |v: Vec<&str>| v.join(", ");
+    println!(
+        "engine manifest {}: {presets} presets x {} normal sources ({}) x {} depth precisions ({}) = {} permutations (of {} valid)",
+        file.display(),
+        e.normal_sources.len(),
+        names(e.normal_sources.iter().map(|n| n.name()).collect()),
+        e.depth_precisions.len(),
+        names(e.depth_precisions.iter().map(|d| d.name()).collect()),
+        e.permutations,
+        assao_model::Permutation::all().len(),
+    );
+    println!(
+        "  {modules} modules (of {} valid keys), {} targets ({}) of {}, {files} files",
+        assao_model::PassKey::all().len(),
+        e.targets.len(),
+        names(e.targets.iter().map(|t| t.name()).collect()),
+        assao_compiler::Target::ALL.len(),
+    );
+    println!("left out:");
+    for r in &e.left_out {
+        println!("  {}: {}", r.what, r.why);
+    }
+    println!("recorded, selecting nothing:");
+    for r in &e.recorded {
+        println!("  {}: {}", r.what, r.why);
+    }
 }

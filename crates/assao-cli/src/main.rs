@@ -12,6 +12,7 @@
 
 mod bench;
 mod build;
+mod diff;
 mod engine;
 mod images;
 mod projection;
@@ -50,6 +51,10 @@ enum Command {
         /// Write nothing: say whether the bundle in DIR is up to date; exit 1 if not.
         #[arg(long, value_name = "DIR")]
         check: Option<PathBuf>,
+        /// An engine manifest (RON): build only the permutations and targets it reaches, and
+        /// say what was left out and why. Its presets replace `--presets`.
+        #[arg(long, value_name = "FILE", conflicts_with = "presets")]
+        manifest: Option<PathBuf>,
     },
     /// Render a scene's AO (built-in scene name or a scene RON file) to an image.
     Render(render::RenderArgs),
@@ -60,6 +65,9 @@ enum Command {
     /// Speed against error: GPU time (timestamp queries) and error against the converged
     /// estimator and ray-traced visibility, for every preset and configuration.
     Bench(bench::BenchArgs),
+    /// Compare two bundles: a unified diff per changed module file, then the AO of every preset
+    /// both hold on every built-in scene. Exit 0 if identical, 1 if anything differs, 2 on errors.
+    Diff(diff::DiffArgs),
 }
 
 fn main() {
@@ -76,10 +84,12 @@ fn dispatch(cli: Cli) -> Result<()> {
             templates,
             out,
             check,
-        } => build::build(presets, templates, out, check),
+            manifest,
+        } => build::build(presets, templates, out, check, manifest),
         Command::Render(args) => render::render(args),
         Command::Sheet(args) => render::sheet(args),
         Command::Run(args) => run::run(args),
         Command::Bench(args) => bench::bench(args),
+        Command::Diff(args) => diff::diff(args),
     }
 }

@@ -1,5 +1,7 @@
 //! Bundles: every module reachable from a set of presets, all targets, and a RON manifest
-//! (`manifest.ron`) that says how to bind and dispatch each module.
+//! (`manifest.ron`) that says how to bind and dispatch each module. Built from an engine
+//! manifest ([`BundleInputs::from_engine_manifest`]), a bundle holds only the permutations and
+//! targets that engine reaches, and its manifest's `engine` entry says what was left out and why.
 //!
 //! Layout of a bundle directory:
 //! - `manifest.ron`: see [`Manifest`];
@@ -9,7 +11,7 @@
 //! [`Target::ALL`] order: the target name, a NUL byte, the file length as 8 little-endian
 //! bytes, and the file bytes. The inputs hash covers the generator string, then each template
 //! (by file name) and each preset (by file name) in sorted order, each as name, NUL, length,
-//! bytes.
+//! bytes; with an engine manifest, then the manifest (by file name) the same way.
 
 use crate::compile::{compile, generator, CompiledModule};
 use crate::reflect::BindingReflection;
@@ -17,7 +19,8 @@ use crate::targets::{Emitted, Target};
 use crate::{Error, TemplateSet};
 use assao_model::constants::{self, Field};
 use assao_model::{
-    DepthPrecision, Dispatch, Features, NormalSource, Pass, PassKey, Preset, Quality, Settings,
+    Api, Capabilities, DepthInput, DepthPrecision, Dispatch, EngineError, EngineManifest, Features,
+    NormalSource, NormalsUse, Pass, PassKey, Preset, Quality, Reason, Settings,
 };
 use serde::Serialize;
 use sha2::{Digest, Sha256};
@@ -39,6 +42,42 @@ pub struct BundleInputs {
     /// Presets with the file name they came from, sorted by name.
     pub presets: Vec<(String, Preset)>,
     preset_sources: BTreeMap<String, String>,
+    engine: Option<EngineInputs>,
+}
+
+/// An engine manifest and where it came from.
+struct EngineInputs {
+    /// The manifest's file name (bundles carry no directories).
+    file: String,
+    source: String,
+    manifest: EngineManifest,
+}
+
+/// The compiler targets an API loads. WebGL2 has none: it needs the fragment path.
+/// [`Target::SpirvAsm`] goes with [`Target::Spirv`] as its review text; [`Target::Wgsl`] is
+/// always emitted, and is what WebGPU loads.
+pub fn api_targets(api: Api) -> &'static [Target] {
+    match api {
+        Api::Vulkan => &[Target::Spirv, Target::SpirvAsm],
+        Api::D3D12 => &[Target::HlslSm60],
+        Api::D3D11 => &[Target::HlslSm51],
+        Api::Metal => &[Target::Msl21],
+        Api::WebGpu => &[Target::Wgsl],
+        Api::WebGl2 => &[],
+        Api::OpenGl => &[Target::Glsl450],
+        Api::OpenGlEs => &[Target::GlslEs310],
+    }
+}
+
+fn engine_error(e: EngineError) -> Error {
+    let field = e
+        .field
+        .map(|f| format!("field `{f}`: "))
+        .unwrap_or_default();
+    Error::Bundle {
+        path: format!("{}:{}:{}", e.file, e.line, e.column),
+        message: format!("{field}{}", e.message),
+    }
 }
 
 impl BundleInputs {
@@ -69,6 +108,162 @@ impl BundleInputs {
             sources.push((path, text));
         }
         Self::from_sources(sources, templates)
+    }
+
+    /// Reads an engine manifest: its built-in, custom (files relative to the manifest) and
+    /// inline presets, and the axes and targets it selects.
+    pub fn from_engine_manifest(path: &Path, templates: TemplateSet) -> Result<Self, Error> {
+        let source = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let manifest =
+            EngineManifest::parse(&path.display().to_string(), &source).map_err(engine_error)?;
+        let mut sources: Vec<(PathBuf, String)> = manifest
+            .presets
+            .iter()
+            .map(|p| {
+                let text = assao_model::BUILTIN_SOURCES
+                    .iter()
+                    .find(|(n, _)| *n == p.name)
+                    .map_or("", |(_, t)| t);
+                (
+                    PathBuf::from(format!("presets/{}.ron", p.name)),
+                    text.to_owned(),
+                )
+            })
+            .collect();
+        let dir = path.parent().unwrap_or(Path::new(""));
+        let mut taken: Vec<String> = manifest
+            .presets
+            .iter()
+            .chain(&manifest.inline_presets)
+            .map(|p| p.name.clone())
+            .collect();
+        for file in &manifest.custom_presets {
+            let full = dir.join(&file.path);
+            let text = std::fs::read_to_string(&full).map_err(|e| {
+                engine_error(file.error(format!("cannot read {}: {e}", full.display())))
+            })?;
+            let stem = full
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default();
+            if taken.contains(&stem) {
+                return Err(engine_error(
+                    file.error(format!("a preset named `{stem}` is given twice")),
+                ));
+            }
+            taken.push(stem);
+            sources.push((full, text));
+        }
+        let mut inputs = Self::from_sources(sources, templates)?;
+        let file = path
+            .file_name()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        for p in &manifest.inline_presets {
+            inputs.presets.push((file.clone(), p.clone()));
+        }
+        inputs.presets.sort_by(|a, b| a.1.name.cmp(&b.1.name));
+        inputs.engine = Some(EngineInputs {
+            file,
+            source,
+            manifest,
+        });
+        Ok(inputs)
+    }
+
+    /// The normal sources the bundle covers: both, or those the engine uses.
+    pub fn normal_sources(&self) -> Vec<NormalSource> {
+        self.engine.as_ref().map_or_else(
+            || NormalSource::ALL.to_vec(),
+            |e| e.manifest.normal_sources(),
+        )
+    }
+
+    /// The depth precisions the bundle covers: both, or those the engine's capabilities allow.
+    pub fn depth_precisions(&self) -> Vec<DepthPrecision> {
+        self.engine.as_ref().map_or_else(
+            || DepthPrecision::ALL.to_vec(),
+            |e| e.manifest.depth_precisions(),
+        )
+    }
+
+    /// The targets the bundle emits, in [`Target::ALL`] order: all, or those the engine's APIs
+    /// load plus [`Target::Wgsl`].
+    pub fn targets(&self) -> Vec<Target> {
+        match &self.engine {
+            None => Target::ALL.to_vec(),
+            Some(e) => Target::ALL
+                .iter()
+                .copied()
+                .filter(|t| {
+                    *t == Target::Wgsl
+                        || e.manifest
+                            .targets
+                            .iter()
+                            .any(|&a| api_targets(a).contains(t))
+                })
+                .collect(),
+        }
+    }
+
+    /// What an engine manifest selected and left out; `None` without one.
+    pub fn engine_entry(&self) -> Option<EngineEntry> {
+        let e = self.engine.as_ref()?;
+        let m = &e.manifest;
+        let names: Vec<&str> = self.presets.iter().map(|(_, p)| p.name.as_str()).collect();
+        let targets = self.targets();
+        let mut left_out = m.left_out(&names);
+        let apis = m
+            .targets
+            .iter()
+            .map(|a| format!("{a:?}"))
+            .collect::<Vec<_>>()
+            .join(", ");
+        for &t in Target::ALL.iter().filter(|t| !targets.contains(t)) {
+            let users: Vec<String> = Api::ALL
+                .iter()
+                .filter(|&&a| api_targets(a).contains(&t))
+                .map(|a| format!("{a:?}"))
+                .collect();
+            left_out.push(Reason::new(
+                format!("target {}", t.name()),
+                if users.is_empty() {
+                    "a review output (naga's re-emitted WGSL) that no API loads".to_owned()
+                } else {
+                    format!(
+                        "serves {}, which the manifest does not list (its APIs: {apis})",
+                        users.join(", ")
+                    )
+                },
+            ));
+        }
+        for &api in &m.targets {
+            if !api.has_compute() {
+                left_out.push(Reason::new(
+                    format!("api {api:?} ({})", api.shading_language()),
+                    "left out: needs the fragment path (not implemented): this API has no compute shaders and every ASSAO pass here is one, so no file serves it",
+                ));
+            }
+            if api == Api::D3D11 {
+                left_out.push(Reason::new(
+                    "target hlsl-sm50 (D3D11)",
+                    "not implemented: D3D11 runs shader model 5.0 at most, and hlsl-sm51 binds through register spaces (naga's sampler heap, `t0, space255`) that only D3D12 accepts; hlsl-sm51 is emitted as the nearest, to port from",
+                ));
+            }
+        }
+        Some(EngineEntry {
+            manifest: e.file.clone(),
+            apis: m.targets.clone(),
+            normals: m.normals,
+            depth: m.depth,
+            capabilities: m.capabilities,
+            normal_sources: self.normal_sources(),
+            depth_precisions: self.depth_precisions(),
+            targets,
+            permutations: m.permutations(self.presets.iter().map(|(_, p)| p)).len(),
+            left_out,
+            recorded: m.recorded(),
+        })
     }
 
     /// The built-in presets and the embedded templates.
@@ -114,15 +309,18 @@ impl BundleInputs {
             templates,
             presets,
             preset_sources,
+            engine: None,
         })
     }
 
-    /// Every distinct module the presets reach, for both normal sources and depth precisions.
+    /// Every distinct module the presets reach, for [`Self::normal_sources`] and
+    /// [`Self::depth_precisions`] (without an engine manifest: both of each).
     pub fn modules(&self) -> BTreeSet<PassKey> {
         let mut out = BTreeSet::new();
+        let (sources, depths) = (self.normal_sources(), self.depth_precisions());
         for (_, preset) in &self.presets {
-            for &normals in NormalSource::ALL {
-                for &depth in DepthPrecision::ALL {
+            for &normals in &sources {
+                for &depth in &depths {
                     for key in preset.permutation(normals, depth).keys() {
                         out.insert(key.project());
                     }
@@ -141,6 +339,9 @@ impl BundleInputs {
         }
         for (name, text) in &self.preset_sources {
             hash_entry(&mut h, name, text.as_bytes());
+        }
+        if let Some(e) = &self.engine {
+            hash_entry(&mut h, &e.file, e.source.as_bytes());
         }
         hex(&h.finalize())
     }
@@ -165,10 +366,35 @@ pub struct Manifest {
     pub generator: String,
     /// SHA-256 of the templates and presets (see the module docs).
     pub inputs_hash: String,
+    /// What the engine manifest selected and left out, and why; absent without one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub engine: Option<EngineEntry>,
     /// Layout of the one uniform buffer every module binds at `@group(0) @binding(0)`.
     pub constants: ConstantsLayout,
     pub presets: Vec<PresetEntry>,
     pub modules: Vec<ModuleEntry>,
+}
+
+/// The bundle manifest's record of an engine manifest.
+#[derive(Clone, Debug, Serialize)]
+pub struct EngineEntry {
+    /// The engine manifest's file name.
+    pub manifest: String,
+    /// The target APIs as listed.
+    pub apis: Vec<Api>,
+    pub normals: NormalsUse,
+    pub depth: DepthInput,
+    pub capabilities: Capabilities,
+    /// The axis values emitted.
+    pub normal_sources: Vec<NormalSource>,
+    pub depth_precisions: Vec<DepthPrecision>,
+    pub targets: Vec<Target>,
+    /// Reachable permutations: presets × normal sources × depth precisions.
+    pub permutations: usize,
+    /// Every axis value, target or API not served, with why.
+    pub left_out: Vec<Reason>,
+    /// What the manifest says that selects nothing (validated and recorded only), with why.
+    pub recorded: Vec<Reason>,
 }
 
 #[derive(Clone, Debug, Serialize)]
@@ -352,9 +578,13 @@ impl Bundle {
     pub fn build(inputs: &BundleInputs, progress: &(dyn Fn() + Sync)) -> Result<Bundle, Error> {
         let keys: Vec<PassKey> = inputs.modules().into_iter().collect();
         let compiled = compile_all(&inputs.templates, &keys, progress)?;
+        let targets = inputs.targets();
+        let (sources, depths) = (inputs.normal_sources(), inputs.depth_precisions());
         let mut files = BTreeMap::new();
         let mut modules = Vec::new();
-        for m in &compiled {
+        for mut m in compiled {
+            m.outputs.retain(|t, _| targets.contains(t));
+            let m = &m;
             let slug = m.key.slug();
             for (target, emitted) in &m.outputs {
                 if let Emitted::File { bytes, .. } = emitted {
@@ -377,9 +607,9 @@ impl Bundle {
                 radius_multiplier: p.radius_multiplier,
                 near_limit_multiplier: p.near_limit_multiplier,
                 settings: p.settings,
-                permutations: NormalSource::ALL
+                permutations: sources
                     .iter()
-                    .flat_map(|&n| DepthPrecision::ALL.iter().map(move |&d| (n, d)))
+                    .flat_map(|&n| depths.iter().map(move |&d| (n, d)))
                     .map(|(normals, depth)| {
                         let perm = p.permutation(normals, depth);
                         PermutationEntry {
@@ -402,6 +632,7 @@ impl Bundle {
             format_version: FORMAT_VERSION,
             generator: generator(),
             inputs_hash: inputs.inputs_hash(),
+            engine: inputs.engine_entry(),
             constants: ConstantsLayout {
                 size: constants::constants_size(),
                 fields: field_entries(constants::FIELDS),

@@ -19,6 +19,7 @@
 mod axes;
 pub mod bindings;
 pub mod constants;
+mod engine;
 mod features;
 pub mod kernel;
 mod key;
@@ -28,6 +29,10 @@ pub mod settings;
 pub mod uniforms;
 
 pub use axes::{DepthPrecision, NormalSource, Quality};
+pub use engine::{
+    Api, Capabilities, ClipRange, DepthConvention, DepthFormat, DepthInput, DepthZ, EngineError,
+    EngineManifest, FarPlane, Handedness, NormalEncoding, NormalsUse, PresetFile, Reason,
+};
 pub use features::Features;
 pub use key::{Key, KeyError, PassKey, Permutation};
 pub use pass::{Dispatch, Extent, Layers, Pass, Reads};

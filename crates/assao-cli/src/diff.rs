@@ -1,0 +1,692 @@
+//! `assao diff OLD NEW`: what changed between two bundles written by `assao build`, file by
+//! file (unified diffs of the text targets, a byte comparison of the SPIR-V binary) and, unless
+//! `--no-render`, in the AO that every preset both bundles hold renders on the GPU for every
+//! built-in scene.
+//!
+//! ```text
+//! assao diff bundle-old bundle                  # every file, then every render
+//! assao diff old new --summary --no-render      # changed files and the counts only
+//! assao diff old new --target wgsl,spvasm --images diff-images/
+//! ```
+//!
+//! Invariants:
+//! - Exit status 0 when every compared file and every render is identical, 1 when anything
+//!   differs, 2 on errors (as diff(1)), so the command can gate CI.
+//! - Output order is deterministic: `manifest.ron`, then modules by slug, each in
+//!   [`Target::ALL`] order, then presets in the NEW manifest's order and scenes in built-in
+//!   order. Nothing depends on hashing or on the file system's listing order.
+//! - Files are named by the manifests (the module list and each target's file); a bundle that
+//!   is not one, or a file the manifest names that cannot be read, is an error naming the path.
+
+use crate::images;
+use crate::render::parse_size;
+use anyhow::{anyhow, bail, Context as _, Result};
+use assao_compiler::bundle::{FORMAT, MANIFEST, MODULES_DIR};
+use assao_compiler::Target;
+use assao_model::{Features, Quality, Settings};
+use assao_reference::scene::{DepthConvention, Scene};
+use assao_runtime::offline::{self, OfflineInput};
+use assao_runtime::{gpu, Effect, EffectDesc, Preset, ShaderSource};
+use ron::{Map, Value};
+use std::collections::{BTreeMap, BTreeSet};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+#[derive(clap::Args, Debug)]
+pub struct DiffArgs {
+    /// The bundle to compare from.
+    pub old: PathBuf,
+    /// The bundle to compare to.
+    pub new: PathBuf,
+    /// One line per changed file (and per differing render) and the counts; no diff text.
+    #[arg(long)]
+    pub summary: bool,
+    /// Compare only these targets (extensions or manifest names, comma-separated: wgsl,
+    /// naga.wgsl, spv, spvasm, 450.comp, es310.comp, sm51.hlsl, sm60.hlsl, msl). Without it
+    /// every target and `manifest.ron` are compared.
+    #[arg(long, value_delimiter = ',', value_name = "TARGET,...")]
+    pub target: Vec<String>,
+    /// Compare files only; do not render.
+    #[arg(long)]
+    pub no_render: bool,
+    /// Render size of each scene.
+    #[arg(long, default_value = "128x72", value_name = "WxH")]
+    pub size: String,
+    /// Also write a difference image per preset and scene: DIR/<preset>.<scene>.png,
+    /// |new − old| × 8, clamped.
+    #[arg(long, value_name = "DIR")]
+    pub images: Option<PathBuf>,
+}
+
+/// Runs `assao diff` and exits with its status (see the module docs). `main` maps every error
+/// to status 1, which here means "differs", so this command reports its own errors.
+pub fn diff(args: DiffArgs) -> Result<()> {
+    let mut out = std::io::stdout().lock();
+    let result = run(&args, &mut out);
+    let _ = out.flush();
+    match result {
+        Ok(false) => Ok(()),
+        Ok(true) => std::process::exit(1),
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            std::process::exit(2)
+        }
+    }
+}
+
+/// Whether anything differs.
+fn run(args: &DiffArgs, out: &mut impl Write) -> Result<bool> {
+    let targets = parse_targets(&args.target)?;
+    let size = parse_size(&args.size)?;
+    let old = BundleView::load(&args.old)?;
+    let new = BundleView::load(&args.new)?;
+    let mut files = FileCounts::default();
+    if args.target.is_empty() {
+        let (a, b) = (old.dir.join(MANIFEST), new.dir.join(MANIFEST));
+        let change = compare((&a, &old.manifest_text), (&b, &new.manifest_text));
+        files.report(out, args.summary, MANIFEST, None, &change)?;
+    }
+    let slugs: BTreeSet<&String> = old.modules.keys().chain(new.modules.keys()).collect();
+    for slug in slugs {
+        let mut changes = Vec::new();
+        for &target in &targets {
+            let file = |b: &BundleView| {
+                b.modules
+                    .get(slug)
+                    .and_then(|m| m.get(&target))
+                    .map(|sha| (b.dir.join(module_file(slug, target)), sha.clone()))
+            };
+            let change = match (file(&old), file(&new)) {
+                (None, None) => continue,
+                (None, Some(_)) => Change::Added,
+                (Some(_), None) => Change::Removed,
+                (Some((a, sha_a)), Some((b, sha_b))) => {
+                    let (bytes_a, bytes_b) = (read(&a)?, read(&b)?);
+                    if bytes_a == bytes_b {
+                        Change::Unchanged
+                    } else {
+                        match (std::str::from_utf8(&bytes_a), std::str::from_utf8(&bytes_b)) {
+                            (Ok(ta), Ok(tb)) if target.is_text() => compare((&a, ta), (&b, tb)),
+                            _ => Change::Binary(sha_a, sha_b),
+                        }
+                    }
+                }
+            };
+            changes.push((target, change));
+        }
+        files.module(out, args.summary, slug, &changes)?;
+    }
+    writeln!(
+        out,
+        "files: {} compared: {} changed, {} added, {} removed, {} unchanged",
+        files.compared(),
+        files.changed,
+        files.added,
+        files.removed,
+        files.unchanged
+    )?;
+    let mut differs = files.compared() != files.unchanged;
+    if !args.no_render {
+        differs |= render_all(args, size, &old, &new, out)?;
+    }
+    writeln!(
+        out,
+        "{}",
+        if differs {
+            "the bundles differ"
+        } else {
+            "the bundles are identical"
+        }
+    )?;
+    Ok(differs)
+}
+
+fn parse_targets(names: &[String]) -> Result<Vec<Target>> {
+    if names.is_empty() {
+        return Ok(Target::ALL.to_vec());
+    }
+    let mut chosen = BTreeSet::new();
+    for name in names.iter().map(|n| n.trim()) {
+        let target = Target::ALL
+            .iter()
+            .find(|t| t.extension() == name || t.name() == name)
+            .ok_or_else(|| {
+                let all: Vec<_> = Target::ALL.iter().map(|t| t.extension()).collect();
+                anyhow!(
+                    "--target {name}: unknown target; targets are {}",
+                    all.join(", ")
+                )
+            })?;
+        chosen.insert(*target);
+    }
+    Ok(chosen.into_iter().collect())
+}
+
+fn module_file(slug: &str, target: Target) -> String {
+    format!("{MODULES_DIR}/{slug}.{}", target.extension())
+}
+
+fn read(path: &Path) -> Result<Vec<u8>> {
+    std::fs::read(path).with_context(|| {
+        format!(
+            "{}: cannot read a file the manifest lists (a damaged bundle? rebuild it)",
+            path.display()
+        )
+    })
+}
+
+/// How one file compares.
+enum Change {
+    Unchanged,
+    Added,
+    Removed,
+    /// A unified diff of the text.
+    Text(String),
+    /// Binary (or not UTF-8): the manifest hashes, old and new.
+    Binary(Option<String>, Option<String>),
+}
+
+fn compare((a, old): (&Path, &str), (b, new): (&Path, &str)) -> Change {
+    if old == new {
+        return Change::Unchanged;
+    }
+    let text = similar::TextDiff::from_lines(old, new)
+        .unified_diff()
+        .context_radius(3)
+        .header(&a.display().to_string(), &b.display().to_string())
+        .to_string();
+    Change::Text(text)
+}
+
+#[derive(Default)]
+struct FileCounts {
+    unchanged: usize,
+    changed: usize,
+    added: usize,
+    removed: usize,
+}
+
+impl FileCounts {
+    fn compared(&self) -> usize {
+        self.unchanged + self.changed + self.added + self.removed
+    }
+
+    fn count(&mut self, change: &Change) {
+        match change {
+            Change::Unchanged => self.unchanged += 1,
+            Change::Added => self.added += 1,
+            Change::Removed => self.removed += 1,
+            Change::Text(_) | Change::Binary(..) => self.changed += 1,
+        }
+    }
+
+    /// One module's targets: a single line when they all agree on unchanged, added or removed.
+    fn module(
+        &mut self,
+        out: &mut impl Write,
+        summary: bool,
+        slug: &str,
+        changes: &[(Target, Change)],
+    ) -> Result<()> {
+        let uniform = changes.first().and_then(|(_, first)| {
+            let same = |c: &Change| std::mem::discriminant(c) == std::mem::discriminant(first);
+            (matches!(first, Change::Unchanged | Change::Added | Change::Removed)
+                && changes.iter().all(|(_, c)| same(c)))
+            .then_some(first)
+        });
+        match uniform {
+            Some(change) if !summary => {
+                changes.iter().for_each(|(_, c)| self.count(c));
+                let n = changes.len();
+                writeln!(out, "{slug}: {} ({n} files)", word(change))?;
+            }
+            _ => {
+                if !summary {
+                    writeln!(out, "{slug}:")?;
+                }
+                for (target, change) in changes {
+                    let file = module_file(slug, *target);
+                    self.report(out, summary, &file, Some(*target), change)?;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// One file: a status line, and in full mode its diff.
+    fn report(
+        &mut self,
+        out: &mut impl Write,
+        summary: bool,
+        file: &str,
+        target: Option<Target>,
+        change: &Change,
+    ) -> Result<()> {
+        self.count(change);
+        let what = match change {
+            Change::Binary(a, b) => format!(
+                "changed (binary; bytes differ, sha256 {} -> {})",
+                short(a),
+                short(b)
+            ),
+            other => word(other).to_owned(),
+        };
+        if summary {
+            if !matches!(change, Change::Unchanged) {
+                writeln!(out, "{:<9}{file}", what.split(' ').next().unwrap_or(""))?;
+            }
+            return Ok(());
+        }
+        match target {
+            Some(t) => writeln!(out, "  {}: {what}", t.extension())?,
+            None => writeln!(out, "{file}: {what}")?,
+        }
+        if let Change::Text(text) = change {
+            write!(out, "{text}")?;
+        }
+        Ok(())
+    }
+}
+
+fn word(change: &Change) -> &'static str {
+    match change {
+        Change::Unchanged => "unchanged",
+        Change::Added => "added",
+        Change::Removed => "removed",
+        Change::Text(_) | Change::Binary(..) => "changed",
+    }
+}
+
+fn short(sha: &Option<String>) -> &str {
+    sha.as_deref().map_or("?", |s| s.get(..12).unwrap_or(s))
+}
+
+/// What `assao diff` reads from a bundle directory.
+struct BundleView {
+    dir: PathBuf,
+    manifest_text: String,
+    /// Slug → emitted target → the manifest's SHA-256 of the file.
+    modules: BTreeMap<String, BTreeMap<Target, Option<String>>>,
+    /// The presets' definitions, in manifest order.
+    presets: Vec<Preset>,
+}
+
+impl BundleView {
+    fn load(dir: &Path) -> Result<BundleView> {
+        if !dir.is_dir() {
+            bail!(
+                "{}: not a directory (expected a bundle written by `assao build`)",
+                dir.display()
+            );
+        }
+        let path = dir.join(MANIFEST);
+        let text = match std::fs::read_to_string(&path) {
+            Ok(text) => text,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => bail!(
+                "{}: not an ASSAO bundle (no {MANIFEST}; bundles are written by `assao build`)",
+                dir.display()
+            ),
+            Err(e) => return Err(e).with_context(|| format!("{}: cannot read", path.display())),
+        };
+        let value: Value = ron::from_str(&text).map_err(|e| {
+            anyhow!(
+                "{}:{}:{}: not an ASSAO bundle manifest: {}",
+                path.display(),
+                e.span.start.line,
+                e.span.start.col,
+                e.code
+            )
+        })?;
+        let m = Fields {
+            path: &path,
+            at: String::new(),
+        };
+        let root = m.map(&value)?;
+        if m.string(root, "format").ok() != Some(FORMAT) {
+            bail!(
+                "{}: not an ASSAO bundle (its {MANIFEST} has no format \"{FORMAT}\")",
+                dir.display()
+            );
+        }
+        let mut modules = BTreeMap::new();
+        for (i, module) in m.seq(root, "modules")?.iter().enumerate() {
+            let m = m.at(format!("modules[{i}]"));
+            let module = m.map(module)?;
+            let slug = m.string(module, "slug")?;
+            if slug.is_empty() || slug.contains(['/', '\\']) || slug.starts_with('.') {
+                return Err(m.error("slug", "is not a module slug"));
+            }
+            let mut targets = BTreeMap::new();
+            for (j, entry) in m.seq(module, "targets")?.iter().enumerate() {
+                let m = m.at(format!("modules[{i}].targets[{j}]"));
+                let entry = m.map(entry)?;
+                // Skipped targets have no file. The target's own field is an enum variant,
+                // which `ron::Value` cannot name, so the file name says which target it is.
+                let Some(file) = m.opt_string(entry, "file")? else {
+                    continue;
+                };
+                let target = Target::ALL
+                    .iter()
+                    .find(|t| file == module_file(slug, **t))
+                    .ok_or_else(|| m.error("file", "names no target file of this module"))?;
+                targets.insert(*target, m.opt_string(entry, "sha256")?.map(str::to_owned));
+            }
+            modules.insert(slug.to_owned(), targets);
+        }
+        let presets = m
+            .seq(root, "presets")?
+            .iter()
+            .enumerate()
+            .map(|(i, p)| m.at(format!("presets[{i}]")).preset(p))
+            .collect::<Result<_>>()?;
+        Ok(BundleView {
+            dir: dir.to_owned(),
+            manifest_text: text,
+            modules,
+            presets,
+        })
+    }
+}
+
+/// Field access into a parsed manifest, with errors naming the file and the field.
+struct Fields<'a> {
+    path: &'a Path,
+    at: String,
+}
+
+impl<'a> Fields<'a> {
+    fn at(&self, at: String) -> Fields<'a> {
+        Fields {
+            path: self.path,
+            at,
+        }
+    }
+
+    fn error(&self, field: &str, what: &str) -> anyhow::Error {
+        let dot = if self.at.is_empty() { "" } else { "." };
+        anyhow!(
+            "{}: field `{}{dot}{field}` {what}",
+            self.path.display(),
+            self.at
+        )
+    }
+
+    fn map<'v>(&self, value: &'v Value) -> Result<&'v Map> {
+        match value {
+            Value::Map(map) => Ok(map),
+            _ => Err(anyhow!(
+                "{}: `{}` is not a structure",
+                self.path.display(),
+                if self.at.is_empty() {
+                    "(root)"
+                } else {
+                    &self.at
+                }
+            )),
+        }
+    }
+
+    fn get<'v>(&self, map: &'v Map, field: &str) -> Result<&'v Value> {
+        map.get(&Value::String(field.to_owned()))
+            .ok_or_else(|| self.error(field, "is missing"))
+    }
+
+    fn string<'v>(&self, map: &'v Map, field: &str) -> Result<&'v str> {
+        match self.get(map, field)? {
+            Value::String(s) => Ok(s),
+            _ => Err(self.error(field, "is not a string")),
+        }
+    }
+
+    fn opt_string<'v>(&self, map: &'v Map, field: &str) -> Result<Option<&'v str>> {
+        match self.get(map, field)? {
+            Value::Option(None) => Ok(None),
+            Value::Option(Some(v)) => match &**v {
+                Value::String(s) => Ok(Some(s)),
+                _ => Err(self.error(field, "is not a string")),
+            },
+            _ => Err(self.error(field, "is not Some(\"...\") or None")),
+        }
+    }
+
+    fn number(&self, map: &Map, field: &str) -> Result<f64> {
+        match self.get(map, field)? {
+            Value::Number(n) => Ok(n.into_f64()),
+            _ => Err(self.error(field, "is not a number")),
+        }
+    }
+
+    fn seq<'v>(&self, map: &'v Map, field: &str) -> Result<&'v [Value]> {
+        match self.get(map, field)? {
+            Value::Seq(items) => Ok(items),
+            _ => Err(self.error(field, "is not a list")),
+        }
+    }
+
+    /// A preset's definition. The manifest holds every field of [`Preset`], so nothing falls
+    /// back to the built-in presets (a custom preset renders as it was built).
+    fn preset(&self, value: &Value) -> Result<Preset> {
+        let p = self.map(value)?;
+        let name = self.string(p, "name")?.to_owned();
+        let features = self.string(p, "features")?;
+        let features = Features::from_slug(features)
+            .ok_or_else(|| self.error("features", "is not a feature slug"))?;
+        // `quality` is an enum variant, which `ron::Value` reads as a unit; every permutation
+        // slug starts with the quality's name.
+        let first = self.seq(p, "permutations")?.first();
+        let slug = first
+            .map(|v| self.at(format!("{}.permutations[0]", self.at)).map(v))
+            .transpose()?
+            .map(|perm| self.string(perm, "slug"))
+            .transpose()?
+            .unwrap_or_default();
+        let quality = slug
+            .split('.')
+            .next()
+            .and_then(Quality::from_name)
+            .ok_or_else(|| self.error("permutations", "has no slug naming a quality"))?;
+        let mut settings = Settings::default();
+        let s = self.at(format!("{}.settings", self.at));
+        let table = s.map(self.get(p, "settings")?)?;
+        for key in table.keys() {
+            let Value::String(key) = key else {
+                return Err(self.error("settings", "has a key that is not a name"));
+            };
+            if !settings.set(key, s.number(table, key)?) {
+                return Err(s.error(key, "is not a setting"));
+            }
+        }
+        settings
+            .validate()
+            .map_err(|e| anyhow!("{}: preset `{name}`: {e}", self.path.display()))?;
+        Ok(Preset {
+            name,
+            quality,
+            features,
+            radius_multiplier: self.number(p, "radius_multiplier")? as f32,
+            near_limit_multiplier: self.number(p, "near_limit_multiplier")? as f32,
+            settings,
+        })
+    }
+}
+
+/// Renders every preset both bundles hold on every built-in scene with each bundle's shaders;
+/// whether anything differs.
+fn render_all(
+    args: &DiffArgs,
+    size: [u32; 2],
+    old: &BundleView,
+    new: &BundleView,
+    out: &mut impl Write,
+) -> Result<bool> {
+    let mut differs = false;
+    let old_names: BTreeSet<&str> = old.presets.iter().map(|p| p.name.as_str()).collect();
+    let new_names: BTreeSet<&str> = new.presets.iter().map(|p| p.name.as_str()).collect();
+    for (names, other, side) in [
+        (&old_names, &new_names, "OLD"),
+        (&new_names, &old_names, "NEW"),
+    ] {
+        for name in names.difference(other) {
+            differs = true;
+            writeln!(out, "preset {name}: only in {side}, not rendered")?;
+        }
+    }
+    // Both renders use the NEW bundle's definition (quality, features, settings), so only the
+    // shaders differ; a definition that changed is reported as a difference of its own.
+    let presets: Vec<&Preset> = new
+        .presets
+        .iter()
+        .filter(|p| old_names.contains(p.name.as_str()))
+        .collect();
+    for preset in &presets {
+        if old
+            .presets
+            .iter()
+            .any(|o| o.name == preset.name && o != *preset)
+        {
+            differs = true;
+            writeln!(
+                out,
+                "preset {}: its definition differs between the manifests (both rendered with NEW's)",
+                preset.name
+            )?;
+        }
+    }
+    if presets.is_empty() {
+        writeln!(out, "renders: no preset in both bundles")?;
+        return Ok(differs);
+    }
+    let (adapter, device, queue) = gpu::request_device()?;
+    eprintln!("GPU: {}", gpu::summary(&adapter));
+    let effect = |dir: &Path| {
+        Effect::new(
+            &device,
+            &queue,
+            EffectDesc {
+                shaders: ShaderSource::Bundle(dir.to_owned()),
+                ..Default::default()
+            },
+        )
+    };
+    let mut effects = [effect(&old.dir)?, effect(&new.dir)?];
+    let scenes = Scene::builtin();
+    let (w, h) = (size[0], size[1]);
+    if !args.summary {
+        writeln!(
+            out,
+            "renders ({w}x{h}, supplied normals, default depth convention), |NEW - OLD| in 1/255 steps:"
+        )?;
+    }
+    let frames: Vec<_> = scenes
+        .iter()
+        .map(|scene| {
+            let frame = scene.render(size, DepthConvention::default());
+            let normals: Vec<[f32; 3]> = frame
+                .normals_view
+                .iter()
+                .map(|n| n.map(|c| c * 0.5 + 0.5))
+                .collect();
+            (frame, normals)
+        })
+        .collect();
+    let mut differing = 0;
+    for preset in &presets {
+        for (scene, (frame, normals)) in scenes.iter().zip(&frames) {
+            let input = OfflineInput {
+                depth: &frame.device_depth,
+                size,
+                normals: Some(normals),
+                normals_unpack: [2.0, -1.0],
+                normals_world_to_view: None,
+                projection: frame.projection,
+                clip_depth: Default::default(),
+                scissor: None,
+            };
+            let mut ao = Vec::with_capacity(2);
+            for (effect, (bundle, side)) in effects.iter_mut().zip([(old, "OLD"), (new, "NEW")]) {
+                let bytes = offline::run(&device, &queue, effect, &input, preset, &preset.settings)
+                    .with_context(|| {
+                        format!(
+                            "rendering preset {} on scene {} with {side} ({})",
+                            preset.name,
+                            scene.name,
+                            bundle.dir.display()
+                        )
+                    })?;
+                ao.push(bytes);
+            }
+            let d = Difference::of(&ao[0], &ao[1]);
+            let line = format!(
+                "{:<10} {:<16} rmse {:>8.4}  max {:>3}  differing {}/{}",
+                preset.name,
+                scene.name,
+                d.rmse,
+                d.max,
+                d.differing,
+                ao[0].len()
+            );
+            if d.differing > 0 {
+                differing += 1;
+                if args.summary {
+                    writeln!(out, "differs  {line}")?;
+                }
+            }
+            if !args.summary {
+                writeln!(out, "  {line}")?;
+            }
+            if let Some(dir) = &args.images {
+                let path = dir.join(format!("{}.{}.png", preset.name, scene.name));
+                images::save_grey(&path, size, &d.image)?;
+            }
+        }
+    }
+    let total = presets.len() * scenes.len();
+    writeln!(
+        out,
+        "renders: {total} compared ({} presets x {} scenes, {w}x{h}): {differing} differ",
+        presets.len(),
+        scenes.len()
+    )?;
+    if let Some(dir) = &args.images {
+        writeln!(
+            out,
+            "wrote {total} difference images (|new - old| x 8) to {}",
+            dir.display()
+        )?;
+    }
+    Ok(differs || differing > 0)
+}
+
+/// NEW − OLD of two AO images, in 1/255 steps.
+struct Difference {
+    rmse: f64,
+    max: u8,
+    differing: usize,
+    /// |new − old| × 8, clamped to 255.
+    image: Vec<u8>,
+}
+
+impl Difference {
+    fn of(old: &[u8], new: &[u8]) -> Difference {
+        let mut sum = 0.0;
+        let mut max = 0;
+        let mut differing = 0;
+        let image = old
+            .iter()
+            .zip(new)
+            .map(|(&a, &b)| {
+                let d = a.abs_diff(b);
+                sum += f64::from(d) * f64::from(d);
+                max = max.max(d);
+                differing += usize::from(d != 0);
+                d.saturating_mul(8)
+            })
+            .collect();
+        Difference {
+            rmse: (sum / old.len().max(1) as f64).sqrt(),
+            max,
+            differing,
+            image,
+        }
+    }
+}

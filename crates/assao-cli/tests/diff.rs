@@ -1,0 +1,223 @@
+//! `assao diff` end to end: two bundles that differ in one template line (the non-smart half
+//! apply's average, which only the Lowest preset runs), compared file by file and by rendering
+//! on the GPU (lavapipe in CI); exit status 0 / 1 / 2; errors that name the path.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn assao(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_assao"))
+        .current_dir(repo())
+        .args(args)
+        .output()
+        .expect("run assao")
+}
+
+/// Stdout (stderr appended after a marker) and the exit status, checked against `code`.
+fn run(args: &[&str], code: i32) -> String {
+    let out = assao(args);
+    let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(
+        out.status.code(),
+        Some(code),
+        "assao {args:?}\n{stdout}\n--- stderr\n{stderr}"
+    );
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    format!("{stdout}\n--- stderr\n{stderr}")
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+const LINE: &str = "    let ao = 0.5 * (sample_slice(uv, 0) + sample_slice(uv, 3));";
+const CHANGED: &str = "    let ao = 0.45 * (sample_slice(uv, 0) + sample_slice(uv, 3));";
+const MODULE: &str = "apply-non-smart-half.any.none.any.any";
+/// Small frames keep the 2 × 30 renders fast on lavapipe.
+const SIZE: &str = "32x18";
+
+/// The render lines: (preset, scene) → RMSE.
+fn rmse_lines(text: &str) -> Vec<(String, String, f64)> {
+    text.lines()
+        .filter_map(|l| {
+            let words: Vec<&str> = l.split_whitespace().collect();
+            let i = words.iter().position(|w| *w == "rmse")?;
+            Some((
+                words[i - 2].to_owned(),
+                words[i - 1].to_owned(),
+                words[i + 1].parse().ok()?,
+            ))
+        })
+        .collect()
+}
+
+#[test]
+fn one_changed_template_line_shows_in_its_modules_and_the_presets_that_run_them() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (a, b) = (tmp.path().join("A"), tmp.path().join("B"));
+    let templates = tmp.path().join("templates");
+    std::fs::create_dir(&templates).unwrap();
+    for entry in std::fs::read_dir(repo().join("templates")).unwrap() {
+        let path = entry.unwrap().path();
+        std::fs::copy(&path, templates.join(path.file_name().unwrap())).unwrap();
+    }
+    let apply = templates.join("apply.wgsl.hbs");
+    let source = std::fs::read_to_string(&apply).unwrap();
+    assert_eq!(
+        source.matches(LINE).count(),
+        1,
+        "the test's template line moved"
+    );
+    std::fs::write(&apply, source.replace(LINE, CHANGED)).unwrap();
+    run(&["build", "--out", s(&a)], 0);
+    run(&["build", "--templates", s(&templates), "--out", s(&b)], 0);
+
+    // Identical bundles: exit 0, every module unchanged, every render equal.
+    let same = run(&["diff", s(&a), s(&a), "--size", SIZE], 0);
+    assert!(same.contains("manifest.ron: unchanged"), "{same}");
+    assert!(
+        same.contains(&format!("{MODULE}: unchanged (9 files)")),
+        "{same}"
+    );
+    assert!(!same.contains("@@"), "{same}");
+    assert!(same.contains("0 changed, 0 added, 0 removed"), "{same}");
+    assert!(same.contains(": 0 differ"), "{same}");
+    assert!(same.contains("the bundles are identical"), "{same}");
+
+    // One changed line: a hunk with it in every text target of that module only.
+    let images = tmp.path().join("images");
+    let full = run(
+        &["diff", s(&a), s(&b), "--size", SIZE, "--images", s(&images)],
+        1,
+    );
+    assert!(full.contains(&format!("\n-{LINE}\n+{CHANGED}\n")), "{full}");
+    assert!(full.contains("\n@@ -"), "{full}");
+    let headers: Vec<&str> = full.lines().filter(|l| l.starts_with("+++ ")).collect();
+    // The manifest (hashes) and the module's 8 text targets; the SPIR-V binary is a line.
+    assert_eq!(headers.len(), 9, "{headers:#?}");
+    for h in &headers[1..] {
+        let expected = format!("+++ {}/modules/{MODULE}.", b.display());
+        assert!(h.starts_with(&expected), "{h}");
+    }
+    assert!(
+        full.contains("  spv: changed (binary; bytes differ, sha256 "),
+        "{full}"
+    );
+    assert!(full.contains("apply-smart.any.none.any.any: unchanged (9 files)"));
+    assert!(full.contains("files: 284 compared: 10 changed, 0 added, 0 removed"));
+    // Only Lowest runs the non-smart half apply.
+    let renders = rmse_lines(&full);
+    assert_eq!(renders.len(), 30, "{full}");
+    for (preset, scene, rmse) in &renders {
+        if preset == "lowest" {
+            assert!(*rmse > 1.0, "{preset} {scene}: {rmse}");
+        } else {
+            assert_eq!(*rmse, 0.0, "{preset} {scene}");
+        }
+    }
+    assert!(full.contains(": 6 differ"), "{full}");
+    assert!(full.contains("the bundles differ"), "{full}");
+    // Difference images: black where nothing changed, bright for Lowest (0.9 × AO: up to
+    // 26 steps, × 8 clamps to 255).
+    for (preset, scene, _) in &renders {
+        let path = images.join(format!("{preset}.{scene}.png"));
+        let img = image::open(&path).unwrap().to_luma8();
+        assert_eq!(img.dimensions(), (32, 18));
+        let max = img.pixels().map(|p| p.0[0]).max().unwrap();
+        assert_eq!(
+            max == 0,
+            preset != "lowest",
+            "{}: max {max}",
+            path.display()
+        );
+    }
+
+    // --summary: a line per changed file and per differing render, and the counts.
+    let summary = run(&["diff", s(&a), s(&b), "--size", SIZE, "--summary"], 1);
+    let stdout = summary.split("\n--- stderr").next().unwrap();
+    assert!(!stdout.contains("@@"), "{stdout}");
+    assert!(stdout.lines().count() <= 20, "{stdout}");
+    assert!(stdout.contains(&format!("changed  modules/{MODULE}.wgsl\n")));
+    assert!(stdout.contains("changed  manifest.ron\n"), "{stdout}");
+
+    // --target: only those files; --no-render: no GPU.
+    let wgsl = run(
+        &["diff", s(&a), s(&b), "--target", "wgsl,spv", "--no-render"],
+        1,
+    );
+    assert!(wgsl.contains("files: 64 compared: 2 changed"), "{wgsl}");
+    assert!(!wgsl.contains("rmse") && !wgsl.contains("manifest.ron"));
+    let same = run(
+        &["diff", s(&a), s(&b), "--target", "blur.wgsl", "--no-render"],
+        2,
+    );
+    assert!(
+        same.contains("--target blur.wgsl: unknown target"),
+        "{same}"
+    );
+
+    // A damaged bundle (a file its manifest lists is gone): an error naming the file.
+    let damaged = tmp.path().join("damaged");
+    std::fs::create_dir_all(damaged.join("modules")).unwrap();
+    for entry in std::fs::read_dir(a.join("modules")).unwrap() {
+        let path = entry.unwrap().path();
+        std::fs::copy(
+            &path,
+            damaged.join("modules").join(path.file_name().unwrap()),
+        )
+        .unwrap();
+    }
+    std::fs::copy(a.join("manifest.ron"), damaged.join("manifest.ron")).unwrap();
+    let gone = damaged.join(format!("modules/{MODULE}.msl"));
+    std::fs::remove_file(&gone).unwrap();
+    let err = run(&["diff", s(&a), s(&damaged), "--no-render"], 2);
+    assert!(err.contains(&format!("error: {}", gone.display())), "{err}");
+}
+
+#[test]
+fn what_is_not_a_bundle_is_an_error_naming_it() {
+    let tmp = tempfile::tempdir().unwrap();
+    let missing = tmp.path().join("missing");
+    let err = run(&["diff", s(&missing), s(&missing)], 2);
+    assert!(
+        err.contains(&format!("{}: not a directory", missing.display())),
+        "{err}"
+    );
+
+    let plain = tmp.path().join("plain");
+    std::fs::create_dir(&plain).unwrap();
+    std::fs::write(plain.join("notes.txt"), "hello").unwrap();
+    let err = run(&["diff", s(&plain), s(&plain)], 2);
+    assert!(
+        err.contains(&format!(
+            "{}: not an ASSAO bundle (no manifest.ron",
+            plain.display()
+        )),
+        "{err}"
+    );
+
+    std::fs::write(plain.join("manifest.ron"), "(format: \"something-else\")").unwrap();
+    let err = run(&["diff", s(&plain), s(&plain)], 2);
+    assert!(
+        err.contains("not an ASSAO bundle (its manifest.ron"),
+        "{err}"
+    );
+
+    std::fs::write(
+        plain.join("manifest.ron"),
+        "(format: \"assao-bundle\",\n  modules: [",
+    )
+    .unwrap();
+    let err = run(&["diff", s(&plain), s(&plain)], 2);
+    let manifest = plain.join("manifest.ron");
+    assert!(err.contains(&format!("{}:2:", manifest.display())), "{err}");
+
+    std::fs::write(plain.join("manifest.ron"), "(format: \"assao-bundle\")").unwrap();
+    let err = run(&["diff", s(&plain), s(&plain)], 2);
+    assert!(err.contains("field `modules` is missing"), "{err}");
+}

@@ -1,0 +1,794 @@
+//! Engine manifests: what an engine has and uses, as RON, so that a bundle holds exactly the
+//! permutations that engine can reach (`assao build --manifest FILE`).
+//!
+//! ```ron
+//! // A deferred renderer with a G-buffer normal target, on Vulkan and D3D12.
+//! (
+//!     presets: ["high", "highest"],                   // built-in presets
+//!     custom_presets: ["../presets/high-nomips.ron"], // files, relative to this manifest
+//!     inline_presets: {"soft": (base: "medium", settings: (radius: 2.0))},
+//!     normals: Supplied(encoding: (mul: 2.0, add: -1.0)), // or Reconstructed, or Both(..)
+//!     depth: (
+//!         format: Depth32Float,                       // Depth24Plus, R32Float
+//!         convention: (handedness: Right, z: Reversed, far: Infinite), // clip: ZeroToOne
+//!     ),
+//!     targets: [Vulkan, D3D12],                       // D3D11, Metal, WebGpu, WebGl2, OpenGl, OpenGlEs
+//!     capabilities: (r16float_storage: true, f16_arithmetic: false),
+//! )
+//! ```
+//!
+//! What it selects: every listed preset × the normal sources the engine uses × the depth
+//! precisions its capabilities allow ([`EngineManifest::permutations`]); what it leaves out is
+//! said with a reason ([`EngineManifest::left_out`]), and what it only records (depth format and
+//! convention, normal encoding: no key axis reads them) in [`EngineManifest::recorded`]. Which
+//! compiler targets each [`Api`] needs is the compiler's business (it owns the targets).
+//!
+//! Every error names the file, line, column and field (`targets[1]`, `normals.encoding.mul`,
+//! `inline_presets.soft.settings.radius`). No IO here: `custom_presets` come back as paths
+//! ([`PresetFile`]) for the caller to read, with a located error to report if it cannot.
+
+use crate::axes::named_enum;
+use crate::{DepthPrecision, NormalSource, Permutation, Preset, PresetError, BUILTIN_SOURCES};
+use serde::de::IgnoredAny;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+/// A graphics API an engine ships on. Each implies one shading language and its limits.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+pub enum Api {
+    /// Vulkan 1.1: SPIR-V 1.0 compute.
+    Vulkan,
+    /// Direct3D 12: HLSL shader model 6.0.
+    D3D12,
+    /// Direct3D 11: HLSL shader model 5.0 (no register spaces).
+    D3D11,
+    /// Metal: MSL 2.1.
+    Metal,
+    /// WebGPU: WGSL.
+    WebGpu,
+    /// WebGL2: GLSL ES 3.00, which has no compute shaders.
+    WebGl2,
+    /// OpenGL 4.5: GLSL 4.50 compute.
+    OpenGl,
+    /// OpenGL ES 3.1: GLSL ES 3.10 compute.
+    OpenGlEs,
+}
+
+named_enum!(Api {
+    Vulkan => "vulkan",
+    D3D12 => "d3d12",
+    D3D11 => "d3d11",
+    Metal => "metal",
+    WebGpu => "webgpu",
+    WebGl2 => "webgl2",
+    OpenGl => "opengl",
+    OpenGlEs => "opengl-es",
+});
+
+impl Api {
+    /// The shading language and limit the API implies, for messages.
+    pub const fn shading_language(self) -> &'static str {
+        match self {
+            Api::Vulkan => "SPIR-V 1.0 (Vulkan 1.1)",
+            Api::D3D12 => "HLSL shader model 6.0",
+            Api::D3D11 => "HLSL shader model 5.0",
+            Api::Metal => "MSL 2.1",
+            Api::WebGpu => "WGSL",
+            Api::WebGl2 => "GLSL ES 3.00",
+            Api::OpenGl => "GLSL 4.50",
+            Api::OpenGlEs => "GLSL ES 3.10",
+        }
+    }
+
+    /// Whether the API runs compute shaders, which every ASSAO pass here is.
+    pub const fn has_compute(self) -> bool {
+        !matches!(self, Api::WebGl2)
+    }
+}
+
+/// Which normals the engine gives the effect (spec §7).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub enum NormalsUse {
+    /// A view-space normal buffer (deferred), decoded with `encoding`.
+    Supplied { encoding: NormalEncoding },
+    /// No normal buffer: normals are reconstructed from depth (forward).
+    Reconstructed,
+    /// Some views supply normals, others do not.
+    Both { encoding: NormalEncoding },
+}
+
+/// `n = enc * mul + add`, per channel (the runtime's `unpack_mul`, `unpack_add`).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NormalEncoding {
+    pub mul: f32,
+    pub add: f32,
+}
+
+/// The engine's depth buffer.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DepthInput {
+    pub format: DepthFormat,
+    pub convention: DepthConvention,
+}
+
+/// The depth texture format the engine hands over.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum DepthFormat {
+    Depth32Float,
+    Depth24Plus,
+    R32Float,
+}
+
+/// How the engine's projection maps view depth to device depth.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DepthConvention {
+    pub handedness: Handedness,
+    pub z: DepthZ,
+    pub far: FarPlane,
+    /// Clip-space depth range; OpenGL-style matrices use `NegativeOneToOne`.
+    #[serde(default)]
+    pub clip: ClipRange,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Handedness {
+    Left,
+    Right,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum DepthZ {
+    /// Near maps to 0, far to 1.
+    Standard,
+    /// Near maps to 1, far to 0.
+    Reversed,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum FarPlane {
+    Finite,
+    Infinite,
+}
+
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum ClipRange {
+    #[default]
+    ZeroToOne,
+    NegativeOneToOne,
+}
+
+/// Optional device capabilities the engine can rely on.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Capabilities {
+    /// r16float storage textures: enables the `f16` depth-precision axis.
+    #[serde(default)]
+    pub r16float_storage: bool,
+    /// f16 arithmetic in shaders. No axis uses it yet.
+    #[serde(default)]
+    pub f16_arithmetic: bool,
+}
+
+/// Something left out (or only recorded), and why.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize)]
+pub struct Reason {
+    pub what: String,
+    pub why: String,
+}
+
+impl Reason {
+    pub fn new(what: impl Into<String>, why: impl Into<String>) -> Reason {
+        Reason {
+            what: what.into(),
+            why: why.into(),
+        }
+    }
+}
+
+/// An engine manifest that could not be used, with where and why.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("{file}:{line}:{column}: {}{message}", field.as_ref().map(|f| format!("field `{f}`: ")).unwrap_or_default())]
+pub struct EngineError {
+    pub file: String,
+    pub line: usize,
+    pub column: usize,
+    pub field: Option<String>,
+    pub message: String,
+}
+
+/// A `custom_presets` entry: a path as written (relative to the manifest's directory) and
+/// where it is written, for errors about it.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct PresetFile {
+    pub path: String,
+    location: EngineError,
+}
+
+impl PresetFile {
+    /// An error located at this entry (it cannot be read, its name is taken, ...).
+    pub fn error(&self, message: impl Into<String>) -> EngineError {
+        EngineError {
+            message: message.into(),
+            ..self.location.clone()
+        }
+    }
+}
+
+/// A parsed, validated engine manifest.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EngineManifest {
+    /// How errors name the file.
+    pub file: String,
+    /// The built-in presets listed in `presets`, in that order.
+    pub presets: Vec<Preset>,
+    /// `custom_presets`: files for the caller to read and parse with [`Preset::parse`].
+    pub custom_presets: Vec<PresetFile>,
+    /// `inline_presets`, parsed, by name.
+    pub inline_presets: Vec<Preset>,
+    pub normals: NormalsUse,
+    pub depth: DepthInput,
+    /// The target APIs, in the order listed.
+    pub targets: Vec<Api>,
+    pub capabilities: Capabilities,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawEngine {
+    #[serde(default)]
+    presets: Vec<String>,
+    #[serde(default)]
+    custom_presets: Vec<String>,
+    #[serde(default)]
+    inline_presets: BTreeMap<String, IgnoredAny>,
+    normals: NormalsUse,
+    depth: DepthInput,
+    targets: Vec<Api>,
+    #[serde(default)]
+    capabilities: Capabilities,
+}
+
+impl EngineManifest {
+    /// Parses and validates a manifest. `file` is how errors name the file.
+    pub fn parse(file: &str, source: &str) -> Result<EngineManifest, EngineError> {
+        let index = SpanIndex::scan(source);
+        let at = |path: &str, message: String| {
+            let (line, column) = index.position_of(path);
+            EngineError {
+                file: file.to_owned(),
+                line,
+                column,
+                field: Some(path.to_owned()),
+                message,
+            }
+        };
+        let raw: RawEngine = ron::Options::default()
+            .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
+            .from_str(source)
+            .map_err(|e| from_ron(file, &index, &e))?;
+
+        let mut names: Vec<String> = Vec::new();
+        let mut taken = |name: &str, path: &str| {
+            if names.iter().any(|n| n == name) {
+                return Err(at(path, format!("a preset named `{name}` is given twice")));
+            }
+            names.push(name.to_owned());
+            Ok(())
+        };
+
+        let mut presets = Vec::new();
+        for (i, name) in raw.presets.iter().enumerate() {
+            let path = format!("presets[{i}]");
+            let preset = Preset::builtin_named(name).ok_or_else(|| {
+                at(
+                    &path,
+                    format!(
+                        "unknown built-in preset `{name}`; expected one of {} (a custom preset goes in `custom_presets` or `inline_presets`)",
+                        BUILTIN_SOURCES.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", ")
+                    ),
+                )
+            })?;
+            taken(name, &path)?;
+            presets.push(preset);
+        }
+
+        let mut inline_presets = Vec::new();
+        for name in raw.inline_presets.keys() {
+            let path = format!("inline_presets.{name}");
+            if index.entries.iter().filter(|e| e.path == path).count() > 1 {
+                return Err(at(&path, "given twice".into()));
+            }
+            taken(name, &path)?;
+            let entry = index
+                .find(&path)
+                .ok_or_else(|| at("inline_presets", format!("cannot find `{name}`")))?;
+            let body = &source[entry.value_bytes.0..entry.value_bytes.1];
+            let preset =
+                Preset::parse(name, file, body).map_err(|e| shift(e, entry.value_start, &path))?;
+            inline_presets.push(preset);
+        }
+
+        let mut custom_presets = Vec::new();
+        for (i, rel) in raw.custom_presets.iter().enumerate() {
+            let path = format!("custom_presets[{i}]");
+            if !rel.ends_with(".ron") {
+                return Err(at(
+                    &path,
+                    format!("`{rel}` is not a preset file path (expected a `*.ron` file, relative to this manifest)"),
+                ));
+            }
+            custom_presets.push(PresetFile {
+                path: rel.clone(),
+                location: at(&path, String::new()),
+            });
+        }
+        if presets.is_empty() && inline_presets.is_empty() && custom_presets.is_empty() {
+            return Err(at(
+                "presets",
+                "no presets: list built-in `presets`, `custom_presets` files or `inline_presets`"
+                    .into(),
+            ));
+        }
+
+        if let NormalsUse::Supplied { encoding } | NormalsUse::Both { encoding } = raw.normals {
+            for (name, v) in [("mul", encoding.mul), ("add", encoding.add)] {
+                if !v.is_finite() {
+                    return Err(at(
+                        &format!("normals.encoding.{name}"),
+                        format!("{v} is not finite"),
+                    ));
+                }
+            }
+            if encoding.mul == 0.0 {
+                return Err(at(
+                    "normals.encoding.mul",
+                    "0 would decode every normal to the same vector".into(),
+                ));
+            }
+        }
+
+        if raw.targets.is_empty() {
+            return Err(at("targets", "no target API; list at least one".into()));
+        }
+        for (i, api) in raw.targets.iter().enumerate() {
+            if raw.targets[..i].contains(api) {
+                return Err(at(
+                    &format!("targets[{i}]"),
+                    format!("`{api:?}` is given twice"),
+                ));
+            }
+        }
+
+        Ok(EngineManifest {
+            file: file.to_owned(),
+            presets,
+            custom_presets,
+            inline_presets,
+            normals: raw.normals,
+            depth: raw.depth,
+            targets: raw.targets,
+            capabilities: raw.capabilities,
+        })
+    }
+
+    /// The normal sources the engine uses, in canonical order.
+    pub fn normal_sources(&self) -> Vec<NormalSource> {
+        match self.normals {
+            NormalsUse::Supplied { .. } => vec![NormalSource::Supplied],
+            NormalsUse::Reconstructed => vec![NormalSource::Reconstructed],
+            NormalsUse::Both { .. } => NormalSource::ALL.to_vec(),
+        }
+    }
+
+    /// The depth precisions the capabilities allow, in canonical order.
+    pub fn depth_precisions(&self) -> Vec<DepthPrecision> {
+        if self.capabilities.r16float_storage {
+            DepthPrecision::ALL.to_vec()
+        } else {
+            vec![DepthPrecision::F32]
+        }
+    }
+
+    /// The permutations reachable from `presets` (the manifest's, once the caller has read the
+    /// custom ones): each × [`Self::normal_sources`] × [`Self::depth_precisions`], sorted.
+    pub fn permutations<'a>(
+        &self,
+        presets: impl IntoIterator<Item = &'a Preset>,
+    ) -> Vec<Permutation> {
+        let mut out = std::collections::BTreeSet::new();
+        for p in presets {
+            for &n in &self.normal_sources() {
+                for &d in &self.depth_precisions() {
+                    out.insert(p.permutation(n, d));
+                }
+            }
+        }
+        out.into_iter().collect()
+    }
+
+    /// The axis values this engine does not reach, with why. `preset_names` are the names of
+    /// every preset used (built-in, custom and inline).
+    pub fn left_out(&self, preset_names: &[&str]) -> Vec<Reason> {
+        let mut out = Vec::new();
+        for (name, _) in BUILTIN_SOURCES {
+            if !preset_names.contains(name) {
+                out.push(Reason::new(
+                    format!("preset {name}"),
+                    "a built-in preset the manifest does not list",
+                ));
+            }
+        }
+        match self.normals {
+            NormalsUse::Supplied { .. } => out.push(Reason::new(
+                "normals reconstructed",
+                "the engine supplies its normals (`normals: Supplied`); the reconstructing modules are not needed",
+            )),
+            NormalsUse::Reconstructed => out.push(Reason::new(
+                "normals supplied",
+                "the engine has no normal buffer (`normals: Reconstructed`); normals are reconstructed from depth",
+            )),
+            NormalsUse::Both { .. } => {}
+        }
+        if !self.capabilities.r16float_storage {
+            out.push(Reason::new(
+                "depth precision f16",
+                "`capabilities.r16float_storage` is false: the f16 axis stores the deinterleaved depths in r16float storage textures (not core WebGPU), so only f32 (r32float) is emitted",
+            ));
+        }
+        out.push(Reason::new(
+            "f16 arithmetic",
+            if self.capabilities.f16_arithmetic {
+                "`capabilities.f16_arithmetic` is true, but no permutation axis uses f16 arithmetic yet (every pass computes in f32): recorded, no module added"
+            } else {
+                "`capabilities.f16_arithmetic` is false, and no permutation axis uses f16 arithmetic yet (every pass computes in f32)"
+            },
+        ));
+        out
+    }
+
+    /// What the manifest says that selects nothing, and why: validated and recorded only.
+    pub fn recorded(&self) -> Vec<Reason> {
+        let c = self.depth.convention;
+        let mut out = vec![Reason::new(
+            format!(
+                "depth {:?}, {:?}-handed, {:?} Z, {:?} far, clip {:?}",
+                self.depth.format, c.handedness, c.z, c.far, c.clip
+            ),
+            "validated and recorded for the engine; the depth format and convention do not change the shader code today (no key axis reads them: the prepare pass loads device depth as a float and linearises it with `depth_unpack` from the uniform buffer), so every permutation serves them all",
+        )];
+        if let NormalsUse::Supplied { encoding } | NormalsUse::Both { encoding } = self.normals {
+            out.push(Reason::new(
+                format!(
+                    "normal encoding n = enc * {} + {}",
+                    encoding.mul, encoding.add
+                ),
+                "a run-time uniform (`unpack_mul`, `unpack_add`), not a key axis",
+            ));
+        }
+        out
+    }
+}
+
+/// A preset error inside an inline body, moved to its place in the manifest.
+fn shift(e: PresetError, (line, column): Pos, path: &str) -> EngineError {
+    EngineError {
+        file: e.file,
+        line: line + e.line - 1,
+        column: if e.line == 1 {
+            column + e.column - 1
+        } else {
+            e.column
+        },
+        field: Some(match e.field {
+            Some(f) => format!("{path}.{f}"),
+            None => path.to_owned(),
+        }),
+        message: e.message,
+    }
+}
+
+/// A ron error, located at the innermost field around its position.
+fn from_ron(file: &str, index: &SpanIndex, e: &ron::error::SpannedError) -> EngineError {
+    use ron::error::Error;
+    let at = index.snap((e.span.start.line, e.span.start.col));
+    let inner = index.innermost(at);
+    let inner_path = inner.map(|e| e.path.clone());
+    let list = |names: &[&str]| {
+        names
+            .iter()
+            .map(|n| format!("`{n}`"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let ((line, column), field, message) = match &e.code {
+        Error::MissingStructField { field, .. } => (
+            inner.map_or(index.root, |e| e.start),
+            Some(match &inner_path {
+                Some(p) => format!("{p}.{field}"),
+                None => field.to_string(),
+            }),
+            "missing".to_owned(),
+        ),
+        Error::NoSuchStructField {
+            expected, found, ..
+        } => (
+            at,
+            inner_path,
+            format!(
+                "unknown field `{found}`; expected one of {}",
+                list(expected)
+            ),
+        ),
+        Error::DuplicateStructField { .. } => (at, inner_path, "given twice".to_owned()),
+        Error::NoSuchEnumVariant {
+            expected, found, ..
+        } => (
+            at,
+            inner_path,
+            format!(
+                "unknown variant `{found}`; expected one of {}",
+                list(expected)
+            ),
+        ),
+        code => (at, inner_path, code.to_string()),
+    };
+    EngineError {
+        file: file.to_owned(),
+        line,
+        column,
+        field,
+        message,
+    }
+}
+
+/// (line, column), 1-based, counting characters as ron does.
+type Pos = (usize, usize);
+
+/// One `name: value` of a struct or map, or one list element, with its place.
+#[derive(Debug)]
+struct Entry {
+    /// `depth.convention.z`, `targets[1]`, `inline_presets.soft`.
+    path: String,
+    depth: usize,
+    /// The name (or the element's first character).
+    start: Pos,
+    /// The value's last character.
+    end: Pos,
+    value_start: Pos,
+    /// Byte range of the value in the source.
+    value_bytes: (usize, usize),
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Kind {
+    Word,
+    Str,
+    Punct(char),
+}
+
+#[derive(Clone, Copy, Debug)]
+struct Token {
+    kind: Kind,
+    start: Pos,
+    end: Pos,
+    bytes: (usize, usize),
+}
+
+/// Where every field is: a tolerant scanner that reads any text without failing, so that
+/// errors of malformed files can be given a field too.
+#[derive(Debug)]
+struct SpanIndex {
+    entries: Vec<Entry>,
+    root: Pos,
+    tokens: Vec<Token>,
+}
+
+impl SpanIndex {
+    fn scan(source: &str) -> SpanIndex {
+        let tokens = tokenize(source);
+        let mut s = Scanner {
+            source,
+            tokens: &tokens,
+            at: 0,
+            entries: Vec::new(),
+        };
+        let root = tokens.first().map_or((1, 1), |t| t.start);
+        s.value("", 0);
+        SpanIndex {
+            entries: s.entries,
+            root,
+            tokens,
+        }
+    }
+
+    /// `at`, or the start of the next token if it falls between tokens.
+    fn snap(&self, at: Pos) -> Pos {
+        match self.tokens.iter().find(|t| t.end >= at) {
+            Some(t) if t.start > at => t.start,
+            _ => at,
+        }
+    }
+
+    fn find(&self, path: &str) -> Option<&Entry> {
+        self.entries.iter().find(|e| e.path == path)
+    }
+
+    /// Where `path` is, or its nearest enclosing entry, or the document's start.
+    fn position_of(&self, path: &str) -> Pos {
+        let mut p = path;
+        loop {
+            if let Some(e) = self.find(p) {
+                return e.start;
+            }
+            match p.rfind(['.', '[']) {
+                Some(cut) => p = &p[..cut],
+                None => return self.root,
+            }
+        }
+    }
+
+    fn innermost(&self, at: Pos) -> Option<&Entry> {
+        self.entries
+            .iter()
+            .filter(|e| e.start <= at && at <= e.end)
+            .max_by_key(|e| e.depth)
+    }
+}
+
+const MAX_DEPTH: usize = 64;
+
+struct Scanner<'a> {
+    source: &'a str,
+    tokens: &'a [Token],
+    at: usize,
+    entries: Vec<Entry>,
+}
+
+impl Scanner<'_> {
+    fn peek(&self, ahead: usize) -> Option<Token> {
+        self.tokens.get(self.at + ahead).copied()
+    }
+
+    fn last_end(&self) -> (Pos, usize) {
+        self.tokens[..self.at]
+            .last()
+            .map_or(((1, 1), 0), |t| (t.end, t.bytes.1))
+    }
+
+    /// One value at `path`; always consumes at least one token when there is one.
+    fn value(&mut self, path: &str, depth: usize) {
+        let Some(t) = self.peek(0) else { return };
+        let open = match (t.kind, self.peek(1).map(|t| t.kind)) {
+            (Kind::Word, Some(Kind::Punct('('))) => {
+                self.at += 1;
+                '('
+            }
+            (Kind::Punct(c @ ('(' | '[' | '{')), _) => c,
+            _ => {
+                self.at += 1;
+                return;
+            }
+        };
+        self.at += 1;
+        if depth >= MAX_DEPTH {
+            return;
+        }
+        let close = match open {
+            '(' => ')',
+            '[' => ']',
+            _ => '}',
+        };
+        let mut index = 0;
+        loop {
+            let Some(t) = self.peek(0) else { return };
+            match t.kind {
+                Kind::Punct(c) if c == close => {
+                    self.at += 1;
+                    return;
+                }
+                Kind::Punct(',') => self.at += 1,
+                Kind::Word | Kind::Str
+                    if open != '[' && self.peek(1).map(|t| t.kind) == Some(Kind::Punct(':')) =>
+                {
+                    let text = &self.source[t.bytes.0..t.bytes.1];
+                    let name = text.trim_matches('"');
+                    let child = if path.is_empty() {
+                        name.to_owned()
+                    } else {
+                        format!("{path}.{name}")
+                    };
+                    self.at += 2;
+                    self.entry(child, t.start, depth + 1);
+                }
+                _ if open == '[' => {
+                    let child = format!("{path}[{index}]");
+                    index += 1;
+                    self.entry(child, t.start, depth + 1);
+                }
+                _ => self.value(path, depth + 1),
+            }
+        }
+    }
+
+    fn entry(&mut self, path: String, start: Pos, depth: usize) {
+        let Some(v) = self.peek(0) else { return };
+        self.value(&path, depth);
+        let (end, end_byte) = self.last_end();
+        self.entries.push(Entry {
+            path,
+            depth,
+            start,
+            end,
+            value_start: v.start,
+            value_bytes: (v.bytes.0, end_byte),
+        });
+    }
+}
+
+fn tokenize(source: &str) -> Vec<Token> {
+    let chars: Vec<(usize, char)> = source.char_indices().collect();
+    let mut pos = Vec::with_capacity(chars.len());
+    let (mut line, mut col) = (1, 1);
+    for &(_, c) in &chars {
+        pos.push((line, col));
+        if c == '\n' {
+            line += 1;
+            col = 1;
+        } else {
+            col += 1;
+        }
+    }
+    let byte = |i: usize| chars.get(i).map_or(source.len(), |&(b, _)| b);
+    let word = |c: char| c.is_alphanumeric() || matches!(c, '_' | '.' | '+' | '-');
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < chars.len() {
+        let c = chars[i].1;
+        let next = chars.get(i + 1).map(|&(_, c)| c);
+        let start = i;
+        let kind = if c.is_whitespace() {
+            i += 1;
+            continue;
+        } else if c == '/' && next == Some('/') {
+            while i < chars.len() && chars[i].1 != '\n' {
+                i += 1;
+            }
+            continue;
+        } else if c == '/' && next == Some('*') {
+            i += 2;
+            while i < chars.len()
+                && !(chars[i].1 == '*' && chars.get(i + 1).map(|c| c.1) == Some('/'))
+            {
+                i += 1;
+            }
+            i += 2;
+            continue;
+        } else if c == '"' {
+            i += 1;
+            while i < chars.len() && chars[i].1 != '"' {
+                i += if chars[i].1 == '\\' { 2 } else { 1 };
+            }
+            i += 1;
+            Kind::Str
+        } else if word(c) {
+            while i < chars.len() && word(chars[i].1) {
+                i += 1;
+            }
+            Kind::Word
+        } else {
+            i += 1;
+            Kind::Punct(c)
+        };
+        let last = i.min(chars.len()) - 1;
+        out.push(Token {
+            kind,
+            start: pos[start],
+            end: pos[last],
+            bytes: (byte(start), byte(i.min(chars.len()))),
+        });
+    }
+    out
+}

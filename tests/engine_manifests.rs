@@ -1,0 +1,394 @@
+//! Engine manifests (`manifests/*.ron`): each example builds, reaches far fewer permutations,
+//! modules and files than the full matrix (the counts are printed: `cargo test --test
+//! engine_manifests -- --nocapture`), says what it left out and why, and malformed manifests
+//! fail with file, line, column and field.
+
+use assao_compiler::bundle::EngineEntry;
+use assao_compiler::reflect::Layout;
+use assao_compiler::{Bundle, BundleInputs, Target, TemplateSet};
+use assao_model::{EngineManifest, PassKey, Permutation};
+use std::path::{Path, PathBuf};
+
+fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn build(path: &Path) -> Bundle {
+    let inputs = BundleInputs::from_engine_manifest(path, TemplateSet::embedded().unwrap())
+        .unwrap_or_else(|e| panic!("{e}"));
+    Bundle::build(&inputs, &|| {}).unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn engine(bundle: &Bundle) -> &EngineEntry {
+    bundle.manifest.engine.as_ref().expect("an engine entry")
+}
+
+/// Files of a bundle holding every valid key on every target: one per key and target, less
+/// the GLSL ES 3.10 files skipped for f16-depth modules, plus the manifest.
+fn full_matrix_files(keys: &[PassKey]) -> usize {
+    1 + keys
+        .iter()
+        .map(|k| Target::ALL.len() - usize::from(Layout::new(k).es_incompatibility().is_some()))
+        .sum::<usize>()
+}
+
+struct Expected {
+    file: &'static str,
+    permutations: usize,
+    modules: usize,
+    files: usize,
+    targets: &'static [Target],
+    /// `what` of entries that must be in `left_out`.
+    left_out: &'static [&'static str],
+    /// `what` of entries that must not be.
+    kept: &'static [&'static str],
+}
+
+// The counts are data: a template change that makes a pass read another axis changes them, and
+// this table should then be updated after checking the new numbers make sense.
+const EXAMPLES: &[Expected] = &[
+    Expected {
+        file: "deferred.ron",
+        permutations: 4, // High, Highest × supplied × f16, f32
+        modules: 13,
+        files: 53,
+        targets: &[
+            Target::Wgsl,
+            Target::Spirv,
+            Target::SpirvAsm,
+            Target::HlslSm60,
+        ],
+        left_out: &[
+            "preset medium",
+            "normals reconstructed",
+            "target msl-21",
+            "f16 arithmetic",
+        ],
+        kept: &["depth precision f16", "normals supplied"],
+    },
+    Expected {
+        file: "forward.ron",
+        permutations: 1, // Medium × reconstructed × f32
+        modules: 5,
+        files: 26,
+        targets: &[
+            Target::Wgsl,
+            Target::Spirv,
+            Target::SpirvAsm,
+            Target::HlslSm51,
+            Target::Msl21,
+        ],
+        left_out: &[
+            "normals supplied",
+            "depth precision f16",
+            "target hlsl-sm60",
+            "target hlsl-sm50 (D3D11)",
+        ],
+        kept: &["normals reconstructed", "preset medium"],
+    },
+    Expected {
+        file: "webgl2.ron",
+        permutations: 1, // Low × reconstructed × f32
+        modules: 4,
+        files: 5,
+        targets: &[Target::Wgsl],
+        left_out: &[
+            "api WebGl2 (GLSL ES 3.00)",
+            "depth precision f16",
+            "target spirv",
+        ],
+        kept: &["preset low"],
+    },
+];
+
+#[test]
+fn example_manifests_need_far_fewer_permutations_than_the_full_matrix() {
+    let all_keys = PassKey::all();
+    let full_modules = all_keys.len();
+    let full_files = full_matrix_files(&all_keys);
+    let full_permutations = Permutation::all().len();
+    assert_eq!(full_modules, 734);
+    let default = Bundle::build(&BundleInputs::builtin().unwrap(), &|| {}).unwrap();
+    assert!(default.manifest.engine.is_none());
+    println!(
+        "full matrix: {full_permutations} permutations, {full_modules} modules, {full_files} files; default bundle (5 presets): {} modules, {} files",
+        default.manifest.modules.len(),
+        default.files.len()
+    );
+    for ex in EXAMPLES {
+        let bundle = build(&repo().join("manifests").join(ex.file));
+        let e = engine(&bundle);
+        let (modules, files) = (bundle.manifest.modules.len(), bundle.files.len());
+        println!(
+            "{}: {} permutations, {modules} modules, {files} files ({} targets)",
+            ex.file,
+            e.permutations,
+            e.targets.len()
+        );
+        assert_eq!(
+            (e.permutations, modules, files),
+            (ex.permutations, ex.modules, ex.files),
+            "{}: (permutations, modules, files)",
+            ex.file
+        );
+        // "Far fewer": at most a tenth of the full matrix, and fewer than the default bundle.
+        assert!(modules * 10 <= full_modules, "{}", ex.file);
+        assert!(files * 10 <= full_files, "{}", ex.file);
+        assert!(e.permutations * 10 <= full_permutations, "{}", ex.file);
+        assert!(modules < default.manifest.modules.len(), "{}", ex.file);
+        assert_eq!(e.targets, ex.targets, "{}", ex.file);
+
+        // Only the selected targets' files, and every module entry lists only those.
+        for path in bundle.files.keys().filter(|p| *p != "manifest.ron") {
+            assert!(
+                ex.targets
+                    .iter()
+                    .any(|t| path.ends_with(&format!(".{}", t.extension()))
+                        && !(*t == Target::Wgsl && path.ends_with(".naga.wgsl"))),
+                "{}: unexpected file {path}",
+                ex.file
+            );
+        }
+        for m in &bundle.manifest.modules {
+            assert!(m.targets.iter().all(|t| ex.targets.contains(&t.target)));
+        }
+
+        let what: Vec<&str> = e.left_out.iter().map(|r| r.what.as_str()).collect();
+        for w in ex.left_out {
+            assert!(
+                what.contains(w),
+                "{}: `{w}` not in left_out {what:?}",
+                ex.file
+            );
+        }
+        for w in ex.kept {
+            assert!(!what.contains(w), "{}: `{w}` left out", ex.file);
+        }
+        assert!(e.left_out.iter().all(|r| !r.why.is_empty()));
+        assert!(
+            e.recorded
+                .iter()
+                .any(|r| r.what.starts_with("depth ")
+                    && r.why.contains("do not change the shader code")),
+            "{}: {:?}",
+            ex.file,
+            e.recorded
+        );
+        let text = String::from_utf8(bundle.files["manifest.ron"].clone()).unwrap();
+        assert!(text.contains("engine: Some(") && text.contains("left_out: ["));
+        assert!(!text.contains(&repo().display().to_string()), "no paths");
+    }
+}
+
+#[test]
+fn webgl2_is_left_out_honestly() {
+    let bundle = build(&repo().join("manifests/webgl2.ron"));
+    let r = engine(&bundle)
+        .left_out
+        .iter()
+        .find(|r| r.what.starts_with("api WebGl2"))
+        .unwrap();
+    assert!(
+        r.why
+            .starts_with("left out: needs the fragment path (not implemented)"),
+        "{}",
+        r.why
+    );
+}
+
+#[test]
+fn custom_and_inline_presets_build() {
+    let tmp = tempfile::tempdir().unwrap();
+    std::fs::create_dir(tmp.path().join("p")).unwrap();
+    std::fs::write(
+        tmp.path().join("p/high-nomips.ron"),
+        "(base: \"high\", features: (depth_mips: false))",
+    )
+    .unwrap();
+    let manifest = tmp.path().join("engine.ron");
+    std::fs::write(
+        &manifest,
+        r#"// A test engine.
+(
+    presets: ["medium"],
+    custom_presets: ["p/high-nomips.ron"],
+    inline_presets: {"soft": (base: "low", settings: (radius: 2.0))},
+    normals: Both(encoding: (mul: 1.0, add: 0.0)),
+    depth: (format: R32Float, convention: (handedness: Left, z: Standard, far: Finite)),
+    targets: [Metal],
+)
+"#,
+    )
+    .unwrap();
+    let bundle = build(&manifest);
+    let names: Vec<&str> = bundle
+        .manifest
+        .presets
+        .iter()
+        .map(|p| p.name.as_str())
+        .collect();
+    assert_eq!(names, ["high-nomips", "medium", "soft"]);
+    let e = engine(&bundle);
+    assert_eq!(e.permutations, 3 * 2); // × supplied, reconstructed × f32
+    assert!(bundle
+        .manifest
+        .modules
+        .iter()
+        .all(|m| !m.slug.starts_with("depth-mip.")));
+    let soft = &bundle.manifest.presets[2];
+    assert_eq!(soft.settings.radius, 2.0);
+    assert_eq!(soft.file, "engine.ron");
+
+    // A missing custom preset file is an error at its entry.
+    std::fs::remove_file(tmp.path().join("p/high-nomips.ron")).unwrap();
+    let err = BundleInputs::from_engine_manifest(&manifest, TemplateSet::embedded().unwrap())
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(
+        err.contains("engine.ron:4:") && err.contains("field `custom_presets[0]`"),
+        "{err}"
+    );
+}
+
+/// A malformed manifest: `(source, "line:column", field, words of the message)`. Returns what
+/// is wrong, so that one run reports every case.
+fn check_error(source: &str, at: &str, field: &str, words: &[&str]) -> Option<String> {
+    let Err(e) = EngineManifest::parse("manifests/bad.ron", source) else {
+        return Some(format!("accepted:\n{source}"));
+    };
+    let text = e.to_string();
+    let prefix = format!("manifests/bad.ron:{at}: field `{field}`: ");
+    let missing: Vec<&&str> = words.iter().filter(|w| !text.contains(**w)).collect();
+    (!text.starts_with(&prefix) || !missing.is_empty())
+        .then(|| format!("expected `{prefix}` and {missing:?} in\n  {text}\nfor\n{source}"))
+}
+
+const GOOD: &str = r#"// An engine.
+(
+    presets: ["high"],
+    normals: Supplied(encoding: (mul: 2.0, add: -1.0)),
+    depth: (format: Depth32Float, convention: (handedness: Right, z: Reversed, far: Infinite)),
+    targets: [Vulkan, D3D12],
+    capabilities: (r16float_storage: true),
+)
+"#;
+
+#[test]
+fn malformed_manifests_name_file_line_and_field() {
+    EngineManifest::parse("good.ron", GOOD).unwrap();
+    let with = |from: &str, to: &str| {
+        assert!(GOOD.contains(from), "{from}");
+        GOOD.replacen(from, to, 1)
+    };
+    let mut failures = Vec::new();
+    let mut check_error = |source: &str, at: &str, field: &str, words: &[&str]| {
+        failures.extend(check_error(source, at, field, words));
+    };
+    // Unknown field.
+    check_error(
+        &with("    targets:", "    colour: true,\n    targets:"),
+        "6:5",
+        "colour",
+        &["unknown field `colour`", "`presets`"],
+    );
+    check_error(
+        &with("far: Infinite", "far: Infinite, near: 0.1"),
+        "5:95",
+        "depth.convention.near",
+        &["unknown field `near`"],
+    );
+    // Wrong type.
+    check_error(
+        &with("mul: 2.0", "mul: \"2\""),
+        "4:39",
+        "normals.encoding.mul",
+        &["float"],
+    );
+    check_error(
+        &with("presets: [\"high\"]", "presets: \"high\""),
+        "3:14",
+        "presets",
+        &["`[`"],
+    );
+    check_error(
+        &with("r16float_storage: true", "r16float_storage: 1"),
+        "7:38",
+        "capabilities.r16float_storage",
+        &["boolean"],
+    );
+    // Unknown preset name.
+    check_error(
+        &with("[\"high\"]", "[\"high\", \"ultra\"]"),
+        "3:23",
+        "presets[1]",
+        &[
+            "unknown built-in preset `ultra`",
+            "lowest, low, medium, high, highest",
+        ],
+    );
+    // Unknown target.
+    check_error(
+        &with("[Vulkan, D3D12]", "[Vulkan, Glide]"),
+        "6:23",
+        "targets[1]",
+        &["unknown variant `Glide`", "`WebGl2`"],
+    );
+    // Unknown enum values elsewhere, a missing field, semantic errors.
+    check_error(
+        &with("Depth32Float", "Depth16Unorm"),
+        "5:21",
+        "depth.format",
+        &["unknown variant `Depth16Unorm`", "`Depth24Plus`"],
+    );
+    check_error(
+        &with(", add: -1.0", ""),
+        "4:23",
+        "normals.encoding.add",
+        &["missing"],
+    );
+    check_error(
+        &with("mul: 2.0", "mul: 0.0"),
+        "4:34",
+        "normals.encoding.mul",
+        &["same vector"],
+    );
+    check_error(
+        &with("[Vulkan, D3D12]", "[Vulkan, Vulkan]"),
+        "6:23",
+        "targets[1]",
+        &["given twice"],
+    );
+    check_error(
+        &with("[Vulkan, D3D12]", "[]"),
+        "6:5",
+        "targets",
+        &["at least one"],
+    );
+    check_error(
+        &with("presets: [\"high\"]", "presets: []"),
+        "3:5",
+        "presets",
+        &["no presets"],
+    );
+    // An inline preset's own error, at its place in the manifest.
+    check_error(
+        &with(
+            "    normals:",
+            "    inline_presets: {\"sharp\": (\n        base: \"high\",\n        settings: (sharpness: 1.5),\n    )},\n    normals:",
+        ),
+        "6:20",
+        "inline_presets.sharp.sharpness",
+        &["[0, 1]"],
+    );
+    check_error(
+        &with(
+            "[\"high\"]",
+            "[\"high\"],\n    inline_presets: {\"high\": (base: \"low\")}",
+        ),
+        "4:22",
+        "inline_presets.high",
+        &["given twice"],
+    );
+    assert!(failures.is_empty(), "{}", failures.join("\n\n"));
+}
