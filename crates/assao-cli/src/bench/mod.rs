@@ -135,9 +135,34 @@ pub fn bench(args: BenchArgs) -> Result<()> {
             timings,
             errors,
         });
+        // The reports are rewritten after every configuration, so an interrupted run still
+        // leaves complete files for what it measured (they say how many configurations).
+        report::write(
+            &args.out,
+            &meta(&args, &summary, &scenes, &references, started, error_size),
+            &rows,
+        )?;
     }
-    let meta = report::Meta {
-        adapter: summary,
+    let meta = meta(&args, &summary, &scenes, &references, started, error_size);
+    report::write(&args.out, &meta, &rows)?;
+    println!(
+        "wrote {} (bench.md, bench.csv, bench.svg) in {:.0} s",
+        args.out.display(),
+        started.elapsed().as_secs_f64()
+    );
+    Ok(())
+}
+
+fn meta(
+    args: &BenchArgs,
+    adapter: &gpu::AdapterSummary,
+    scenes: &[Scene],
+    references: &errors::References,
+    started: Instant,
+    error_size: [u32; 2],
+) -> report::Meta {
+    report::Meta {
+        adapter: adapter.clone(),
         command: std::env::args().collect::<Vec<_>>().join(" "),
         frames: args.frames,
         warmup: args.warmup,
@@ -148,12 +173,5 @@ pub fn bench(args: BenchArgs) -> Result<()> {
         scenes: scenes.iter().map(|s| s.name.clone()).collect(),
         model_bias: references.model_bias(),
         seconds: started.elapsed().as_secs_f64(),
-    };
-    report::write(&args.out, &meta, &rows)?;
-    println!(
-        "wrote {} (bench.md, bench.csv, bench.svg) in {:.0} s",
-        args.out.display(),
-        started.elapsed().as_secs_f64()
-    );
-    Ok(())
+    }
 }

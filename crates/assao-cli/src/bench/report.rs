@@ -132,7 +132,12 @@ pub fn markdown(meta: &Meta, rows: &[Row]) -> String {
         "- Errors at {}x{} on the same scenes, valid pixels only (sky excluded, {} px border excluded), pooled: against the converged estimator ({} taps, full resolution, no blur, f32) = sampling error, and against ray-traced radius-limited visibility ({} stratified rays per pixel) = model bias + sampling error. Both with the settings that make the second comparable: effective strength 1, power 1, clamp 1, no fade (ground-truth.md).",
         meta.error_size[0], meta.error_size[1], meta.border, meta.taps, meta.rays
     );
-    let _ = writeln!(out, "- Total run time {:.0} s.\n", meta.seconds);
+    let _ = writeln!(
+        out,
+        "- {} configurations measured; run time {:.0} s.\n",
+        rows.len(),
+        meta.seconds
+    );
     let _ = writeln!(out, "![GPU time against error](bench.svg)\n");
     let _ = writeln!(
         out,
