@@ -39,9 +39,11 @@ impl Config {
 }
 
 /// Every preset × blur passes 0..=6 × normals, plus Highest's adaptive limit 0.1..=1.0 at its
-/// default blur; `quick`: every preset at its defaults × normals.
+/// default blur; `quick`: every preset at its defaults × normals. The defaults come first, so
+/// an interrupted run has measured them.
 pub fn all(quick: bool) -> Vec<Config> {
-    let mut out = Vec::new();
+    let mut defaults = Vec::new();
+    let mut sweeps = Vec::new();
     for preset in Preset::builtin() {
         for supplied_normals in [true, false] {
             let config = |settings: Settings| Config {
@@ -49,23 +51,28 @@ pub fn all(quick: bool) -> Vec<Config> {
                 settings,
                 supplied_normals,
             };
+            defaults.push(config(preset.settings));
             if quick {
-                out.push(config(preset.settings));
                 continue;
             }
             for blur in 0..=assao_model::kernel::MAX_BLUR_PASSES {
                 let mut s = preset.settings;
                 s.blur_pass_count = blur;
-                out.push(config(s));
+                if s != preset.settings {
+                    sweeps.push(config(s));
+                }
             }
             if preset.features.contains(assao_model::Features::ADAPTIVE) {
                 for tenth in 1..=10 {
                     let mut s = preset.settings;
                     s.adaptive_quality_limit = tenth as f32 / 10.0;
-                    out.push(config(s));
+                    if s != preset.settings {
+                        sweeps.push(config(s));
+                    }
                 }
             }
         }
     }
-    out
+    defaults.extend(sweeps);
+    defaults
 }
