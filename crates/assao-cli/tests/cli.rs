@@ -1,30 +1,10 @@
 //! The `assao build` command end to end: byte-identical rebuilds, `--check`, atomic writes,
 //! refusing to overwrite what is not a bundle, and errors that name file, line and field.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn assao(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_assao"))
-        .current_dir(repo())
-        .args(args)
-        .output()
-        .expect("run assao")
-}
-
-fn ok(out: &Output) -> String {
-    let text = format!(
-        "{}{}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    assert!(out.status.success(), "{text}");
-    text
-}
+use common::{assao, ok};
+use std::path::Path;
 
 fn files(dir: &Path) -> Vec<(String, Vec<u8>)> {
     let mut out = Vec::new();

@@ -2,20 +2,10 @@
 //! apply's average, which only the Lowest preset runs), compared file by file and by rendering
 //! on the GPU (lavapipe in CI); exit status 0 / 1 / 2; errors that name the path.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn assao(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_assao"))
-        .current_dir(repo())
-        .args(args)
-        .output()
-        .expect("run assao")
-}
+use common::{assao, repo};
+use std::path::Path;
 
 /// Stdout (stderr appended after a marker) and the exit status, checked against `code`.
 fn run(args: &[&str], code: i32) -> String {

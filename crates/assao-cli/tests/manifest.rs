@@ -2,28 +2,9 @@
 //! the bundle manifest, refuses a malformed manifest with file, line and field; a build without
 //! `--manifest` has no `engine` entry.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn assao(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_assao"))
-        .current_dir(repo())
-        .args(args)
-        .output()
-        .expect("run assao")
-}
-
-fn text(out: &Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    )
-}
+use common::{assao, text};
 
 #[test]
 fn a_manifest_build_prints_and_records_what_it_left_out() {

@@ -1,41 +1,10 @@
 //! `assao render`, `assao run` and `assao sheet` end to end, on the GPU (lavapipe in CI) and
 //! with `--cpu`; user-input errors name the file or option.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn assao(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_assao"))
-        .current_dir(repo())
-        .args(args)
-        .output()
-        .expect("run assao")
-}
-
-fn text(out: &Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    )
-}
-
-fn ok(out: &Output) -> String {
-    let t = text(out);
-    assert!(out.status.success(), "{t}");
-    t
-}
-
-fn fails(out: &Output, needle: &str) {
-    let t = text(out);
-    assert!(!out.status.success(), "expected a failure: {t}");
-    assert!(t.contains(needle), "expected `{needle}` in: {t}");
-    assert!(!t.contains("panicked"), "no panic on user input: {t}");
-}
+use common::{assao, fails, ok};
+use std::path::Path;
 
 fn grey(path: &Path) -> image::GrayImage {
     image::open(path).unwrap().to_luma8()
