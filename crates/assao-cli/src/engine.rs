@@ -114,17 +114,9 @@ impl Engine {
                     .normals_world_to_view
                     .unwrap_or(glam::Mat3::IDENTITY)
                     .to_cols_array_2d();
-                let projection = match input.clip_depth {
-                    assao_runtime::ClipDepth::ZeroToOne => input.projection,
-                    assao_runtime::ClipDepth::NegativeOneToOne => {
-                        // Stored depth = 0.5 z/w + 0.5: the equivalent [0, 1] matrix.
-                        let mut m = input.projection.to_cols_array_2d();
-                        for c in &mut m {
-                            c[2] = 0.5 * (c[2] + c[3]);
-                        }
-                        glam::Mat4::from_cols_array_2d(&m)
-                    }
-                };
+                let projection = input
+                    .clip_depth
+                    .zero_to_one(input.projection.to_cols_array_2d());
                 let out = oracle::run(&oracle::Input {
                     depth: input.depth,
                     depth_size: input.size,
@@ -132,7 +124,7 @@ impl Engine {
                     normals: input.normals,
                     normals_unpack: input.normals_unpack,
                     normals_world_to_view: matrix,
-                    projection: projection.to_cols_array_2d(),
+                    projection,
                     scissor: input.scissor,
                     preset,
                     settings,

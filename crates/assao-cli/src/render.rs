@@ -112,7 +112,7 @@ pub fn load_scene(name: &str) -> Result<Scene> {
 }
 
 /// Encoded (n × 0.5 + 0.5) normals of a render, for the supplied-normals path.
-fn encoded(render: &Render) -> Vec<[f32; 3]> {
+pub fn encoded(render: &Render) -> Vec<[f32; 3]> {
     render
         .normals_view
         .iter()
@@ -128,17 +128,22 @@ fn ao_of(
     settings: &assao_runtime::Settings,
 ) -> Result<Vec<u8>> {
     let normals = (args.normals == NormalsChoice::Supplied).then(|| encoded(render));
-    let input = OfflineInput {
+    engine.ao(&scene_input(render, normals.as_deref()), preset, settings)
+}
+
+/// The frame of a scene render: its depth and projection, the given encoded normals (decoded
+/// with the default 2, −1) or `None` to reconstruct them, the whole viewport.
+pub fn scene_input<'a>(render: &'a Render, normals: Option<&'a [[f32; 3]]>) -> OfflineInput<'a> {
+    OfflineInput {
         depth: &render.device_depth,
         size: render.size,
-        normals: normals.as_deref(),
+        normals,
         normals_unpack: [2.0, -1.0],
         normals_world_to_view: None,
         projection: render.projection,
         clip_depth: Default::default(),
         scissor: None,
-    };
-    engine.ao(&input, preset, settings)
+    }
 }
 
 pub fn render(args: RenderArgs) -> Result<()> {

@@ -41,20 +41,29 @@ pub enum ClipDepth {
     NegativeOneToOne,
 }
 
+impl ClipDepth {
+    /// The [0, 1] matrix (four columns) that yields the depth stored by a matrix of this
+    /// convention: unchanged for [`ClipDepth::ZeroToOne`]; for OpenGL's [−1, 1], row 2 becomes
+    /// (row 2 + row 3) / 2 (stored depth = 0.5 z/w + 0.5).
+    pub fn zero_to_one(self, mut m: [[f32; 4]; 4]) -> [[f32; 4]; 4] {
+        if self == ClipDepth::NegativeOneToOne {
+            for column in &mut m {
+                column[2] = 0.5 * (column[2] + column[3]);
+            }
+        }
+        m
+    }
+}
+
 impl Projection {
     /// As [`Projection::from_columns`], for a matrix of either clip-depth convention: an
     /// OpenGL-style matrix is first turned into the [0, 1] matrix that yields the stored depth
     /// (row 2 becomes (row 2 + row 3) / 2).
     pub fn from_columns_clip(
-        mut m: [[f32; 4]; 4],
+        m: [[f32; 4]; 4],
         clip: ClipDepth,
     ) -> Result<Projection, ProjectionError> {
-        if clip == ClipDepth::NegativeOneToOne {
-            for column in &mut m {
-                column[2] = 0.5 * (column[2] + column[3]);
-            }
-        }
-        Self::from_columns(m)
+        Self::from_columns(clip.zero_to_one(m))
     }
 
     /// From a matrix mapping column vectors, `clip = m * view`, given as four columns (glam's

@@ -2,12 +2,12 @@
 //! errors of a configuration against both.
 
 use super::{BenchArgs, Config};
+use crate::render::{encoded, scene_input};
 use anyhow::{Context as _, Result};
 use assao_reference::metrics::{self, Stats};
 use assao_reference::oracle;
 use assao_reference::scene::{DepthConvention, Render, Scene};
 use assao_reference::truth::{self, TruthParams};
-use assao_runtime::offline::OfflineInput;
 use assao_runtime::{Preset, Settings};
 use sha2::{Digest, Sha256};
 use std::collections::BTreeMap;
@@ -31,15 +31,6 @@ fn effective_radius(preset: &Preset, settings: &Settings) -> f64 {
     settings.radius as f64 * preset.radius_multiplier as f64
 }
 
-/// Encoded (n × 0.5 + 0.5) normals of a render.
-fn encoded(render: &Render) -> Vec<[f32; 3]> {
-    render
-        .normals_view
-        .iter()
-        .map(|n| n.map(|c| c * 0.5 + 0.5))
-        .collect()
-}
-
 struct SceneData {
     render: Render,
     mask: Vec<bool>,
@@ -50,7 +41,6 @@ type ConvergedKey = (usize, String, bool);
 
 /// Every reference image, by scene; built once (or read from the cache).
 pub struct References {
-    size: [u32; 2],
     scenes: Vec<SceneData>,
     /// (scene index, radius bits) -> visibility.
     truth: BTreeMap<(usize, u64), Vec<f32>>,
@@ -227,7 +217,6 @@ impl References {
             converged.insert(key, values);
         }
         Ok(References {
-            size,
             scenes: data,
             truth,
             converged,
@@ -288,16 +277,7 @@ pub fn measure(
     for scene in &refs.scenes {
         let render = &scene.render;
         let normals = config.supplied_normals.then(|| encoded(render));
-        let input = OfflineInput {
-            depth: &render.device_depth,
-            size: refs.size,
-            normals: normals.as_deref(),
-            normals_unpack: [2.0, -1.0],
-            normals_world_to_view: None,
-            projection: render.projection,
-            clip_depth: Default::default(),
-            scissor: None,
-        };
+        let input = scene_input(render, normals.as_deref());
         let bytes =
             assao_runtime::offline::run(device, queue, effect, &input, &config.preset, &settings)?;
         outputs.push(
