@@ -1,7 +1,7 @@
 //! The compiler over the whole key space, its error mapping and its reflection.
 
 use assao_compiler::{bundle, compile, Emitted, Error, Target, TemplateSet};
-use assao_model::{DepthPrecision, NormalSource, Pass, PassKey, Preset};
+use assao_model::{DepthPrecision, NormalSource, Pass, PassKey, Preset, Stage};
 use std::path::Path;
 
 /// Every module of every valid permutation (not only the presets') renders, parses, validates,
@@ -9,26 +9,46 @@ use std::path::Path;
 #[test]
 fn every_valid_key_compiles_to_every_target() {
     let templates = TemplateSet::embedded().unwrap();
-    let keys = PassKey::all();
-    assert!(keys.len() > 300, "{}", keys.len());
+    let compute = PassKey::all();
+    assert!(compute.len() > 300, "{}", compute.len());
+    let fragment = PassKey::all_in(Stage::Fragment);
+    assert!(fragment.len() > 300, "{}", fragment.len());
+    let keys: Vec<PassKey> = compute.into_iter().chain(fragment).collect();
     let modules = bundle::compile_all(&templates, &keys, &|| {}).unwrap_or_else(|e| panic!("{e}"));
     for m in modules {
-        for target in Target::ALL {
+        let targets = Target::for_stage(m.key.stage);
+        assert_eq!(m.outputs.len(), targets.len(), "{}", m.key);
+        for target in targets {
             match &m.outputs[target] {
-                Emitted::File { bytes, entry_point } => {
+                Emitted::File {
+                    bytes,
+                    entry_points,
+                } => {
                     assert!(!bytes.is_empty(), "{} {target:?}", m.key);
-                    assert!(!entry_point.is_empty());
+                    let expected = match (m.key.stage, *target) {
+                        (_, Target::GlslEs300Vertex | Target::GlslEs300Fragment) => 1,
+                        (Stage::Compute, _) => 1,
+                        (Stage::Fragment, _) => 2,
+                    };
+                    assert_eq!(entry_points.len(), expected, "{} {target:?}", m.key);
+                    assert!(entry_points.iter().all(|e| !e.name.is_empty()));
                 }
-                Emitted::Skipped { reason } => {
-                    // Only GLSL ES skips, and only for r16float storage.
-                    assert_eq!(*target, Target::GlslEs310, "{}: {reason}", m.key);
-                    assert_eq!(
+                Emitted::Skipped { reason } => match *target {
+                    // GLSL ES 3.10 skips only r16float storage.
+                    Target::GlslEs310 => assert_eq!(
                         m.key.depth,
                         Some(DepthPrecision::F16),
                         "{}: {reason}",
                         m.key
-                    );
-                }
+                    ),
+                    // GLSL ES 3.00 skips only the adaptive load counter.
+                    Target::GlslEs300Vertex | Target::GlslEs300Fragment => assert!(
+                        m.layout.bindings.iter().any(|b| b.name == "load_counter"),
+                        "{}: {reason}",
+                        m.key
+                    ),
+                    other => panic!("{}: {other:?} skipped: {reason}", m.key),
+                },
             }
         }
     }
@@ -135,7 +155,7 @@ fn entry_point_names_come_from_the_back_ends() {
     let templates = TemplateSet::embedded().unwrap();
     let m = compile(&templates, &high_generate()).unwrap();
     let name = |t| match &m.outputs[&t] {
-        Emitted::File { entry_point, .. } => entry_point.clone(),
+        Emitted::File { entry_points, .. } => entry_points[0].name.clone(),
         Emitted::Skipped { reason } => panic!("{reason}"),
     };
     assert_eq!(name(Target::Spirv), "main");

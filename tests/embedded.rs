@@ -27,5 +27,8 @@ fn embedded_modules_are_the_templates_rendered() {
         embedded, expected,
         "the embedded set is the default bundle's"
     );
-    assert_eq!(count, 32);
+    // 32 compute modules and 29 fragment ones (prepare-normals is a pass of its own there, and
+    // prepare-depths no longer depends on the normal source).
+    let fragment = embedded.iter().filter(|s| s.ends_with(".fragment")).count();
+    assert_eq!((count - fragment, fragment), (32, 29));
 }

@@ -6,7 +6,7 @@
 use assao_compiler::bundle::EngineEntry;
 use assao_compiler::reflect::Layout;
 use assao_compiler::{Bundle, BundleInputs, Target, TemplateSet};
-use assao_model::{EngineManifest, PassKey, Permutation};
+use assao_model::{EngineManifest, PassKey, Permutation, Stage};
 use std::path::{Path, PathBuf};
 
 fn repo() -> PathBuf {
@@ -23,12 +23,20 @@ fn engine(bundle: &Bundle) -> &EngineEntry {
     bundle.manifest.engine.as_ref().expect("an engine entry")
 }
 
-/// Files of a bundle holding every valid key on every target: one per key and target, less
-/// the GLSL ES 3.10 files skipped for f16-depth modules, plus the manifest.
+/// Files of a bundle holding every valid key of both stages on every target of its stage: one
+/// per key and target, less the GLSL ES files skipped (r16float storage for ES 3.10, the load
+/// counter for ES 3.00), plus the manifest.
 fn full_matrix_files(keys: &[PassKey]) -> usize {
     1 + keys
         .iter()
-        .map(|k| Target::ALL.len() - usize::from(Layout::new(k).es_incompatibility().is_some()))
+        .map(|k| {
+            let layout = Layout::new(k);
+            let skipped = match k.stage {
+                Stage::Compute => usize::from(layout.es_incompatibility(310).is_some()),
+                Stage::Fragment => 2 * usize::from(layout.es_incompatibility(300).is_some()),
+            };
+            Target::for_stage(k.stage).len() - skipped
+        })
         .sum::<usize>()
 }
 
@@ -69,45 +77,52 @@ const EXAMPLES: &[Expected] = &[
     Expected {
         file: "forward.ron",
         permutations: 1, // Medium × reconstructed × f32
-        modules: 5,
-        files: 26,
+        // 5 compute modules (Metal, Vulkan) + 6 fragment modules (D3D11: prepare-normals is
+        // its own pass there).
+        modules: 11,
+        files: 33,
         targets: &[
             Target::Wgsl,
             Target::Spirv,
             Target::SpirvAsm,
-            Target::HlslSm51,
             Target::Msl21,
+            Target::HlslSm50,
         ],
         left_out: &[
             "normals supplied",
             "depth precision f16",
             "target hlsl-sm60",
-            "target hlsl-sm50 (D3D11)",
+            "target hlsl-sm51",
         ],
-        kept: &["normals reconstructed", "preset medium"],
+        kept: &["normals reconstructed", "preset medium", "stage fragment"],
     },
     Expected {
         file: "webgl2.ron",
         permutations: 1, // Low × reconstructed × f32
-        modules: 4,
-        files: 5,
-        targets: &[Target::Wgsl],
-        left_out: &[
-            "api WebGl2 (GLSL ES 3.00)",
-            "depth precision f16",
-            "target spirv",
+        // 4 compute modules (WebGPU) + 5 fragment modules (WebGL2).
+        modules: 9,
+        files: 20,
+        targets: &[
+            Target::Wgsl,
+            Target::GlslEs300Vertex,
+            Target::GlslEs300Fragment,
         ],
-        kept: &["preset low"],
+        left_out: &["depth precision f16", "target spirv", "target hlsl-sm50"],
+        kept: &["preset low", "stage fragment", "stage compute"],
     },
 ];
 
 #[test]
 fn example_manifests_need_far_fewer_permutations_than_the_full_matrix() {
-    let all_keys = PassKey::all();
+    let all_keys: Vec<PassKey> = Stage::ALL
+        .iter()
+        .flat_map(|&s| PassKey::all_in(s))
+        .collect();
     let full_modules = all_keys.len();
     let full_files = full_matrix_files(&all_keys);
     let full_permutations = Permutation::all().len();
-    assert_eq!(full_modules, 734);
+    assert_eq!(PassKey::all().len(), 734, "compute modules");
+    assert_eq!(full_modules, 734 + PassKey::all_in(Stage::Fragment).len());
     let default = Bundle::build(&BundleInputs::builtin().unwrap(), &|| {}).unwrap();
     assert!(default.manifest.engine.is_none());
     println!(
@@ -180,20 +195,38 @@ fn example_manifests_need_far_fewer_permutations_than_the_full_matrix() {
     }
 }
 
+/// WebGL2 gets the fragment path: every pass of its permutation has a GLSL ES 3.00 vertex and
+/// fragment shader, and WebGPU (the other API listed) the compute path.
 #[test]
-fn webgl2_is_left_out_honestly() {
+fn webgl2_gets_glsl_es_300_for_every_fragment_pass() {
     let bundle = build(&repo().join("manifests/webgl2.ron"));
-    let r = engine(&bundle)
-        .left_out
-        .iter()
-        .find(|r| r.what.starts_with("api WebGl2"))
-        .unwrap();
-    assert!(
-        r.why
-            .starts_with("left out: needs the fragment path (not implemented)"),
-        "{}",
-        r.why
-    );
+    let [preset] = &bundle.manifest.presets[..] else {
+        panic!("one preset")
+    };
+    let [perm] = &preset.permutations[..] else {
+        panic!("one permutation")
+    };
+    let stages: Vec<Stage> = perm.stages.iter().map(|s| s.stage).collect();
+    assert_eq!(stages, [Stage::Compute, Stage::Fragment]);
+    let fragment = &perm.stages[1].passes;
+    assert!(fragment.len() >= 4, "{fragment:?}");
+    for (pass, slug) in fragment {
+        let m = bundle
+            .manifest
+            .modules
+            .iter()
+            .find(|m| &m.slug == slug)
+            .unwrap_or_else(|| panic!("{pass:?}: module {slug} missing"));
+        for t in [Target::GlslEs300Vertex, Target::GlslEs300Fragment] {
+            let file = m
+                .targets
+                .iter()
+                .find(|e| e.target == t)
+                .and_then(|e| e.file.as_ref())
+                .unwrap_or_else(|| panic!("{slug}: no {t:?}"));
+            assert!(bundle.files.contains_key(file), "{file}");
+        }
+    }
 }
 
 #[test]

@@ -3,7 +3,7 @@
 //! (WGSL) when it is installed. A missing spirv-val or glslangValidator fails the test: CI
 //! installs them (`scripts/test`), and a validation suite that silently skips proves nothing.
 
-use assao_compiler::{Bundle, BundleInputs, Target};
+use assao_compiler::{Bundle, BundleInputs, ShaderStage, Target};
 use std::path::Path;
 use std::process::Command;
 
@@ -50,9 +50,14 @@ fn every_emitted_file_passes_an_external_validator() {
     let tint = installed("tint");
     let mut failures = Vec::new();
     let mut checked = [0usize; 4];
+    let stage_flag = |s: ShaderStage| match s {
+        ShaderStage::Compute => "comp",
+        ShaderStage::Vertex => "vert",
+        ShaderStage::Fragment => "frag",
+    };
     for module in &bundle.manifest.modules {
         for t in &module.targets {
-            let (Some(file), Some(entry)) = (&t.file, &t.entry_point) else {
+            let Some(file) = &t.file else {
                 continue;
             };
             let path = root.join(file);
@@ -61,19 +66,38 @@ fn every_emitted_file_passes_an_external_validator() {
                     checked[0] += 1;
                     run("spirv-val", &["--target-env", "vulkan1.1"], &path, None)
                 }
-                Target::Glsl450 | Target::GlslEs310 => {
+                Target::Glsl450
+                | Target::GlslEs310
+                | Target::GlslEs300Vertex
+                | Target::GlslEs300Fragment => {
                     checked[1] += 1;
-                    run("glslangValidator", &["-S", "comp"], &path, None)
+                    let stage = stage_flag(t.entry_points[0].stage);
+                    run("glslangValidator", &["-S", stage], &path, None)
                 }
-                Target::HlslSm51 | Target::HlslSm60 => {
+                Target::HlslSm50 | Target::HlslSm51 | Target::HlslSm60 => {
                     checked[2] += 1;
-                    // A wrong -e still exits 0 with this warning: count it as a failure.
-                    run(
-                        "glslangValidator",
-                        &["-D", "-V", "-e", entry, "-S", "comp", "-o", "/dev/null"],
-                        &path,
-                        Some("Entry point not found"),
-                    )
+                    // Every entry point (vertex and pixel shader of a fragment module). A wrong
+                    // -e still exits 0 with this warning: count it as a failure.
+                    t.entry_points
+                        .iter()
+                        .filter_map(|e| {
+                            run(
+                                "glslangValidator",
+                                &[
+                                    "-D",
+                                    "-V",
+                                    "-e",
+                                    &e.name,
+                                    "-S",
+                                    stage_flag(e.stage),
+                                    "-o",
+                                    "/dev/null",
+                                ],
+                                &path,
+                                Some("Entry point not found"),
+                            )
+                        })
+                        .reduce(|a, b| format!("{a}\n{b}"))
                 }
                 Target::Wgsl | Target::NagaWgsl if tint => {
                     checked[3] += 1;
@@ -90,6 +114,17 @@ fn every_emitted_file_passes_an_external_validator() {
         }
     }
     let modules = bundle.manifest.modules.len();
+    let fragment = bundle
+        .manifest
+        .modules
+        .iter()
+        .filter(|m| m.stage == assao_model::Stage::Fragment)
+        .count();
+    assert!(
+        fragment > 0 && fragment < modules,
+        "{fragment} of {modules}"
+    );
+    let compute = modules - fragment;
     assert!(
         failures.is_empty(),
         "{} failures:\n{}",
@@ -97,8 +132,13 @@ fn every_emitted_file_passes_an_external_validator() {
         failures.join("\n")
     );
     assert_eq!(checked[0], modules, "one SPIR-V module per module");
-    assert_eq!(checked[2], 2 * modules, "two HLSL files per module");
-    // GLSL ES is skipped only for r16float storage modules, with a reason.
+    assert_eq!(
+        checked[2],
+        2 * compute + fragment,
+        "two HLSL files per compute module (SM 5.1, 6.0), one per fragment module (SM 5.0)"
+    );
+    // GLSL is skipped only for r16float storage (ES 3.10) and the load counter (ES 3.00),
+    // each with a reason: two GLSL files per module.
     let skipped = bundle
         .manifest
         .modules

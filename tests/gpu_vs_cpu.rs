@@ -1,6 +1,9 @@
 //! The GPU passes (through the runtime, on lavapipe in CI) against the independent CPU oracle,
 //! pass by pass, for every preset × normals supplied or reconstructed × left- or right-handed ×
-//! standard or reversed Z, on the built-in scenes at small sizes (odd ones included).
+//! standard or reversed Z, on the built-in scenes at small sizes (odd ones included). The
+//! fragment path (full-screen triangles into render targets) runs a subset of the cases
+//! against the same oracle stage by stage, and its output is also compared with the compute
+//! path's output of the same frame.
 //!
 //! Tolerances (each stage compares 8-bit values or f32 depths; `within` is in 1/255 steps):
 //! - Depths: relative 2e-6 (one f32 division, 1 ulp each side) at level 0; the MIP smart
@@ -24,10 +27,15 @@
 //!   or apply, +0.23 to +0.36 per importance smoothing, whose taps all sit at fraction 1/2).
 //! - The importance map after both smoothings: within 2 steps on 99 %, never beyond 3 (two
 //!   chained smoothings of the above).
+//! - The fragment path filters by hand in f32 from four loads, as the oracle does, so its
+//!   filtered passes are held to the unfiltered AO tolerance; against the compute path's
+//!   output (which went through the sampler) the output tolerance plus the filtering
+//!   difference: within 1/255 on 97 %, never beyond 3/255 (`BILINEAR`).
 // Channel and slice indices address the GPU and the CPU arrays alike.
 #![allow(clippy::needless_range_loop)]
 mod common;
 
+use assao_model::Stage;
 use assao_reference::oracle::{self, Intermediates};
 use assao_reference::scene::{DepthConvention, FarPlane, Handedness, Scene, ZRange};
 use assao_runtime::{Effect, EffectDesc, Frame, NormalsInput, Pass, Preset, Written};
@@ -44,12 +52,14 @@ struct Case {
     conv: DepthConvention,
     scissor: Option<[u32; 4]>,
     depth: assao_runtime::DepthPrecision,
+    stage: Stage,
 }
 
 impl Case {
     fn name(&self) -> String {
         format!(
-            "{} {} {}x{} {} {}",
+            "{} {} {} {}x{} {} {}",
+            self.stage,
             self.preset.name,
             self.scene.name,
             self.size[0],
@@ -144,9 +154,10 @@ fn run_case(case: &Case) -> Vec<String> {
     };
     let desc = EffectDesc {
         depth_precision: case.depth,
+        stage: case.stage,
         ..Default::default()
     };
-    let mut effect = Effect::new(&g.device, &g.queue, desc).expect("effect");
+    let mut effect = Effect::new(&g.device, &g.queue, desc.clone()).expect("effect");
     let mut failures = Vec::new();
     let record = |effect: &mut Effect, steps: usize| {
         g.checked(&case.name(), || {
@@ -166,9 +177,10 @@ fn run_case(case: &Case) -> Vec<String> {
     {
         record(&mut effect, usize::MAX);
         let steps: Vec<_> = effect.steps().collect();
+        // The last of the adaptive base steps (one per slice on the fragment path).
         let upto = steps
             .iter()
-            .position(|s| s.pass == Pass::AdaptiveBase)
+            .rposition(|s| s.pass == Pass::AdaptiveBase)
             .unwrap()
             + 1;
         record(&mut effect, upto);
@@ -189,7 +201,31 @@ fn run_case(case: &Case) -> Vec<String> {
         }
     }
     record(&mut effect, usize::MAX);
-    failures.extend(compare_frame(&effect, &cpu));
+    failures.extend(compare_frame(&effect, &cpu, case.stage));
+    if case.stage == Stage::Fragment {
+        // The same frame through the compute path: the outputs agree.
+        let mut compute = Effect::new(
+            &g.device,
+            &g.queue,
+            EffectDesc {
+                stage: Stage::Compute,
+                ..desc.clone()
+            },
+        )
+        .expect("effect");
+        record(&mut compute, usize::MAX);
+        let a = g.read(effect.output().unwrap(), 0, 0);
+        let b = g.read(compute.output().unwrap(), 0, 0);
+        let r = compare(
+            "fragment output vs compute output",
+            case.size,
+            cpu.full_scissor,
+            |k| a[4 * k] as f32,
+            |k| b[4 * k] as f32,
+            BILINEAR,
+        );
+        failures.extend(r.err());
+    }
     // Every pixel finite and in [0, 1] is implied by 8-bit storage; check the output is a
     // plausible AO image (alpha 1).
     let out = g.read(effect.output().unwrap(), 0, 0);
@@ -203,10 +239,18 @@ fn run_case(case: &Case) -> Vec<String> {
         .collect()
 }
 
-fn compare_frame(effect: &Effect, cpu: &Intermediates) -> Vec<String> {
+fn compare_frame(effect: &Effect, cpu: &Intermediates, stage: Stage) -> Vec<String> {
     let g = gpu();
     let i = effect.intermediates().unwrap();
-    let steps: Vec<_> = effect.steps().collect();
+    let mut steps: Vec<_> = effect.steps().collect();
+    // The fragment path draws a per-slice pass once per slice: one logical pass. Consecutive
+    // blur iterations never write the same array (ping-pong), so this merges only slices.
+    steps.dedup_by(|a, b| a.pass == b.pass && a.writes == b.writes);
+    // Hand filtering (fragment) is exact, as the oracle's; the sampler (compute) is not.
+    let bilinear = match stage {
+        Stage::Compute => BILINEAR,
+        Stage::Fragment => AO,
+    };
     let mut failures = Vec::new();
     let hs = cpu.half_scissor;
 
@@ -254,13 +298,16 @@ fn compare_frame(effect: &Effect, cpu: &Intermediates) -> Vec<String> {
     }
     if let (Some(gpu_n), Some(cpu_n)) = (i.normals, &cpu.reconstructed_normals) {
         let n = g.read(gpu_n, 0, 0);
-        // Only the pixels the passes read (every pixel unless on the checkerboard).
+        // Only the pixels the passes read (every pixel unless on the checkerboard). The oracle
+        // leaves the others 0 (no unit normal encodes to 0, 0, 0), as does the compute path,
+        // which writes normals per slice; the fragment path writes every pixel.
+        let unread = |k: usize| cpu_n.data[k] == [0; 3];
         for c in 0..3 {
             let r = compare(
                 &format!("reconstructed normals channel {c}"),
                 cpu_n.size,
                 [0, 0, cpu_n.size[0], cpu_n.size[1]],
-                |k| n[4 * k + c] as f32,
+                |k| if unread(k) { 0.0 } else { n[4 * k + c] as f32 },
                 |k| cpu_n.data[k][c] as f32,
                 NORMALS,
             );
@@ -287,7 +334,7 @@ fn compare_frame(effect: &Effect, cpu: &Intermediates) -> Vec<String> {
         };
         let got = read_ao(texture_of(&i, step.writes));
         let tol = if step.pass == Pass::BlurNonSmart {
-            BILINEAR
+            bilinear
         } else {
             AO
         };
@@ -310,7 +357,7 @@ fn compare_frame(effect: &Effect, cpu: &Intermediates) -> Vec<String> {
         let pong = g.read(i.importance_pong.unwrap(), 0, 0);
         let map = g.read(imp, 0, 0);
         for (name, got, want, tol) in [
-            ("importance post A", &pong, &cpu_imp[1], BILINEAR),
+            ("importance post A", &pong, &cpu_imp[1], bilinear),
             ("importance post B", &map, &cpu_imp[2], IMPORTANCE),
         ] {
             let r = compare(
@@ -340,7 +387,7 @@ fn compare_frame(effect: &Effect, cpu: &Intermediates) -> Vec<String> {
         cpu.full_scissor,
         |k| out[4 * k] as f32,
         |k| cpu.output.data[k] as f32,
-        if smart_apply { OUTPUT } else { BILINEAR },
+        if smart_apply { OUTPUT } else { bilinear },
     );
     failures.extend(r.err());
     failures
@@ -372,6 +419,7 @@ fn cases() -> Vec<Case> {
                         },
                         scissor: None,
                         depth: assao_runtime::DepthPrecision::F32,
+                        stage: Stage::Compute,
                     });
                     k += 1;
                 }
@@ -390,6 +438,51 @@ fn cases() -> Vec<Case> {
                 conv: DepthConvention::default(),
                 scissor,
                 depth,
+                stage: Stage::Compute,
+            });
+            k += 1;
+        }
+        // The fragment path: both normal sources, a right-handed reversed infinite-far frame, a
+        // scissor and f16 depth storage (render targets: no storage-format feature needed).
+        for (supplied, conv, scissor, depth) in [
+            (
+                true,
+                DepthConvention::default(),
+                None,
+                assao_runtime::DepthPrecision::F32,
+            ),
+            (
+                false,
+                DepthConvention {
+                    handedness: Handedness::Right,
+                    z: ZRange::Reversed,
+                    far: FarPlane::Infinite,
+                },
+                None,
+                assao_runtime::DepthPrecision::F32,
+            ),
+            (
+                false,
+                DepthConvention::default(),
+                Some([9, 6, 50, 37]),
+                assao_runtime::DepthPrecision::F32,
+            ),
+            (
+                true,
+                DepthConvention::default(),
+                None,
+                assao_runtime::DepthPrecision::F16,
+            ),
+        ] {
+            out.push(Case {
+                preset: preset.clone(),
+                scene: scenes[k % scenes.len()].clone(),
+                size: sizes[k % sizes.len()],
+                supplied,
+                conv,
+                scissor,
+                depth,
+                stage: Stage::Fragment,
             });
             k += 1;
         }

@@ -1,11 +1,11 @@
-//! Snapshots of generated shaders (text only): the WGSL of every module of the default bundle,
-//! and every other text target of each preset's modules for the article's profile (supplied
-//! normals, f32 depth). The key is in each snapshot's metadata. After the assertions, any
+//! Snapshots of generated shaders (text only): the WGSL of every module of the default bundle
+//! (compute and fragment stage), and every other text target of each preset's modules for the
+//! article's profile (supplied normals, f32 depth). The key is in each snapshot's metadata. After the assertions, any
 //! `.snap` file not produced here fails the test (`--unreferenced=reject` semantics without
 //! needing cargo-insta in CI).
 
 use assao_compiler::{compile, Emitted, Target, TemplateSet};
-use assao_model::{DepthPrecision, NormalSource, PassKey, Preset};
+use assao_model::{DepthPrecision, NormalSource, PassKey, Preset, Stage};
 use insta::internals::Content;
 use std::collections::BTreeSet;
 
@@ -34,10 +34,12 @@ fn generated_shaders_match_their_snapshots() {
     for p in &presets {
         for &normals in NormalSource::ALL {
             for &depth in DepthPrecision::ALL {
-                for key in p.permutation(normals, depth).keys() {
-                    all.insert(key.project());
-                    if normals == NormalSource::Supplied && depth == DepthPrecision::F32 {
-                        reviewed.insert(key.project());
+                for &stage in Stage::ALL {
+                    for key in p.permutation(normals, depth).pass_keys(stage) {
+                        all.insert(key);
+                        if normals == NormalSource::Supplied && depth == DepthPrecision::F32 {
+                            reviewed.insert(key);
+                        }
                     }
                 }
             }

@@ -1,9 +1,10 @@
 //! Embeds the WGSL of every pass module the built-in presets can reach (5 presets × supplied or
-//! reconstructed normals × f16 or f32 depth storage), rendered from the templates by
+//! reconstructed normals × f16 or f32 depth storage × compute or fragment stage), rendered from
+//! the templates by
 //! `assao-templates`: the runtime needs no handlebars at run time. Other presets load a bundle
 //! directory written by `assao build` instead.
 
-use assao_model::{DepthPrecision, NormalSource, PassKey, Preset};
+use assao_model::{DepthPrecision, NormalSource, PassKey, Preset, Stage};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -15,9 +16,10 @@ fn main() {
     for preset in Preset::builtin() {
         for normals in NormalSource::ALL {
             for depth in DepthPrecision::ALL {
-                for key in preset.permutation(*normals, *depth).keys() {
-                    let key = key.project();
-                    modules.insert(key.slug(), key);
+                for stage in Stage::ALL {
+                    for key in preset.permutation(*normals, *depth).pass_keys(*stage) {
+                        modules.insert(key.slug(), key);
+                    }
                 }
             }
         }

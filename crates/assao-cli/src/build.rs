@@ -99,8 +99,11 @@ fn print_engine(file: &Path, e: &EngineEntry, presets: usize, modules: usize, fi
         assao_model::Permutation::all().len(),
     );
     println!(
-        "  {modules} modules (of {} valid keys), {} targets ({}) of {}, {files} files",
-        assao_model::PassKey::all().len(),
+        "  {modules} modules (of {} valid keys, compute and fragment), {} targets ({}) of {}, {files} files",
+        assao_model::Stage::ALL
+            .iter()
+            .map(|&s| assao_model::PassKey::all_in(s).len())
+            .sum::<usize>(),
         e.targets.len(),
         names(e.targets.iter().map(|t| t.name()).collect()),
         assao_compiler::Target::ALL.len(),

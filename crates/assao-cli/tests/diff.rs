@@ -88,8 +88,9 @@ fn one_changed_template_line_shows_in_its_modules_and_the_presets_that_run_them(
     assert!(full.contains(&format!("\n-{LINE}\n+{CHANGED}\n")), "{full}");
     assert!(full.contains("\n@@ -"), "{full}");
     let headers: Vec<&str> = full.lines().filter(|l| l.starts_with("+++ ")).collect();
-    // The manifest (hashes) and the module's 8 text targets; the SPIR-V binary is a line.
-    assert_eq!(headers.len(), 9, "{headers:#?}");
+    // The manifest (hashes), the compute module's 8 text targets and the fragment module's
+    // 6 (its GLSL ES vertex shader does not contain the line); the SPIR-V binaries are a line.
+    assert_eq!(headers.len(), 15, "{headers:#?}");
     for h in &headers[1..] {
         let expected = format!("+++ {}/modules/{MODULE}.", b.display());
         assert!(h.starts_with(&expected), "{h}");
@@ -99,7 +100,10 @@ fn one_changed_template_line_shows_in_its_modules_and_the_presets_that_run_them(
         "{full}"
     );
     assert!(full.contains("apply-smart.any.none.any.any: unchanged (9 files)"));
-    assert!(full.contains("files: 284 compared: 10 changed, 0 added, 0 removed"));
+    assert!(
+        full.contains("files: 508 compared: 17 changed, 0 added, 0 removed"),
+        "{full}"
+    );
     // Only Lowest runs the non-smart half apply.
     let renders = rmse_lines(&full);
     assert_eq!(renders.len(), 30, "{full}");
@@ -131,7 +135,8 @@ fn one_changed_template_line_shows_in_its_modules_and_the_presets_that_run_them(
     let summary = run(&["diff", s(&a), s(&b), "--size", SIZE, "--summary"], 1);
     let stdout = summary.split("\n--- stderr").next().unwrap();
     assert!(!stdout.contains("@@"), "{stdout}");
-    assert!(stdout.lines().count() <= 20, "{stdout}");
+    // 17 changed files, 6 differing renders and the counts.
+    assert!(stdout.lines().count() <= 30, "{stdout}");
     assert!(stdout.contains(&format!("changed  modules/{MODULE}.wgsl\n")));
     assert!(stdout.contains("changed  manifest.ron\n"), "{stdout}");
 
@@ -140,7 +145,8 @@ fn one_changed_template_line_shows_in_its_modules_and_the_presets_that_run_them(
         &["diff", s(&a), s(&b), "--target", "wgsl,spv", "--no-render"],
         1,
     );
-    assert!(wgsl.contains("files: 64 compared: 2 changed"), "{wgsl}");
+    // Both stages' modules: the compute and the fragment module each changed in both.
+    assert!(wgsl.contains("files: 122 compared: 4 changed"), "{wgsl}");
     assert!(!wgsl.contains("rmse") && !wgsl.contains("manifest.ron"));
     let same = run(
         &["diff", s(&a), s(&b), "--target", "blur.wgsl", "--no-render"],

@@ -21,27 +21,36 @@ fn a_manifest_build_prints_and_records_what_it_left_out() {
     assert!(out.status.success(), "{printed}");
     for want in [
         "engine manifest manifests/webgl2.ron: 1 presets x 1 normal sources (reconstructed) x 1 depth precisions (f32) = 1 permutations",
-        "4 modules (of 734 valid keys), 1 targets (wgsl) of 9, 5 files",
+        "9 modules (of 1465 valid keys, compute and fragment), 3 targets (wgsl, glsl-es-300-vertex, glsl-es-300-fragment) of 12, 20 files",
         "left out:",
-        "api WebGl2 (GLSL ES 3.00): left out: needs the fragment path (not implemented)",
+        "target hlsl-sm50: serves D3D11, which the manifest does not list",
         "depth precision f16: `capabilities.r16float_storage` is false",
         "recorded, selecting nothing:",
-        "(1 presets, 4 modules, 5 files)",
+        "(1 presets, 9 modules, 20 files)",
     ] {
         assert!(printed.contains(want), "missing `{want}` in\n{printed}");
     }
     let manifest = std::fs::read_to_string(out_dir.join("manifest.ron")).unwrap();
     assert!(manifest.contains("engine: Some("), "{manifest}");
     assert!(manifest.contains("manifest: \"webgl2.ron\""));
-    assert!(manifest.contains("what: \"api WebGl2 (GLSL ES 3.00)\""));
+    assert!(manifest.contains("what: \"target spirv\""));
     let modules: Vec<_> = std::fs::read_dir(out_dir.join("modules"))
         .unwrap()
         .map(|e| e.unwrap().file_name().into_string().unwrap())
         .collect();
-    assert_eq!(modules.len(), 4);
-    assert!(modules
-        .iter()
-        .all(|m| m.ends_with(".wgsl") && !m.ends_with(".naga.wgsl")));
+    assert_eq!(modules.len(), 19);
+    // WebGPU: the compute modules' WGSL; WebGL2: the fragment modules' GLSL ES 3.00 pairs.
+    for m in &modules {
+        let compute = !m.contains(".fragment.");
+        let ok = if compute {
+            m.ends_with(".wgsl") && !m.ends_with(".naga.wgsl")
+        } else {
+            m.ends_with(".fragment.wgsl")
+                || m.ends_with(".es300.vert")
+                || m.ends_with(".es300.frag")
+        };
+        assert!(ok, "{m}");
+    }
 
     // `--check` against the same manifest is up to date; the default build is not it.
     let out_str = out_dir.to_str().unwrap();
@@ -53,7 +62,7 @@ fn a_manifest_build_prints_and_records_what_it_left_out() {
         out_str,
     ]);
     assert!(check.status.success(), "{}", text(&check));
-    assert!(text(&check).contains("is up to date (4 modules, 5 files)"));
+    assert!(text(&check).contains("is up to date (9 modules, 20 files)"));
     assert_eq!(assao(&["build", "--check", out_str]).status.code(), Some(1));
 }
 

@@ -15,12 +15,13 @@
 
 use crate::compile::{compile, generator, CompiledModule};
 use crate::reflect::BindingReflection;
-use crate::targets::{Emitted, Target};
+use crate::targets::{Emitted, EntryPoint, Target};
 use crate::{Error, TemplateSet};
+use assao_model::bindings::RenderTarget;
 use assao_model::constants::{self, Field};
 use assao_model::{
     Api, Capabilities, DepthInput, DepthPrecision, Dispatch, EngineError, EngineManifest, Features,
-    NormalSource, NormalsUse, Pass, PassKey, Preset, Quality, Reason, Settings,
+    NormalSource, NormalsUse, Pass, PassKey, Preset, Quality, Reason, Settings, Stage,
 };
 use serde::Serialize;
 use sha2::{Digest, Sha256};
@@ -53,19 +54,30 @@ struct EngineInputs {
     manifest: EngineManifest,
 }
 
-/// The compiler targets an API loads. WebGL2 has none: it needs the fragment path.
+/// The compiler targets an API loads, from modules of [`api_stage`].
 /// [`Target::SpirvAsm`] goes with [`Target::Spirv`] as its review text; [`Target::Wgsl`] is
 /// always emitted, and is what WebGPU loads.
 pub fn api_targets(api: Api) -> &'static [Target] {
     match api {
         Api::Vulkan => &[Target::Spirv, Target::SpirvAsm],
         Api::D3D12 => &[Target::HlslSm60],
-        Api::D3D11 => &[Target::HlslSm51],
+        Api::D3D11 => &[Target::HlslSm50],
         Api::Metal => &[Target::Msl21],
         Api::WebGpu => &[Target::Wgsl],
-        Api::WebGl2 => &[],
+        Api::WebGl2 => &[Target::GlslEs300Vertex, Target::GlslEs300Fragment],
         Api::OpenGl => &[Target::Glsl450],
         Api::OpenGlEs => &[Target::GlslEs310],
+    }
+}
+
+/// The stage an API runs the effect in: compute, or the fragment path where the API has no
+/// compute shaders (WebGL2) or naga's compute HLSL does not fit it (D3D11: shader model 5.0
+/// has no register spaces, which naga's sampler heap needs; the fragment modules bind no
+/// sampler).
+pub fn api_stage(api: Api) -> Stage {
+    match api {
+        Api::WebGl2 | Api::D3D11 => Stage::Fragment,
+        _ => Stage::Compute,
     }
 }
 
@@ -187,12 +199,25 @@ impl BundleInputs {
         )
     }
 
-    /// The targets the bundle emits, in [`Target::ALL`] order: all, or those the engine's APIs
-    /// load plus [`Target::Wgsl`].
-    pub fn targets(&self) -> Vec<Target> {
+    /// The stages the bundle has modules of: both, or those the engine's APIs run.
+    pub fn stages(&self) -> Vec<Stage> {
         match &self.engine {
-            None => Target::ALL.to_vec(),
-            Some(e) => Target::ALL
+            None => Stage::ALL.to_vec(),
+            Some(e) => Stage::ALL
+                .iter()
+                .copied()
+                .filter(|&s| e.manifest.targets.iter().any(|&a| api_stage(a) == s))
+                .collect(),
+        }
+    }
+
+    /// The targets the bundle emits for modules of `stage`, in [`Target::ALL`] order: all of
+    /// the stage's, or those the engine's APIs of that stage load, plus [`Target::Wgsl`].
+    pub fn targets_for(&self, stage: Stage) -> Vec<Target> {
+        let own = Target::for_stage(stage);
+        match &self.engine {
+            None => own.to_vec(),
+            Some(e) => own
                 .iter()
                 .copied()
                 .filter(|t| {
@@ -200,10 +225,20 @@ impl BundleInputs {
                         || e.manifest
                             .targets
                             .iter()
-                            .any(|&a| api_targets(a).contains(t))
+                            .any(|&a| api_stage(a) == stage && api_targets(a).contains(t))
                 })
                 .collect(),
         }
+    }
+
+    /// Every target the bundle emits, in [`Target::ALL`] order.
+    pub fn targets(&self) -> Vec<Target> {
+        let stages = self.stages();
+        Target::ALL
+            .iter()
+            .copied()
+            .filter(|t| stages.iter().any(|&s| self.targets_for(s).contains(t)))
+            .collect()
     }
 
     /// What an engine manifest selected and left out; `None` without one.
@@ -227,8 +262,10 @@ impl BundleInputs {
                 .collect();
             left_out.push(Reason::new(
                 format!("target {}", t.name()),
-                if users.is_empty() {
+                if t == Target::NagaWgsl {
                     "a review output (naga's re-emitted WGSL) that no API loads".to_owned()
+                } else if users.is_empty() {
+                    "no API here loads it (D3D12 loads hlsl-sm60; D3D11 runs the fragment path's hlsl-sm50): compute HLSL for toolchains limited to shader model 5.1".to_owned()
                 } else {
                     format!(
                         "serves {}, which the manifest does not list (its APIs: {apis})",
@@ -237,17 +274,19 @@ impl BundleInputs {
                 },
             ));
         }
-        for &api in &m.targets {
-            if !api.has_compute() {
+        for &stage in Stage::ALL {
+            if !self.stages().contains(&stage) {
                 left_out.push(Reason::new(
-                    format!("api {api:?} ({})", api.shading_language()),
-                    "left out: needs the fragment path (not implemented): this API has no compute shaders and every ASSAO pass here is one, so no file serves it",
+                    format!("stage {stage}"),
+                    format!("no listed API runs the {stage} path (its APIs: {apis})"),
                 ));
             }
-            if api == Api::D3D11 {
+        }
+        for &api in &m.targets {
+            if api == Api::WebGl2 && names.iter().any(|n| self.is_adaptive(n)) {
                 left_out.push(Reason::new(
-                    "target hlsl-sm50 (D3D11)",
-                    "not implemented: D3D11 runs shader model 5.0 at most, and hlsl-sm51 binds through register spaces (naga's sampler heap, `t0, space255`) that only D3D12 accepts; hlsl-sm51 is emitted as the nearest, to port from",
+                    "adaptive modules for WebGL2",
+                    "the adaptive passes use the load counter, a storage buffer, which GLSL ES 3.00 lacks: those modules have no glsl-es-300 files (each says why in its targets)",
                 ));
             }
         }
@@ -313,16 +352,23 @@ impl BundleInputs {
         })
     }
 
-    /// Every distinct module the presets reach, for [`Self::normal_sources`] and
-    /// [`Self::depth_precisions`] (without an engine manifest: both of each).
+    fn is_adaptive(&self, preset: &str) -> bool {
+        self.presets
+            .iter()
+            .any(|(_, p)| p.name == preset && p.features.contains(Features::ADAPTIVE))
+    }
+
+    /// Every distinct module the presets reach, for [`Self::stages`],
+    /// [`Self::normal_sources`] and [`Self::depth_precisions`] (without an engine manifest:
+    /// all of each).
     pub fn modules(&self) -> BTreeSet<PassKey> {
         let mut out = BTreeSet::new();
         let (sources, depths) = (self.normal_sources(), self.depth_precisions());
-        for (_, preset) in &self.presets {
-            for &normals in &sources {
-                for &depth in &depths {
-                    for key in preset.permutation(normals, depth).keys() {
-                        out.insert(key.project());
+        for stage in self.stages() {
+            for (_, preset) in &self.presets {
+                for &normals in &sources {
+                    for &depth in &depths {
+                        out.extend(preset.permutation(normals, depth).pass_keys(stage));
                     }
                 }
             }
@@ -444,22 +490,34 @@ pub struct PermutationEntry {
     pub normals: NormalSource,
     pub depth: DepthPrecision,
     pub slices: u32,
-    /// The passes in pipeline order, each with the slug of the module that implements it.
+    /// For each stage the bundle has: the passes in pipeline order, each with the slug of the
+    /// module that implements it.
+    pub stages: Vec<StagePasses>,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct StagePasses {
+    pub stage: Stage,
     pub passes: Vec<(Pass, String)>,
 }
 
 #[derive(Clone, Debug, Serialize)]
 pub struct ModuleEntry {
     pub slug: String,
+    pub stage: Stage,
     pub pass: Pass,
     pub template: String,
     pub quality: Option<Quality>,
     pub features: Features,
     pub normals: Option<NormalSource>,
     pub depth: Option<DepthPrecision>,
+    /// Compute: workgroup size, extent and layers; fragment: the extent and layers a draw covers.
     pub dispatch: Dispatch,
+    /// `ceil(Hw/8) x ceil(Hh/8) x slices` (compute) or the draw (fragment).
     pub dispatch_formula: String,
     pub bindings: Vec<BindingReflection>,
+    /// Fragment stage: colour attachments by location (empty for compute).
+    pub render_targets: Vec<RenderTarget>,
     pub targets: Vec<TargetEntry>,
     /// SHA-256 over the module's files (see the module docs).
     pub hash: String,
@@ -470,8 +528,8 @@ pub struct TargetEntry {
     pub target: Target,
     /// Path inside the bundle, or `None` when skipped.
     pub file: Option<String>,
-    /// The entry point's name as emitted by this back end.
-    pub entry_point: Option<String>,
+    /// The entry points as this back end named them (empty when skipped).
+    pub entry_points: Vec<EntryPoint>,
     pub sha256: Option<String>,
     /// Why the target was not emitted.
     pub skipped: Option<String>,
@@ -490,12 +548,15 @@ fn module_entry(m: &CompiledModule) -> ModuleEntry {
     let mut targets = Vec::new();
     for (&target, emitted) in &m.outputs {
         targets.push(match emitted {
-            Emitted::File { bytes, entry_point } => {
+            Emitted::File {
+                bytes,
+                entry_points,
+            } => {
                 hash_entry(&mut h, target.name(), bytes);
                 TargetEntry {
                     target,
                     file: Some(format!("{MODULES_DIR}/{slug}.{}", target.extension())),
-                    entry_point: Some(entry_point.clone()),
+                    entry_points: entry_points.clone(),
                     sha256: Some(hex(&Sha256::digest(bytes))),
                     skipped: None,
                 }
@@ -503,7 +564,7 @@ fn module_entry(m: &CompiledModule) -> ModuleEntry {
             Emitted::Skipped { reason } => TargetEntry {
                 target,
                 file: None,
-                entry_point: None,
+                entry_points: Vec::new(),
                 sha256: None,
                 skipped: Some(reason.clone()),
             },
@@ -512,6 +573,7 @@ fn module_entry(m: &CompiledModule) -> ModuleEntry {
     let dispatch = m.key.pass.dispatch();
     ModuleEntry {
         slug,
+        stage: m.key.stage,
         pass: m.key.pass,
         template: format!("templates/{}", m.key.pass.template()),
         quality: m.key.quality,
@@ -519,8 +581,12 @@ fn module_entry(m: &CompiledModule) -> ModuleEntry {
         normals: m.key.normals,
         depth: m.key.depth,
         dispatch,
-        dispatch_formula: dispatch.formula(),
+        dispatch_formula: match m.key.stage {
+            Stage::Compute => dispatch.formula(),
+            Stage::Fragment => dispatch.draw_formula(),
+        },
         bindings: m.layout.bindings.clone(),
+        render_targets: m.layout.render_targets.clone(),
         targets,
         hash: hex(&h.finalize()),
     }
@@ -578,12 +644,15 @@ impl Bundle {
     pub fn build(inputs: &BundleInputs, progress: &(dyn Fn() + Sync)) -> Result<Bundle, Error> {
         let keys: Vec<PassKey> = inputs.modules().into_iter().collect();
         let compiled = compile_all(&inputs.templates, &keys, progress)?;
-        let targets = inputs.targets();
+        let stages = inputs.stages();
+        let targets: BTreeMap<Stage, Vec<Target>> =
+            stages.iter().map(|&s| (s, inputs.targets_for(s))).collect();
         let (sources, depths) = (inputs.normal_sources(), inputs.depth_precisions());
         let mut files = BTreeMap::new();
         let mut modules = Vec::new();
         for mut m in compiled {
-            m.outputs.retain(|t, _| targets.contains(t));
+            let keep = &targets[&m.key.stage];
+            m.outputs.retain(|t, _| keep.contains(t));
             let m = &m;
             let slug = m.key.slug();
             for (target, emitted) in &m.outputs {
@@ -617,10 +686,16 @@ impl Bundle {
                             normals,
                             depth,
                             slices: perm.slice_count(),
-                            passes: perm
-                                .keys()
+                            stages: stages
                                 .iter()
-                                .map(|k| (k.pass(), k.project().slug()))
+                                .map(|&stage| StagePasses {
+                                    stage,
+                                    passes: perm
+                                        .pass_keys(stage)
+                                        .iter()
+                                        .map(|k| (k.pass, k.slug()))
+                                        .collect(),
+                                })
                                 .collect(),
                         }
                     })

@@ -110,12 +110,12 @@ pub fn compile(templates: &TemplateSet, key: &PassKey) -> Result<CompiledModule,
     let layout = Layout::new(key);
     layout.verify(key, &module)?;
     let header = header(key);
-    let mut outputs = targets::emit_all(&key.slug(), &module, &info, &header, &layout)?;
+    let mut outputs = targets::emit_all(&key.slug(), key.stage, &module, &info, &header, &layout)?;
     outputs.insert(
         Target::Wgsl,
         Emitted::File {
             bytes: targets::with_header(Target::Wgsl, &header, &rendered.text),
-            entry_point: targets::ENTRY_POINT.to_owned(),
+            entry_points: targets::wgsl_entry_points(key.stage),
         },
     );
     Ok(CompiledModule {

@@ -30,4 +30,4 @@ pub use assao_templates::{TemplateSet, TEMPLATE_FILES};
 pub use bundle::{Bundle, BundleInputs};
 pub use compile::{compile, generator, parse_and_validate, render, CompiledModule};
 pub use error::Error;
-pub use targets::{Emitted, Target};
+pub use targets::{Emitted, EntryPoint, ShaderStage, Target};

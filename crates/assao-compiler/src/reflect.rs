@@ -2,8 +2,8 @@
 //! binding table and checked against naga's view of the compiled module.
 
 use crate::Error;
-use assao_model::bindings::{self, Binding, BindingKind, Resource, StorageFormat};
-use assao_model::{constants, PassKey};
+use assao_model::bindings::{self, Binding, BindingKind, RenderTarget, Resource, StorageFormat};
+use assao_model::{constants, PassKey, Stage, COMPUTE_ENTRY, FRAGMENT_ENTRY, VERTEX_ENTRY};
 use serde::Serialize;
 use std::collections::BTreeMap;
 
@@ -42,6 +42,8 @@ pub struct BindingReflection {
 #[derive(Clone, Debug, Serialize)]
 pub struct Layout {
     pub bindings: Vec<BindingReflection>,
+    /// Fragment stage: the colour outputs by location (empty for compute).
+    pub render_targets: Vec<RenderTarget>,
 }
 
 /// The MSL argument table a class of binding is numbered in.
@@ -106,7 +108,7 @@ impl Layout {
                     name: b.name,
                     resource: b.resource,
                     kind: b.kind,
-                    wgsl_type: bindings::wgsl_type(b.kind),
+                    wgsl_type: bindings::wgsl_type(b),
                     class: c,
                     glsl_binding,
                     hlsl_register,
@@ -114,7 +116,10 @@ impl Layout {
                 }
             })
             .collect();
-        Layout { bindings }
+        Layout {
+            bindings,
+            render_targets: bindings::render_targets(key),
+        }
     }
 
     fn resource_binding(b: &BindingReflection) -> naga::ResourceBinding {
@@ -161,8 +166,8 @@ impl Layout {
             .collect()
     }
 
-    /// Why GLSL ES 3.10 cannot take this module, if it cannot.
-    pub fn es_incompatibility(&self) -> Option<String> {
+    /// Why GLSL ES `version` (310 or 300) cannot take this module, if it cannot.
+    pub fn es_incompatibility(&self, version: u16) -> Option<String> {
         self.bindings.iter().find_map(|b| match b.kind {
             BindingKind::StorageTexture {
                 format: StorageFormat::R16Float,
@@ -172,8 +177,48 @@ impl Layout {
                  GL_NV_image_formats; use the f32 depth permutation on GLES",
                 b.name
             )),
+            BindingKind::LoadCounter { .. } if version < 310 => Some(format!(
+                "binding `{}` is the adaptive load counter, a storage buffer, which GLSL ES 3.00 \
+                 (WebGL2) does not have; adaptive quality needs compute (GLES 3.1, WebGPU)",
+                b.name
+            )),
             _ => None,
         })
+    }
+
+    /// The fragment entry point's outputs are exactly the model's render targets.
+    fn verify_outputs(&self, key: &PassKey, module: &naga::Module) -> Result<(), Error> {
+        let slug = key.slug();
+        let fs = &module.entry_points[1].function;
+        let members = fs
+            .result
+            .as_ref()
+            .and_then(|r| match &module.types[r.ty].inner {
+                naga::TypeInner::Struct { members, .. } => Some(members),
+                _ => None,
+            })
+            .ok_or_else(|| Error::Internal(format!("{slug}: fragment output is not a struct")))?;
+        let got: Vec<(String, Option<u32>)> = members
+            .iter()
+            .map(|m| {
+                let location = match m.binding {
+                    Some(naga::Binding::Location { location, .. }) => Some(location),
+                    _ => None,
+                };
+                (m.name.clone().unwrap_or_default(), location)
+            })
+            .collect();
+        let want: Vec<(String, Option<u32>)> = self
+            .render_targets
+            .iter()
+            .map(|t| (t.name.to_owned(), Some(t.location)))
+            .collect();
+        if got != want {
+            return Err(Error::Internal(format!(
+                "{slug}: fragment outputs {got:?} differ from the render-target table {want:?}"
+            )));
+        }
+        Ok(())
     }
 
     /// Checks that naga's module declares exactly these bindings, the table's workgroup size and
@@ -199,17 +244,33 @@ impl Layout {
                 "{slug}: bindings declared by the template {declared:?} differ from the binding table {expected:?}"
             )));
         }
-        let [ep] = &module.entry_points[..] else {
-            return Err(Error::Internal(format!(
-                "{slug}: expected exactly one entry point"
-            )));
+        let entries: Vec<(naga::ShaderStage, &str)> = module
+            .entry_points
+            .iter()
+            .map(|e| (e.stage, e.name.as_str()))
+            .collect();
+        let expected: Vec<(naga::ShaderStage, &str)> = match key.stage {
+            Stage::Compute => vec![(naga::ShaderStage::Compute, COMPUTE_ENTRY)],
+            Stage::Fragment => vec![
+                (naga::ShaderStage::Vertex, VERTEX_ENTRY),
+                (naga::ShaderStage::Fragment, FRAGMENT_ENTRY),
+            ],
         };
-        let wg = key.pass.dispatch().workgroup_size;
-        if ep.workgroup_size != wg {
+        if entries != expected {
             return Err(Error::Internal(format!(
-                "{slug}: workgroup size {:?} differs from the table's {wg:?}",
-                ep.workgroup_size
+                "{slug}: entry points {entries:?} differ from the model's {expected:?}"
             )));
+        }
+        if key.stage == Stage::Compute {
+            let wg = key.pass.dispatch().workgroup_size;
+            let got = module.entry_points[0].workgroup_size;
+            if got != wg {
+                return Err(Error::Internal(format!(
+                    "{slug}: workgroup size {got:?} differs from the table's {wg:?}"
+                )));
+            }
+        } else {
+            self.verify_outputs(key, module)?;
         }
         let (_, constants_var) = module
             .global_variables

@@ -2,19 +2,21 @@
 
 use crate::reflect;
 use crate::Error;
+use assao_model::{Stage, COMPUTE_ENTRY, FRAGMENT_ENTRY, VERTEX_ENTRY};
 use naga::back::{glsl, hlsl, msl, spv, wgsl};
 use naga::valid::ModuleInfo;
 use serde::Serialize;
 use std::collections::BTreeMap;
 
-/// One emitted file kind.
+/// One emitted file kind. A compute-stage module has the first nine, a fragment-stage module
+/// [`Target::FRAGMENT`] ([`Target::for_stage`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize)]
 pub enum Target {
     /// The template output, as written for review (with a header).
     Wgsl,
     /// naga's re-emitted WGSL (normalised: what a WebGPU implementation sees after naga).
     NagaWgsl,
-    /// SPIR-V 1.0 binary (Vulkan 1.1 environment).
+    /// SPIR-V 1.0 binary (Vulkan 1.1 environment); a fragment module holds both entry points.
     Spirv,
     /// Text disassembly of [`Target::Spirv`], for review.
     SpirvAsm,
@@ -22,12 +24,18 @@ pub enum Target {
     Glsl450,
     /// GLSL ES 3.10, compute.
     GlslEs310,
-    /// HLSL shader model 5.1.
+    /// HLSL shader model 5.1, compute.
     HlslSm51,
-    /// HLSL shader model 6.0.
+    /// HLSL shader model 6.0, compute.
     HlslSm60,
     /// Metal Shading Language 2.1.
     Msl21,
+    /// GLSL ES 3.00 (WebGL2), the vertex shader of a fragment module.
+    GlslEs300Vertex,
+    /// GLSL ES 3.00 (WebGL2), the fragment shader of a fragment module.
+    GlslEs300Fragment,
+    /// HLSL shader model 5.0 (D3D11), vertex and pixel shader of a fragment module.
+    HlslSm50,
 }
 
 impl Target {
@@ -41,7 +49,44 @@ impl Target {
         Target::HlslSm51,
         Target::HlslSm60,
         Target::Msl21,
+        Target::GlslEs300Vertex,
+        Target::GlslEs300Fragment,
+        Target::HlslSm50,
     ];
+
+    /// The targets of a compute-stage module.
+    pub const COMPUTE: &'static [Target] = &[
+        Target::Wgsl,
+        Target::NagaWgsl,
+        Target::Spirv,
+        Target::SpirvAsm,
+        Target::Glsl450,
+        Target::GlslEs310,
+        Target::HlslSm51,
+        Target::HlslSm60,
+        Target::Msl21,
+    ];
+
+    /// The targets of a fragment-stage module: the APIs without compute shaders (WebGL2) or
+    /// whose compute HLSL naga cannot emit for (D3D11: naga's sampler heap needs SM 5.1), plus
+    /// the portable ones, so every API can run the fragment path.
+    pub const FRAGMENT: &'static [Target] = &[
+        Target::Wgsl,
+        Target::NagaWgsl,
+        Target::Spirv,
+        Target::SpirvAsm,
+        Target::Msl21,
+        Target::GlslEs300Vertex,
+        Target::GlslEs300Fragment,
+        Target::HlslSm50,
+    ];
+
+    pub const fn for_stage(stage: Stage) -> &'static [Target] {
+        match stage {
+            Stage::Compute => Target::COMPUTE,
+            Stage::Fragment => Target::FRAGMENT,
+        }
+    }
 
     /// Stable name, used in manifests.
     pub const fn name(self) -> &'static str {
@@ -55,6 +100,9 @@ impl Target {
             Target::HlslSm51 => "hlsl-sm51",
             Target::HlslSm60 => "hlsl-sm60",
             Target::Msl21 => "msl-21",
+            Target::GlslEs300Vertex => "glsl-es-300-vertex",
+            Target::GlslEs300Fragment => "glsl-es-300-fragment",
+            Target::HlslSm50 => "hlsl-sm50",
         }
     }
 
@@ -70,12 +118,26 @@ impl Target {
             Target::HlslSm51 => "sm51.hlsl",
             Target::HlslSm60 => "sm60.hlsl",
             Target::Msl21 => "msl",
+            Target::GlslEs300Vertex => "es300.vert",
+            Target::GlslEs300Fragment => "es300.frag",
+            Target::HlslSm50 => "sm50.hlsl",
         }
     }
 
     /// Whether the file is text (everything but the SPIR-V binary).
     pub const fn is_text(self) -> bool {
         !matches!(self, Target::Spirv)
+    }
+
+    /// Whether the file is GLSL (`#version` must come first).
+    const fn is_glsl(self) -> bool {
+        matches!(
+            self,
+            Target::Glsl450
+                | Target::GlslEs310
+                | Target::GlslEs300Vertex
+                | Target::GlslEs300Fragment
+        )
     }
 
     /// The line-comment prefix of the target's language.
@@ -87,11 +149,59 @@ impl Target {
     }
 }
 
+/// A shader stage of an emitted entry point.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize)]
+pub enum ShaderStage {
+    Compute,
+    Vertex,
+    Fragment,
+}
+
+impl ShaderStage {
+    fn naga(self) -> naga::ShaderStage {
+        match self {
+            ShaderStage::Compute => naga::ShaderStage::Compute,
+            ShaderStage::Vertex => naga::ShaderStage::Vertex,
+            ShaderStage::Fragment => naga::ShaderStage::Fragment,
+        }
+    }
+
+    /// The WGSL entry point of this stage (crate assao-model's names).
+    pub const fn wgsl_entry(self) -> &'static str {
+        match self {
+            ShaderStage::Compute => COMPUTE_ENTRY,
+            ShaderStage::Vertex => VERTEX_ENTRY,
+            ShaderStage::Fragment => FRAGMENT_ENTRY,
+        }
+    }
+
+    /// The entry points a module of `stage` declares, in declaration order.
+    pub const fn of(stage: Stage) -> &'static [ShaderStage] {
+        match stage {
+            Stage::Compute => &[ShaderStage::Compute],
+            Stage::Fragment => &[ShaderStage::Vertex, ShaderStage::Fragment],
+        }
+    }
+}
+
+/// An entry point as a back end named it.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize)]
+pub struct EntryPoint {
+    pub stage: ShaderStage,
+    pub name: String,
+}
+
 /// What one target produced: the file, or why it was not emitted.
 #[derive(Clone, Debug)]
 pub enum Emitted {
-    File { bytes: Vec<u8>, entry_point: String },
-    Skipped { reason: String },
+    /// The file and the entry points it holds, in declaration order.
+    File {
+        bytes: Vec<u8>,
+        entry_points: Vec<EntryPoint>,
+    },
+    Skipped {
+        reason: String,
+    },
 }
 
 /// Prefixes `header` lines as comments of the target's language; for GLSL after `#version`,
@@ -99,7 +209,7 @@ pub enum Emitted {
 pub(crate) fn with_header(target: Target, header: &[String], body: &str) -> Vec<u8> {
     let mut text = String::new();
     let mut body = body;
-    if matches!(target, Target::Glsl450 | Target::GlslEs310) {
+    if target.is_glsl() {
         let (version, rest) = body.split_once('\n').unwrap_or((body, ""));
         text.push_str(version);
         text.push('\n');
@@ -115,9 +225,6 @@ pub(crate) fn with_header(target: Target, header: &[String], body: &str) -> Vec<
     text.into_bytes()
 }
 
-/// The entry point every pass module declares.
-pub const ENTRY_POINT: &str = "main";
-
 fn backend_error(slug: &str, target: Target, e: impl std::fmt::Display) -> Error {
     Error::Backend {
         slug: slug.to_owned(),
@@ -126,10 +233,22 @@ fn backend_error(slug: &str, target: Target, e: impl std::fmt::Display) -> Error
     }
 }
 
-/// Emits every target but [`Target::Wgsl`] (the template output) for a validated module.
-/// `header` lines are prefixed with each language's comment marker.
+/// The WGSL entry points of a module of `stage`, with their WGSL names.
+pub fn wgsl_entry_points(stage: Stage) -> Vec<EntryPoint> {
+    ShaderStage::of(stage)
+        .iter()
+        .map(|&s| EntryPoint {
+            stage: s,
+            name: s.wgsl_entry().to_owned(),
+        })
+        .collect()
+}
+
+/// Emits every target of [`Target::for_stage`] but [`Target::Wgsl`] (the template output)
+/// for a validated module. `header` lines are prefixed with each language's comment marker.
 pub fn emit_all(
     slug: &str,
+    stage: Stage,
     module: &naga::Module,
     info: &ModuleInfo,
     header: &[String],
@@ -137,16 +256,28 @@ pub fn emit_all(
 ) -> Result<BTreeMap<Target, Emitted>, Error> {
     let mut out = BTreeMap::new();
     let with_header = |target: Target, body: String| with_header(target, header, &body);
-    let file = |bytes: Vec<u8>, entry_point: &str| Emitted::File {
-        bytes,
-        entry_point: entry_point.to_owned(),
+    let stages = ShaderStage::of(stage);
+    let named = |names: Vec<String>| -> Vec<EntryPoint> {
+        stages
+            .iter()
+            .zip(names)
+            .map(|(&stage, name)| EntryPoint { stage, name })
+            .collect()
     };
+    let file = |bytes: Vec<u8>, entry_points: Vec<EntryPoint>| Emitted::File {
+        bytes,
+        entry_points,
+    };
+    let targets = Target::for_stage(stage);
 
     let naga_wgsl = wgsl::write_string(module, info, wgsl::WriterFlags::empty())
         .map_err(|e| backend_error(slug, Target::NagaWgsl, e))?;
     out.insert(
         Target::NagaWgsl,
-        file(with_header(Target::NagaWgsl, naga_wgsl), ENTRY_POINT),
+        file(
+            with_header(Target::NagaWgsl, naga_wgsl),
+            wgsl_entry_points(stage),
+        ),
     );
 
     let spv_options = spv::Options {
@@ -154,37 +285,46 @@ pub fn emit_all(
         flags: spv::WriterFlags::empty(),
         ..Default::default()
     };
+    // A fragment module holds both its entry points (no pipeline options: all of them).
     let spv_pipeline = spv::PipelineOptions {
         shader_stage: naga::ShaderStage::Compute,
-        entry_point: ENTRY_POINT.to_owned(),
+        entry_point: COMPUTE_ENTRY.to_owned(),
     };
-    let words = spv::write_vec(module, info, &spv_options, Some(&spv_pipeline))
+    let spv_pipeline = (stage == Stage::Compute).then_some(&spv_pipeline);
+    let words = spv::write_vec(module, info, &spv_options, spv_pipeline)
         .map_err(|e| backend_error(slug, Target::Spirv, e))?;
     let asm = disassemble(&words).map_err(|e| backend_error(slug, Target::SpirvAsm, e))?;
     out.insert(
         Target::Spirv,
         file(
             words.iter().flat_map(|w| w.to_le_bytes()).collect(),
-            ENTRY_POINT,
+            wgsl_entry_points(stage),
         ),
     );
     out.insert(
         Target::SpirvAsm,
-        file(with_header(Target::SpirvAsm, asm), ENTRY_POINT),
+        file(with_header(Target::SpirvAsm, asm), wgsl_entry_points(stage)),
     );
 
-    for (target, version) in [
-        (Target::Glsl450, glsl::Version::Desktop(450)),
+    let es = |version| glsl::Version::Embedded {
+        version,
+        is_webgl: version == 300,
+    };
+    for (target, version, shader_stage) in [
         (
-            Target::GlslEs310,
-            glsl::Version::Embedded {
-                version: 310,
-                is_webgl: false,
-            },
+            Target::Glsl450,
+            glsl::Version::Desktop(450),
+            ShaderStage::Compute,
         ),
+        (Target::GlslEs310, es(310), ShaderStage::Compute),
+        (Target::GlslEs300Vertex, es(300), ShaderStage::Vertex),
+        (Target::GlslEs300Fragment, es(300), ShaderStage::Fragment),
     ] {
-        if let glsl::Version::Embedded { .. } = version {
-            if let Some(reason) = layout.es_incompatibility() {
+        if !targets.contains(&target) {
+            continue;
+        }
+        if let glsl::Version::Embedded { version, .. } = version {
+            if let Some(reason) = layout.es_incompatibility(version) {
                 out.insert(target, Emitted::Skipped { reason });
                 continue;
             }
@@ -196,8 +336,8 @@ pub fn emit_all(
             zero_initialize_workgroup_memory: true,
         };
         let pipeline = glsl::PipelineOptions {
-            shader_stage: naga::ShaderStage::Compute,
-            entry_point: ENTRY_POINT.to_owned(),
+            shader_stage: shader_stage.naga(),
+            entry_point: shader_stage.wgsl_entry().to_owned(),
             multiview: None,
         };
         let mut text = String::new();
@@ -211,13 +351,22 @@ pub fn emit_all(
         )
         .map_err(|e| backend_error(slug, target, e))?;
         writer.write().map_err(|e| backend_error(slug, target, e))?;
-        out.insert(target, file(with_header(target, text), "main"));
+        // A GLSL shader's entry point is always `main`.
+        let entry = vec![EntryPoint {
+            stage: shader_stage,
+            name: "main".to_owned(),
+        }];
+        out.insert(target, file(with_header(target, text), entry));
     }
 
     for (target, shader_model) in [
+        (Target::HlslSm50, hlsl::ShaderModel::V5_0),
         (Target::HlslSm51, hlsl::ShaderModel::V5_1),
         (Target::HlslSm60, hlsl::ShaderModel::V6_0),
     ] {
+        if !targets.contains(&target) {
+            continue;
+        }
         let options = hlsl::Options {
             shader_model,
             ..Default::default()
@@ -227,24 +376,25 @@ pub fn emit_all(
         let reflection = hlsl::Writer::new(&mut text, &options, &pipeline)
             .write(module, info, None)
             .map_err(|e| backend_error(slug, target, e))?;
-        let name = reflection
+        let names = reflection
             .entry_point_names
             .into_iter()
-            .next()
-            .ok_or_else(|| Error::Internal(format!("{slug}: no HLSL entry point")))?
+            .collect::<Result<Vec<String>, _>>()
             .map_err(|e| backend_error(slug, target, e))?;
-        out.insert(target, file(with_header(target, text), &name));
+        out.insert(target, file(with_header(target, text), named(names)));
     }
 
     let mut per_entry_point_map = msl::EntryPointResourceMap::default();
-    per_entry_point_map.insert(
-        ENTRY_POINT.to_owned(),
-        msl::EntryPointResources {
-            resources: layout.msl_binding_map(),
-            immediates_buffer: None,
-            sizes_buffer: None,
-        },
-    );
+    for s in stages {
+        per_entry_point_map.insert(
+            s.wgsl_entry().to_owned(),
+            msl::EntryPointResources {
+                resources: layout.msl_binding_map(),
+                immediates_buffer: None,
+                sizes_buffer: None,
+            },
+        );
+    }
     let msl_options = msl::Options {
         lang_version: (2, 1),
         per_entry_point_map,
@@ -252,18 +402,23 @@ pub fn emit_all(
         ..Default::default()
     };
     let msl_pipeline = msl::PipelineOptions {
-        entry_point: Some((naga::ShaderStage::Compute, ENTRY_POINT.to_owned())),
+        entry_point: match stage {
+            Stage::Compute => Some((naga::ShaderStage::Compute, COMPUTE_ENTRY.to_owned())),
+            Stage::Fragment => None,
+        },
         ..Default::default()
     };
     let (text, translation) = msl::write_string(module, info, &msl_options, &msl_pipeline)
         .map_err(|e| backend_error(slug, Target::Msl21, e))?;
-    let name = translation
+    let names = translation
         .entry_point_names
         .into_iter()
-        .next()
-        .ok_or_else(|| Error::Internal(format!("{slug}: no MSL entry point")))?
+        .collect::<Result<Vec<String>, _>>()
         .map_err(|e| backend_error(slug, Target::Msl21, e))?;
-    out.insert(Target::Msl21, file(with_header(Target::Msl21, text), &name));
+    out.insert(
+        Target::Msl21,
+        file(with_header(Target::Msl21, text), named(names)),
+    );
     Ok(out)
 }
 

@@ -141,3 +141,20 @@ impl DepthPrecision {
         }
     }
 }
+
+/// How a pass runs: as a compute dispatch writing storage textures (the port's main path), or
+/// as a full-screen triangle whose fragment shader writes render targets (the original's
+/// form, for APIs without compute shaders such as WebGL2, and for D3D11-class HLSL).
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize,
+)]
+pub enum Stage {
+    #[default]
+    Compute,
+    Fragment,
+}
+
+named_enum!(Stage {
+    Compute => "compute",
+    Fragment => "fragment",
+});

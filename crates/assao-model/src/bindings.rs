@@ -2,7 +2,7 @@
 //! The templates render their declarations from [`wgsl_bindings`]; the runtime builds bind group
 //! layouts from [`bindings`]; a compiler test checks both against naga's reflection.
 
-use crate::{constants, Features, NormalSource, Pass, PassKey};
+use crate::{constants, Features, NormalSource, Pass, PassKey, Stage};
 use serde::Serialize;
 
 /// Texture dimensionality.
@@ -44,6 +44,8 @@ pub enum BindingKind {
         format: StorageFormat,
     },
     /// The linear-clamp sampler (spec §1.2 slot s1); all point reads are explicit loads.
+    /// Compute stage only: the fragment stage filters by hand from four loads, so its HLSL
+    /// needs no sampler heap and runs on D3D11.
     Sampler,
     /// The one-`u32` load counter (spec §6.2): atomic and read-write, or read-only.
     LoadCounter { read_write: bool },
@@ -84,6 +86,137 @@ pub enum Resource {
     Output,
     /// Linear filtering, clamp-to-edge.
     LinearClampSampler,
+    /// Fragment stage: the per-draw uniform ([`DRAW_PARAMS_SIZE`] bytes) holding the slice a
+    /// draw writes, for the passes that run once per slice.
+    DrawParams,
+}
+
+/// Size of the fragment stage's per-draw uniform `DrawParams { slice: i32 }`, padded to 16.
+pub const DRAW_PARAMS_SIZE: u32 = 16;
+
+/// Which layer of its texture a render target is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+pub enum TargetLayer {
+    /// A 2D texture.
+    None,
+    /// This fixed array layer (slice).
+    Slice(u32),
+    /// The layer the draw's `DrawParams.slice` names (one draw per slice).
+    DrawSlice,
+}
+
+/// One colour output of a fragment-stage module.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+pub struct RenderTarget {
+    /// `@location(n)`.
+    pub location: u32,
+    /// The WGSL field name of the output struct.
+    pub name: &'static str,
+    pub resource: Resource,
+    pub format: StorageFormat,
+    pub layer: TargetLayer,
+}
+
+/// The render targets a fragment-stage module writes, by location (empty for compute). They
+/// take the place of the compute module's storage-texture bindings.
+pub fn render_targets(key: &PassKey) -> Vec<RenderTarget> {
+    if key.stage == Stage::Compute {
+        return Vec::new();
+    }
+    const SLICE_NAMES: [&str; 4] = ["slice0", "slice1", "slice2", "slice3"];
+    let depth_format = depth_format(key);
+    let target = |location: u32, name, resource, format, layer| RenderTarget {
+        location,
+        name,
+        resource,
+        format,
+        layer,
+    };
+    let rgba = StorageFormat::Rgba8Unorm;
+    match key.pass {
+        Pass::PrepareDepths => (0..key.slice_count())
+            .map(|i| {
+                let slice = if key.features.contains(Features::HALF_SLICES) {
+                    i * 3
+                } else {
+                    i
+                };
+                target(
+                    i,
+                    SLICE_NAMES[slice as usize],
+                    Resource::DepthsLevel0,
+                    depth_format,
+                    TargetLayer::Slice(slice),
+                )
+            })
+            .collect(),
+        Pass::DepthMip => (0..4)
+            .map(|i| {
+                target(
+                    i,
+                    SLICE_NAMES[i as usize],
+                    Resource::DepthMipTarget,
+                    depth_format,
+                    TargetLayer::Slice(i),
+                )
+            })
+            .collect(),
+        Pass::PrepareNormals => vec![target(
+            0,
+            "normal",
+            Resource::ReconstructedNormals,
+            rgba,
+            TargetLayer::None,
+        )],
+        Pass::AdaptiveBase
+        | Pass::Generate
+        | Pass::BlurSmart
+        | Pass::BlurWide
+        | Pass::BlurNonSmart => vec![target(
+            0,
+            "ao",
+            Resource::AoOut,
+            rgba,
+            TargetLayer::DrawSlice,
+        )],
+        Pass::ImportanceGenerate | Pass::ImportancePostA | Pass::ImportancePostB => vec![target(
+            0,
+            "importance",
+            Resource::ImportanceOut,
+            rgba,
+            TargetLayer::None,
+        )],
+        Pass::ApplySmart | Pass::ApplyNonSmart | Pass::ApplyNonSmartHalf => {
+            vec![target(0, "ao", Resource::Output, rgba, TargetLayer::None)]
+        }
+    }
+}
+
+/// The WGSL output struct of a fragment-stage module (empty for compute).
+pub fn wgsl_outputs(key: &PassKey) -> String {
+    let targets = render_targets(key);
+    if targets.is_empty() {
+        return String::new();
+    }
+    let mut out = String::from("struct FragmentOutput {\n");
+    for t in targets {
+        out.push_str(&format!(
+            "    @location({}) {}: vec4<f32>, // {:?} {}\n",
+            t.location,
+            t.name,
+            t.resource,
+            t.format.wgsl()
+        ));
+    }
+    out.push_str("}\n");
+    out
+}
+
+fn depth_format(key: &PassKey) -> StorageFormat {
+    match key.depth {
+        Some(crate::DepthPrecision::F16) => StorageFormat::R16Float,
+        _ => StorageFormat::R32Float,
+    }
 }
 
 /// One binding of a pass.
@@ -100,8 +233,56 @@ pub struct Binding {
 /// The bind group every pass uses.
 pub const GROUP: u32 = 0;
 
-/// The bindings of a pass, in binding order (binding = index).
+/// The bindings of a pass, in binding order (binding = index). The fragment stage has no
+/// storage-texture outputs (they are [`render_targets`]), no sampler (textures are filtered by
+/// hand), and a trailing [`Resource::DrawParams`] uniform for passes run once per slice.
 pub fn bindings(key: &PassKey) -> Vec<Binding> {
+    let list = compute_bindings(key);
+    let list: Vec<(&'static str, Resource, BindingKind)> = match key.stage {
+        Stage::Compute => list,
+        Stage::Fragment => {
+            let per_slice = key.pass.dispatch().layers == crate::Layers::Slices;
+            list.into_iter()
+                .filter(|(_, _, kind)| {
+                    !matches!(
+                        kind,
+                        BindingKind::StorageTexture { .. } | BindingKind::Sampler
+                    )
+                })
+                .map(|(name, resource, kind)| match kind {
+                    BindingKind::Texture { dim, .. } => (
+                        name,
+                        resource,
+                        BindingKind::Texture {
+                            dim,
+                            filterable: false,
+                        },
+                    ),
+                    other => (name, resource, other),
+                })
+                .chain(per_slice.then_some((
+                    "draw",
+                    Resource::DrawParams,
+                    BindingKind::Uniform {
+                        size: DRAW_PARAMS_SIZE,
+                    },
+                )))
+                .collect()
+        }
+    };
+    list.into_iter()
+        .enumerate()
+        .map(|(i, (name, resource, kind))| Binding {
+            group: GROUP,
+            binding: i as u32,
+            name,
+            resource,
+            kind,
+        })
+        .collect()
+}
+
+fn compute_bindings(key: &PassKey) -> Vec<(&'static str, Resource, BindingKind)> {
     use BindingKind as K;
     use Resource as R;
     let load = |dim| K::Texture {
@@ -113,10 +294,7 @@ pub fn bindings(key: &PassKey) -> Vec<Binding> {
         filterable: true,
     };
     let store = |dim, format| K::StorageTexture { dim, format };
-    let depth_format = match key.depth {
-        Some(crate::DepthPrecision::F16) => StorageFormat::R16Float,
-        _ => StorageFormat::R32Float,
-    };
+    let depth_format = depth_format(key);
     let ao_out = (
         "ao_out",
         R::AoOut,
@@ -130,6 +308,14 @@ pub fn bindings(key: &PassKey) -> Vec<Binding> {
         },
     )];
     match key.pass {
+        Pass::PrepareNormals => {
+            list.push(("source_depth", R::SourceDepth, load(TextureDim::D2)));
+            list.push((
+                "normals_out",
+                R::ReconstructedNormals,
+                store(TextureDim::D2, StorageFormat::Rgba8Unorm),
+            ));
+        }
         Pass::PrepareDepths => {
             list.push(("source_depth", R::SourceDepth, load(TextureDim::D2)));
             list.push((
@@ -137,7 +323,7 @@ pub fn bindings(key: &PassKey) -> Vec<Binding> {
                 R::DepthsLevel0,
                 store(TextureDim::D2Array, depth_format),
             ));
-            if key.normals == Some(NormalSource::Reconstructed) {
+            if key.stage == Stage::Compute && key.normals == Some(NormalSource::Reconstructed) {
                 list.push((
                     "normals_out",
                     R::ReconstructedNormals,
@@ -209,25 +395,20 @@ pub fn bindings(key: &PassKey) -> Vec<Binding> {
             ));
         }
     }
-    list.into_iter()
-        .enumerate()
-        .map(|(i, (name, resource, kind))| Binding {
-            group: GROUP,
-            binding: i as u32,
-            name,
-            resource,
-            kind,
-        })
-        .collect()
+    list
 }
 
 /// WGSL type of a binding.
-pub fn wgsl_type(kind: BindingKind) -> String {
+pub fn wgsl_type(binding: &Binding) -> String {
+    let kind = binding.kind;
     let dim = |d| match d {
         TextureDim::D2 => "2d",
         TextureDim::D2Array => "2d_array",
     };
     match kind {
+        BindingKind::Uniform { .. } if binding.resource == Resource::DrawParams => {
+            "DrawParams".into()
+        }
         BindingKind::Uniform { .. } => "Constants".into(),
         BindingKind::Texture { dim: d, .. } => format!("texture_{}<f32>", dim(d)),
         BindingKind::StorageTexture { dim: d, format } => {
@@ -256,6 +437,9 @@ pub fn wgsl_bindings(key: &PassKey) -> String {
             BindingKind::LoadCounter { read_write: false } => {
                 out.push_str("struct LoadCounterValue { value: u32 }\n")
             }
+            BindingKind::Uniform { .. } if b.resource == Resource::DrawParams => {
+                out.push_str("struct DrawParams { slice: i32, pad0: u32, pad1: u32, pad2: u32 }\n")
+            }
             _ => {}
         }
         out.push_str(&format!(
@@ -263,7 +447,7 @@ pub fn wgsl_bindings(key: &PassKey) -> String {
             b.group,
             b.binding,
             b.name,
-            wgsl_type(b.kind)
+            wgsl_type(&b)
         ));
     }
     out

@@ -5,9 +5,11 @@
 //! [`PassKey`]: one compiled module per distinct `PassKey`.
 //!
 //! Slugs are `.`-separated axis values in a fixed order; an axis a pass does not read is `any`:
-//! `generate.high.mips-halo-dedge-nedge-detail.supplied.any`.
+//! `generate.high.mips-halo-dedge-nedge-detail.supplied.any`. A fragment-stage module adds a
+//! sixth part, `fragment` (compute slugs predate the fragment path and stay as they were):
+//! `generate.high.mips-halo-dedge-nedge-detail.supplied.any.fragment`.
 
-use crate::{DepthPrecision, Features, NormalSource, Pass, Quality};
+use crate::{DepthPrecision, Features, NormalSource, Pass, Quality, Stage};
 use serde::{Deserialize, Serialize};
 use std::fmt;
 
@@ -76,11 +78,27 @@ impl Permutation {
         }
     }
 
-    /// The passes this permutation runs, in pipeline order. The blur passes are those that
-    /// may run; how many iterations of each is a run-time setting (spec §5.4).
+    /// The slices computed, in order: 0..3, or 0 and 3 with half slices (spec §1.4).
+    pub fn slices(&self) -> impl Iterator<Item = u32> {
+        let half = self.features.contains(Features::HALF_SLICES);
+        (0..4).filter(move |s| !half || *s == 0 || *s == 3)
+    }
+
+    /// The passes this permutation runs in the compute stage, in pipeline order. The blur
+    /// passes are those that may run; how many iterations of each is a run-time setting
+    /// (spec §5.4).
     pub fn passes(&self) -> Vec<Pass> {
+        self.passes_in(Stage::Compute)
+    }
+
+    /// The passes this permutation runs in a stage: the fragment stage reconstructs normals in
+    /// its own pass ([`Pass::PrepareNormals`]) right after the depths.
+    pub fn passes_in(&self, stage: Stage) -> Vec<Pass> {
         let f = self.features;
         let mut out = vec![Pass::PrepareDepths];
+        if stage == Stage::Fragment && self.normals == NormalSource::Reconstructed {
+            out.push(Pass::PrepareNormals);
+        }
         if f.contains(Features::DEPTH_MIPS) {
             out.push(Pass::DepthMip);
         }
@@ -130,6 +148,18 @@ impl Permutation {
         })
     }
 
+    /// The module of one of this permutation's passes in `stage`, or `None` if it does not run
+    /// that pass there.
+    pub fn pass_key(&self, pass: Pass, stage: Stage) -> Option<PassKey> {
+        self.passes_in(stage).contains(&pass).then(|| {
+            Key {
+                permutation: *self,
+                pass,
+            }
+            .project_in(stage)
+        })
+    }
+
     /// The key of one of this permutation's passes, or `None` if it does not run that pass.
     pub fn key(&self, pass: Pass) -> Option<Key> {
         self.passes().contains(&pass).then_some(Key {
@@ -138,7 +168,21 @@ impl Permutation {
         })
     }
 
-    /// Keys of all passes this permutation runs, in pipeline order.
+    /// The modules of all passes this permutation runs in a stage, in pipeline order.
+    pub fn pass_keys(&self, stage: Stage) -> Vec<PassKey> {
+        self.passes_in(stage)
+            .into_iter()
+            .map(|pass| {
+                Key {
+                    permutation: *self,
+                    pass,
+                }
+                .project_in(stage)
+            })
+            .collect()
+    }
+
+    /// Keys of all passes this permutation runs (compute stage), in pipeline order.
     pub fn keys(&self) -> Vec<Key> {
         self.passes()
             .into_iter()
@@ -271,11 +315,17 @@ impl Key {
             .ok_or_else(|| slug_error(slug, format!("permutation does not run pass `{pass}`")))
     }
 
-    /// Keeps only the axes this key's pass reads.
+    /// Keeps only the axes this key's pass reads (compute stage).
     pub fn project(&self) -> PassKey {
-        let reads = self.pass.reads();
+        self.project_in(Stage::Compute)
+    }
+
+    /// Keeps only the axes this key's pass reads in `stage`.
+    pub fn project_in(&self, stage: Stage) -> PassKey {
+        let reads = self.pass.reads_in(stage);
         let p = &self.permutation;
         PassKey {
+            stage,
             pass: self.pass,
             quality: reads.quality.then_some(p.quality),
             features: p.features & reads.features,
@@ -294,6 +344,8 @@ impl fmt::Display for Key {
 /// A key projected onto the axes its pass reads: the identity of one compiled module.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 pub struct PassKey {
+    /// Sorted first, so a bundle lists the compute modules, then the fragment ones.
+    pub stage: Stage,
     pub pass: Pass,
     /// `None` when the pass does not read the quality.
     pub quality: Option<Quality>,
@@ -313,8 +365,12 @@ impl PassKey {
         fn opt<T: fmt::Display>(v: Option<T>) -> String {
             v.map_or_else(|| ANY.to_owned(), |v| v.to_string())
         }
+        let stage = match self.stage {
+            Stage::Compute => String::new(),
+            Stage::Fragment => format!(".{}", Stage::Fragment),
+        };
         format!(
-            "{}.{}.{}.{}.{}",
+            "{}.{}.{}.{}.{}{stage}",
             self.pass,
             opt(self.quality),
             self.features.slug(),
@@ -327,11 +383,25 @@ impl PassKey {
     /// has exactly one slug.
     pub fn from_slug(slug: &str) -> Result<Self, KeyError> {
         let parts: Vec<&str> = slug.split('.').collect();
-        let [p, q, f, n, d] = parts[..] else {
-            return Err(slug_error(slug, "expected 5 `.`-separated axes"));
-        };
+        let (stage, [p, q, f, n, d]) = (match parts[..] {
+            [p, q, f, n, d] => Some((Stage::Compute, [p, q, f, n, d])),
+            [p, q, f, n, d, "fragment"] => Some((Stage::Fragment, [p, q, f, n, d])),
+            _ => None,
+        })
+        .ok_or_else(|| {
+            slug_error(
+                slug,
+                "expected 5 `.`-separated axes, and `.fragment` for a fragment-stage module",
+            )
+        })?;
         let pass = parse_axis(slug, p, Pass::from_name, "pass")?;
-        let reads = pass.reads();
+        if pass == Pass::PrepareNormals && stage == Stage::Compute {
+            return Err(slug_error(
+                slug,
+                "`prepare-normals` exists only in the fragment stage",
+            ));
+        }
+        let reads = pass.reads_in(stage);
         fn opt<T>(
             slug: &str,
             text: &str,
@@ -359,6 +429,7 @@ impl PassKey {
             ));
         }
         Ok(PassKey {
+            stage,
             pass,
             quality: opt(slug, q, reads.quality, Quality::from_name, "quality")?,
             features,
@@ -388,13 +459,16 @@ impl PassKey {
         }
     }
 
-    /// Every distinct module over all valid permutations, sorted.
+    /// Every distinct compute module over all valid permutations, sorted.
     pub fn all() -> Vec<PassKey> {
+        Self::all_in(Stage::Compute)
+    }
+
+    /// Every distinct module of a stage over all valid permutations, sorted.
+    pub fn all_in(stage: Stage) -> Vec<PassKey> {
         let mut set = std::collections::BTreeSet::new();
         for p in Permutation::all() {
-            for k in p.keys() {
-                set.insert(k.project());
-            }
+            set.extend(p.pass_keys(stage));
         }
         set.into_iter().collect()
     }

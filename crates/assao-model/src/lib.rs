@@ -28,13 +28,15 @@ mod preset;
 pub mod settings;
 pub mod uniforms;
 
-pub use axes::{DepthPrecision, NormalSource, Quality};
+pub use axes::{DepthPrecision, NormalSource, Quality, Stage};
 pub use engine::{
     Api, Capabilities, ClipRange, DepthConvention, DepthFormat, DepthInput, DepthZ, EngineError,
     EngineManifest, FarPlane, Handedness, NormalEncoding, NormalsUse, PresetFile, Reason,
 };
 pub use features::Features;
 pub use key::{Key, KeyError, PassKey, Permutation};
-pub use pass::{Dispatch, Extent, Layers, Pass, Reads};
+pub use pass::{
+    Dispatch, Extent, Layers, Pass, Reads, COMPUTE_ENTRY, FRAGMENT_ENTRY, VERTEX_ENTRY,
+};
 pub use preset::{Preset, PresetError, BUILTIN_SOURCES};
 pub use settings::{SettingError, SettingSpec, Settings};

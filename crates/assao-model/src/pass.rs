@@ -2,15 +2,20 @@
 //! dispatched. This table is the single source of workgroup sizes and dispatch extents.
 
 use crate::axes::named_enum;
-use crate::Features;
+use crate::{Features, Stage};
 use serde::{Deserialize, Serialize};
 
 /// One compute entry point of the effect. A pass is compiled once per distinct projection of the
 /// key onto the axes it reads ([`Pass::reads`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 pub enum Pass {
-    /// P1: deinterleave and linearise depth into the 4 slices (and reconstruct normals).
+    /// P1: deinterleave and linearise depth into the 4 slices (and, in the compute stage,
+    /// reconstruct normals).
     PrepareDepths,
+    /// P1, fragment stage only: reconstruct full-resolution normals from depth (§7.1). The
+    /// compute stage does this inside [`Pass::PrepareDepths`]; a render pass cannot, because the
+    /// normals are full resolution and the depth slices half.
+    PrepareNormals,
     /// P2: one MIP level of the 4 depth slices from the level above ("smart average", §4.8).
     DepthMip,
     /// P3: the 5-tap adaptive base pass (§1.3, §4.9).
@@ -39,6 +44,7 @@ pub enum Pass {
 
 named_enum!(Pass {
     PrepareDepths => "prepare-depths",
+    PrepareNormals => "prepare-normals",
     DepthMip => "depth-mip",
     AdaptiveBase => "adaptive-base",
     ImportanceGenerate => "importance-generate",
@@ -66,6 +72,8 @@ pub struct Reads {
 /// and quarter (Qw×Qh = ⌈Hw/2⌉×⌈Hh/2⌉) sizes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Extent {
+    /// W×H.
+    Full,
     /// Hw×Hh.
     Half,
     /// Qw×Qh.
@@ -113,6 +121,7 @@ impl Dispatch {
     /// The dispatch size as a formula a porter can read, e.g. `ceil(Hw/8) x ceil(Hh/8) x 1`.
     pub fn formula(&self) -> String {
         let (w, h) = match self.extent {
+            Extent::Full => ("W", "H"),
             Extent::Half => ("Hw", "Hh"),
             Extent::Quarter => ("Qw", "Qh"),
             Extent::MipLevel => ("mip_w", "mip_h"),
@@ -126,13 +135,46 @@ impl Dispatch {
         let [x, y, _] = self.workgroup_size;
         format!("ceil({w}/{x}) x ceil({h}/{y}) x {z}")
     }
+
+    /// The fragment-stage equivalent: what one draw covers, e.g. `draw(3) into Hw x Hh, one
+    /// per slice, scissor = half scissor`.
+    pub fn draw_formula(&self) -> String {
+        let (target, scissor) = match self.extent {
+            Extent::Full => ("W x H", None),
+            Extent::Half => ("Hw x Hh", None),
+            Extent::Quarter => ("Qw x Qh", None),
+            Extent::MipLevel => ("mip_w x mip_h", None),
+            Extent::HalfScissor => ("Hw x Hh", Some("half scissor")),
+            Extent::FullScissor => ("W x H", Some("user scissor")),
+        };
+        let per = match self.layers {
+            Layers::One => "",
+            Layers::Slices => ", one draw per slice (draw.slice; the slice's layer as target)",
+        };
+        let scissor = scissor.map_or(String::new(), |s| format!(", scissor rectangle = {s}"));
+        format!("draw(3 vertices) into {target}{per}{scissor}")
+    }
 }
 
 const WG: [u32; 3] = [8, 8, 1];
 
+/// The entry point of a compute-stage module (the templates declare it; the compiler checks).
+pub const COMPUTE_ENTRY: &str = "main";
+/// The vertex entry point of a fragment-stage module: a full-screen triangle from
+/// `vertex_index` 0..3, no vertex buffers.
+pub const VERTEX_ENTRY: &str = "vs_main";
+/// The fragment entry point of a fragment-stage module.
+pub const FRAGMENT_ENTRY: &str = "fs_main";
+
 impl Pass {
-    /// The axes this pass's code depends on.
+    /// The axes this pass's compute code depends on.
     pub const fn reads(self) -> Reads {
+        self.reads_in(Stage::Compute)
+    }
+
+    /// The axes this pass's code depends on in a stage. The fragment prepare pass writes only
+    /// depths (normals have their own pass there), so it does not read the normal source.
+    pub const fn reads_in(self, stage: Stage) -> Reads {
         let none = Reads {
             quality: false,
             features: Features::empty(),
@@ -142,7 +184,7 @@ impl Pass {
         match self {
             Pass::PrepareDepths => Reads {
                 features: Features::HALF_SLICES,
-                normals: true,
+                normals: matches!(stage, Stage::Compute),
                 depth: true,
                 ..none
             },
@@ -171,7 +213,8 @@ impl Pass {
                 features: Features::HALF_SLICES,
                 ..none
             },
-            Pass::ImportanceGenerate
+            Pass::PrepareNormals
+            | Pass::ImportanceGenerate
             | Pass::ImportancePostA
             | Pass::ImportancePostB
             | Pass::ApplySmart
@@ -184,6 +227,7 @@ impl Pass {
     pub const fn dispatch(self) -> Dispatch {
         let (extent, layers) = match self {
             Pass::PrepareDepths => (Extent::Half, Layers::One),
+            Pass::PrepareNormals => (Extent::Full, Layers::One),
             Pass::DepthMip => (Extent::MipLevel, Layers::One),
             Pass::AdaptiveBase
             | Pass::Generate
@@ -207,7 +251,7 @@ impl Pass {
     /// The template file (under `templates/`) that emits this pass.
     pub const fn template(self) -> &'static str {
         match self {
-            Pass::PrepareDepths => "prepare_depths.wgsl.hbs",
+            Pass::PrepareDepths | Pass::PrepareNormals => "prepare_depths.wgsl.hbs",
             Pass::DepthMip => "depth_mip.wgsl.hbs",
             Pass::AdaptiveBase | Pass::Generate => "generate.wgsl.hbs",
             Pass::ImportanceGenerate | Pass::ImportancePostA | Pass::ImportancePostB => {

@@ -1,16 +1,18 @@
 //! The effect object: permutation selection, the per-frame plan and recording.
 
 use crate::composite::{Composite, CompositeCache};
-use crate::pipelines::PipelineCache;
+use crate::pipelines::{Pipeline, PipelineCache};
 use crate::resources::{Resources, Shape, FINAL, PING, PONG};
 use crate::shaders::ShaderSource;
 use crate::Error;
-use assao_model::bindings::Resource;
+use assao_model::bindings::{Resource, TargetLayer, DRAW_PARAMS_SIZE};
 use assao_model::constants::constants_size;
 use assao_model::uniforms::{self, ClipDepth, FrameInputs, Projection};
 use assao_model::{
-    DepthPrecision, Extent, Features, NormalSource, Pass, PassKey, Permutation, Preset, Settings,
+    DepthPrecision, Extent, Features, Layers, NormalSource, Pass, PassKey, Permutation, Preset,
+    Settings, Stage,
 };
+use std::num::NonZeroU64;
 
 /// How the effect is created.
 #[derive(Clone, Debug, Default)]
@@ -20,6 +22,10 @@ pub struct EffectDesc {
     pub depth_precision: DepthPrecision,
     /// Embedded modules (default) or a bundle directory.
     pub shaders: ShaderSource,
+    /// Compute dispatches writing storage textures (default), or the fragment path: full-screen
+    /// triangles writing render targets, as the original did (for comparison with what a
+    /// WebGL2 or D3D11 port runs; f16 depths then need no storage-format feature).
+    pub stage: Stage,
 }
 
 /// Supplied view-space normals.
@@ -89,8 +95,11 @@ pub struct Timestamps<'a> {
 /// Which texture a step writes (for inspection and tests).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Written {
-    /// Deinterleaved depths, this MIP level (and, at level 0, reconstructed normals).
+    /// Deinterleaved depths, this MIP level (and, at level 0 in the compute stage,
+    /// reconstructed normals).
     Depths(u32),
+    /// Reconstructed normals (fragment stage).
+    Normals,
     Ping,
     Pong,
     Final,
@@ -99,19 +108,35 @@ pub enum Written {
     Output,
 }
 
-/// One dispatch of a frame.
+/// What one step records.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Work {
+    /// A compute dispatch of this many workgroups.
+    Dispatch([u32; 3]),
+    /// A full-screen triangle into render targets of `size`, under `scissor` (left, top,
+    /// right, bottom; exclusive), for one slice (`None`: a pass not run per slice).
+    Draw {
+        size: [u32; 2],
+        scissor: [u32; 4],
+        slice: Option<u32>,
+    },
+}
+
+/// One dispatch or draw of a frame.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct StepInfo {
     pub pass: Pass,
     pub key: PassKey,
     pub writes: Written,
-    pub workgroups: [u32; 3],
+    pub work: Work,
 }
 
 struct Step {
     info: StepInfo,
     label: &'static str,
     bind_group: wgpu::BindGroup,
+    /// Fragment stage: the colour attachments, by location.
+    targets: Vec<wgpu::TextureView>,
 }
 
 /// What the cached plan (bind groups, dispatch sizes) depends on.
@@ -139,6 +164,8 @@ pub struct Effect {
     uniforms: wgpu::Buffer,
     uniform_bytes: Vec<u8>,
     counter: wgpu::Buffer,
+    /// Fragment stage: `DrawParams` of slices 0..3, one per uniform-offset-aligned block.
+    draw_params: Option<(wgpu::Buffer, u64)>,
     sampler: wgpu::Sampler,
     resources: Option<Resources>,
     generation: u64,
@@ -154,9 +181,29 @@ impl Effect {
         queue: &wgpu::Queue,
         desc: EffectDesc,
     ) -> Result<Self, Error> {
-        if desc.depth_precision == DepthPrecision::F16 && !supports_f16_storage(device) {
+        if desc.stage == Stage::Compute
+            && desc.depth_precision == DepthPrecision::F16
+            && !supports_f16_storage(device)
+        {
             return Err(Error::F16Unsupported);
         }
+        let draw_params = (desc.stage == Stage::Fragment).then(|| {
+            let stride = (device.limits().min_uniform_buffer_offset_alignment as u64)
+                .max(DRAW_PARAMS_SIZE as u64);
+            let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("assao_draw_params"),
+                size: 4 * stride,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
+            let mut bytes = vec![0u8; 4 * stride as usize];
+            for slice in 0..4u32 {
+                let at = (slice as u64 * stride) as usize;
+                bytes[at..at + 4].copy_from_slice(&(slice as i32).to_le_bytes());
+            }
+            queue.write_buffer(&buffer, 0, &bytes);
+            (buffer, stride)
+        });
         let uniforms = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("assao_constants"),
             size: constants_size() as u64,
@@ -187,6 +234,7 @@ impl Effect {
             uniforms,
             uniform_bytes: vec![0; constants_size() as usize],
             counter,
+            draw_params,
             sampler,
             resources: None,
             generation: 0,
@@ -286,6 +334,7 @@ impl Effect {
             depth: self.desc.depth_precision,
             reconstruct_normals: permutation.normals() == NormalSource::Reconstructed,
             adaptive: permutation.features().contains(Features::ADAPTIVE),
+            stage: self.desc.stage,
         };
         if self.resources.as_ref().map(|r| r.shape) != Some(shape) {
             self.resources = Some(Resources::new(&self.device, shape));
@@ -302,9 +351,9 @@ impl Effect {
             scissors,
         };
         if self.plan.as_ref().map(|p| &p.key) != Some(&key) {
-            for key in permutation.keys() {
+            for key in permutation.pass_keys(self.desc.stage) {
                 self.pipelines
-                    .get_or_create(&self.device, &self.desc.shaders, &key.project())?;
+                    .get_or_create(&self.device, &self.desc.shaders, &key)?;
             }
             let steps = self.build_steps(&key);
             self.plan = Some(Plan { key, steps });
@@ -321,21 +370,72 @@ impl Effect {
         let plan = self.plan.as_ref().expect("built above");
         for (i, step) in plan.steps.iter().take(count).enumerate() {
             let pipeline = self.pipelines.get(&step.info.key);
-            let timestamp_writes = timestamps.map(|t| wgpu::ComputePassTimestampWrites {
-                query_set: t.query_set,
-                beginning_of_pass_write_index: Some(t.first + 2 * i as u32),
-                end_of_pass_write_index: Some(t.first + 2 * i as u32 + 1),
+            let (begin, end) = timestamps.map_or((None, None), |t| {
+                (
+                    Some(t.first + 2 * i as u32),
+                    Some(t.first + 2 * i as u32 + 1),
+                )
             });
-            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some(step.label),
-                timestamp_writes,
-            });
-            pass.push_debug_group(step.label);
-            pass.set_pipeline(&pipeline.pipeline);
-            pass.set_bind_group(0, &step.bind_group, &[]);
-            let [x, y, z] = step.info.workgroups;
-            pass.dispatch_workgroups(x, y, z);
-            pass.pop_debug_group();
+            let query_set = timestamps.map(|t| t.query_set);
+            match (&pipeline.pipeline, step.info.work) {
+                (Pipeline::Compute(p), Work::Dispatch([x, y, z])) => {
+                    let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                        label: Some(step.label),
+                        timestamp_writes: query_set.map(|query_set| {
+                            wgpu::ComputePassTimestampWrites {
+                                query_set,
+                                beginning_of_pass_write_index: begin,
+                                end_of_pass_write_index: end,
+                            }
+                        }),
+                    });
+                    pass.push_debug_group(step.label);
+                    pass.set_pipeline(p);
+                    pass.set_bind_group(0, &step.bind_group, &[]);
+                    pass.dispatch_workgroups(x, y, z);
+                    pass.pop_debug_group();
+                }
+                (Pipeline::Render(p), Work::Draw { scissor, .. }) => {
+                    let attachments: Vec<Option<wgpu::RenderPassColorAttachment>> = step
+                        .targets
+                        .iter()
+                        .map(|view| {
+                            Some(wgpu::RenderPassColorAttachment {
+                                view,
+                                depth_slice: None,
+                                resolve_target: None,
+                                // Load: texels outside the scissor keep their values (§5.9).
+                                ops: wgpu::Operations {
+                                    load: wgpu::LoadOp::Load,
+                                    store: wgpu::StoreOp::Store,
+                                },
+                            })
+                        })
+                        .collect();
+                    let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                        label: Some(step.label),
+                        color_attachments: &attachments,
+                        depth_stencil_attachment: None,
+                        timestamp_writes: query_set.map(|query_set| {
+                            wgpu::RenderPassTimestampWrites {
+                                query_set,
+                                beginning_of_pass_write_index: begin,
+                                end_of_pass_write_index: end,
+                            }
+                        }),
+                        occlusion_query_set: None,
+                        multiview_mask: None,
+                    });
+                    pass.push_debug_group(step.label);
+                    pass.set_pipeline(p);
+                    pass.set_bind_group(0, &step.bind_group, &[]);
+                    let [l, t, r, b] = scissor;
+                    pass.set_scissor_rect(l, t, r - l, b - t);
+                    pass.draw(0..3, 0..1);
+                    pass.pop_debug_group();
+                }
+                _ => unreachable!("a step's work matches its pipeline's stage"),
+            }
         }
         if count >= plan.steps.len() {
             if let Some(c) = &frame.composite {
@@ -363,6 +463,7 @@ impl Effect {
         let (full_scissor, half_scissor) = key.scissors;
         let extent_of = |extent: Extent, mip: u32| -> [u32; 2] {
             match extent {
+                Extent::Full => r.shape.viewport,
                 Extent::Half => half,
                 Extent::Quarter => quarter,
                 Extent::MipLevel => [(half[0] >> mip).max(1), (half[1] >> mip).max(1)],
@@ -378,6 +479,9 @@ impl Effect {
         };
         // (pass, io) in order.
         let mut order: Vec<(Pass, Io)> = vec![(Pass::PrepareDepths, Io::default())];
+        if self.desc.stage == Stage::Fragment && perm.normals() == NormalSource::Reconstructed {
+            order.push((Pass::PrepareNormals, Io::default()));
+        }
         let f = perm.features();
         if f.contains(Features::DEPTH_MIPS) {
             for mip in 1..uniforms::depth_mip_levels(r.shape.viewport) {
@@ -432,50 +536,120 @@ impl Effect {
         let apply = *perm.passes().last().expect("apply is last");
         order.push((apply, Io::default()));
 
-        order
-            .into_iter()
-            .map(|(pass, io)| {
-                let pass_key = perm.key(pass).expect("the permutation runs it").project();
-                let pipeline = self.pipelines.get(&pass_key);
+        let stage = self.desc.stage;
+        let mut steps = Vec::new();
+        for (pass, io) in order {
+            let pass_key = perm.pass_key(pass, stage).expect("the permutation runs it");
+            let pipeline = self.pipelines.get(&pass_key);
+            let dispatch = pass.dispatch();
+            let extent = extent_of(dispatch.extent, io.mip);
+            let writes = match pass {
+                Pass::PrepareDepths => Written::Depths(0),
+                Pass::PrepareNormals => Written::Normals,
+                Pass::DepthMip => Written::Depths(io.mip),
+                Pass::ImportanceGenerate | Pass::ImportancePostB => Written::Importance,
+                Pass::ImportancePostA => Written::ImportancePong,
+                Pass::ApplySmart | Pass::ApplyNonSmart | Pass::ApplyNonSmartHalf => Written::Output,
+                _ => [Written::Ping, Written::Pong, Written::Final][io.ao_out],
+            };
+            let label = label(pass);
+            // Compute: one step; fragment: one draw per slice for the per-slice passes.
+            let slices: Vec<Option<u32>> = match (stage, dispatch.layers) {
+                (Stage::Fragment, Layers::Slices) => perm.slices().map(Some).collect(),
+                _ => vec![None],
+            };
+            for slice in slices {
                 let entries: Vec<wgpu::BindGroupEntry> = pipeline
                     .bindings
                     .iter()
                     .map(|b| wgpu::BindGroupEntry {
                         binding: b.binding,
-                        resource: self.resource(r, key, b.resource, &io),
+                        resource: self.resource(r, key, b.resource, &io, slice),
                     })
                     .collect();
-                let label = label(pass);
                 let bind_group = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
                     label: Some(label),
                     layout: &pipeline.layout,
                     entries: &entries,
                 });
-                let dispatch = pass.dispatch();
-                let workgroups =
-                    dispatch.workgroups(extent_of(dispatch.extent, io.mip), perm.slice_count());
-                let writes = match pass {
-                    Pass::PrepareDepths => Written::Depths(0),
-                    Pass::DepthMip => Written::Depths(io.mip),
-                    Pass::ImportanceGenerate | Pass::ImportancePostB => Written::Importance,
-                    Pass::ImportancePostA => Written::ImportancePong,
-                    Pass::ApplySmart | Pass::ApplyNonSmart | Pass::ApplyNonSmartHalf => {
-                        Written::Output
+                let (work, targets) = match stage {
+                    Stage::Compute => (
+                        Work::Dispatch(dispatch.workgroups(extent, perm.slice_count())),
+                        Vec::new(),
+                    ),
+                    Stage::Fragment => {
+                        // The render targets' size, and the part of them the pass covers.
+                        let (size, scissor) = match dispatch.extent {
+                            Extent::HalfScissor => (half, half_scissor),
+                            Extent::FullScissor => (r.shape.viewport, full_scissor),
+                            _ => (extent, [0, 0, extent[0], extent[1]]),
+                        };
+                        let targets = pipeline
+                            .render_targets
+                            .iter()
+                            .map(|t| self.target(r, t.resource, t.layer, &io, slice))
+                            .collect();
+                        (
+                            Work::Draw {
+                                size,
+                                scissor,
+                                slice,
+                            },
+                            targets,
+                        )
                     }
-                    _ => [Written::Ping, Written::Pong, Written::Final][io.ao_out],
                 };
-                Step {
+                steps.push(Step {
                     info: StepInfo {
                         pass,
                         key: pass_key,
                         writes,
-                        workgroups,
+                        work,
                     },
                     label,
                     bind_group,
-                }
-            })
-            .collect()
+                    targets,
+                });
+            }
+        }
+        steps
+    }
+
+    /// The view a fragment-stage render target writes.
+    fn target(
+        &self,
+        r: &Resources,
+        resource: Resource,
+        layer: TargetLayer,
+        io: &Io,
+        slice: Option<u32>,
+    ) -> wgpu::TextureView {
+        let layer = match layer {
+            TargetLayer::None => 0,
+            TargetLayer::Slice(l) => l,
+            TargetLayer::DrawSlice => slice.expect("a per-slice pass has a slice"),
+        } as usize;
+        let imp = |i: usize| {
+            &r.importance
+                .as_ref()
+                .expect("importance maps exist on the adaptive path")[i]
+                .1
+        };
+        match resource {
+            Resource::DepthsLevel0 => &r.depth_targets[0][layer],
+            Resource::DepthMipTarget => &r.depth_targets[io.mip as usize][layer],
+            Resource::ReconstructedNormals => {
+                &r.normals
+                    .as_ref()
+                    .expect("reconstructed normals exist when normals are not supplied")
+                    .1
+            }
+            Resource::AoOut => &r.ao_layer_views[io.ao_out * 4 + layer],
+            Resource::ImportanceOut => imp(io.imp_out),
+            Resource::Output => &r.output_view,
+            other => unreachable!("{other:?} is not a render target"),
+        }
+        .clone()
     }
 
     fn resource<'a>(
@@ -484,6 +658,7 @@ impl Effect {
         key: &'a PlanKey,
         resource: Resource,
         io: &Io,
+        slice: Option<u32>,
     ) -> wgpu::BindingResource<'a> {
         use wgpu::BindingResource as B;
         let imp = |i: usize| {
@@ -515,6 +690,17 @@ impl Effect {
             Resource::LoadCounter => self.counter.as_entire_binding(),
             Resource::Output => B::TextureView(&r.output_view),
             Resource::LinearClampSampler => B::Sampler(&self.sampler),
+            Resource::DrawParams => {
+                let (buffer, stride) = self
+                    .draw_params
+                    .as_ref()
+                    .expect("draw parameters exist in the fragment stage");
+                B::Buffer(wgpu::BufferBinding {
+                    buffer,
+                    offset: slice.expect("a per-slice pass has a slice") as u64 * stride,
+                    size: NonZeroU64::new(DRAW_PARAMS_SIZE as u64),
+                })
+            }
         }
     }
 
@@ -524,7 +710,7 @@ impl Effect {
         self.resources.as_ref().map(|r| &r.output)
     }
 
-    /// The dispatches of the last recorded frame, in order.
+    /// The dispatches (or draws) of the last recorded frame, in order.
     pub fn steps(&self) -> impl Iterator<Item = StepInfo> + '_ {
         self.plan
             .iter()
@@ -551,7 +737,7 @@ impl Effect {
         self.resources.as_ref().map_or(0, |r| r.bytes) + constants_size() as u64 + 4
     }
 
-    /// Number of compute pipelines created so far (each pass key once).
+    /// Number of pipelines created so far (each pass key once).
     pub fn pipeline_count(&self) -> usize {
         self.pipelines.len()
     }
@@ -595,6 +781,7 @@ impl Io {
 fn label(pass: Pass) -> &'static str {
     match pass {
         Pass::PrepareDepths => "assao_prepare_depths",
+        Pass::PrepareNormals => "assao_prepare_normals",
         Pass::DepthMip => "assao_depth_mip",
         Pass::AdaptiveBase => "assao_adaptive_base",
         Pass::ImportanceGenerate => "assao_importance_generate",

@@ -1,10 +1,10 @@
-//! Bind group layouts built from the model's binding table, and compute pipelines created once
-//! per pass key.
+//! Bind group layouts built from the model's binding table, and pipelines (compute, or render
+//! for the fragment stage) created once per pass key.
 
 use crate::shaders::ShaderSource;
 use crate::Error;
 use assao_model::bindings::{self, BindingKind, StorageFormat, TextureDim};
-use assao_model::PassKey;
+use assao_model::{PassKey, Stage, COMPUTE_ENTRY, FRAGMENT_ENTRY, VERTEX_ENTRY};
 use std::collections::HashMap;
 use std::num::NonZeroU64;
 
@@ -25,7 +25,7 @@ fn view_dimension(dim: TextureDim) -> wgpu::TextureViewDimension {
 }
 
 /// The layout entry of one binding of the table.
-fn layout_entry(binding: &bindings::Binding) -> wgpu::BindGroupLayoutEntry {
+fn layout_entry(binding: &bindings::Binding, stage: Stage) -> wgpu::BindGroupLayoutEntry {
     let ty = match binding.kind {
         BindingKind::Uniform { size } => wgpu::BindingType::Buffer {
             ty: wgpu::BufferBindingType::Uniform,
@@ -53,17 +53,27 @@ fn layout_entry(binding: &bindings::Binding) -> wgpu::BindGroupLayoutEntry {
     };
     wgpu::BindGroupLayoutEntry {
         binding: binding.binding,
-        visibility: wgpu::ShaderStages::COMPUTE,
+        visibility: match stage {
+            Stage::Compute => wgpu::ShaderStages::COMPUTE,
+            Stage::Fragment => wgpu::ShaderStages::FRAGMENT,
+        },
         ty,
         count: None,
     }
 }
 
-/// One pass module, ready to dispatch.
+/// A compute pipeline, or a render pipeline of the fragment stage.
+pub(crate) enum Pipeline {
+    Compute(wgpu::ComputePipeline),
+    Render(wgpu::RenderPipeline),
+}
+
+/// One pass module, ready to dispatch or draw.
 pub(crate) struct PassPipeline {
     pub layout: wgpu::BindGroupLayout,
-    pub pipeline: wgpu::ComputePipeline,
+    pub pipeline: Pipeline,
     pub bindings: Vec<bindings::Binding>,
+    pub render_targets: Vec<bindings::RenderTarget>,
 }
 
 /// Pipelines by pass key, created on first use and kept.
@@ -107,7 +117,10 @@ fn create(
     let slug = key.slug();
     let wgsl = source.wgsl(key)?;
     let bindings = bindings::bindings(key);
-    let entries: Vec<_> = bindings.iter().map(layout_entry).collect();
+    let entries: Vec<_> = bindings
+        .iter()
+        .map(|b| layout_entry(b, key.stage))
+        .collect();
     let label = format!("assao_{slug}");
     let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
         label: Some(&label),
@@ -122,17 +135,58 @@ fn create(
         label: Some(&label),
         source: wgpu::ShaderSource::Wgsl(wgsl),
     });
-    let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-        label: Some(&label),
-        layout: Some(&pipeline_layout),
-        module: &module,
-        entry_point: Some("main"),
-        compilation_options: Default::default(),
-        cache: None,
-    });
+    let render_targets = bindings::render_targets(key);
+    let pipeline = match key.stage {
+        Stage::Compute => Pipeline::Compute(device.create_compute_pipeline(
+            &wgpu::ComputePipelineDescriptor {
+                label: Some(&label),
+                layout: Some(&pipeline_layout),
+                module: &module,
+                entry_point: Some(COMPUTE_ENTRY),
+                compilation_options: Default::default(),
+                cache: None,
+            },
+        )),
+        Stage::Fragment => {
+            let targets: Vec<Option<wgpu::ColorTargetState>> = render_targets
+                .iter()
+                .map(|t| {
+                    Some(wgpu::ColorTargetState {
+                        format: storage_format(t.format),
+                        blend: None,
+                        write_mask: wgpu::ColorWrites::ALL,
+                    })
+                })
+                .collect();
+            Pipeline::Render(
+                device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                    label: Some(&label),
+                    layout: Some(&pipeline_layout),
+                    vertex: wgpu::VertexState {
+                        module: &module,
+                        entry_point: Some(VERTEX_ENTRY),
+                        compilation_options: Default::default(),
+                        buffers: &[],
+                    },
+                    primitive: wgpu::PrimitiveState::default(),
+                    depth_stencil: None,
+                    multisample: wgpu::MultisampleState::default(),
+                    fragment: Some(wgpu::FragmentState {
+                        module: &module,
+                        entry_point: Some(FRAGMENT_ENTRY),
+                        compilation_options: Default::default(),
+                        targets: &targets,
+                    }),
+                    multiview_mask: None,
+                    cache: None,
+                }),
+            )
+        }
+    };
     Ok(PassPipeline {
         layout,
         pipeline,
         bindings,
+        render_targets,
     })
 }

@@ -2,7 +2,7 @@
 //! size, the depth storage format, the normal source or the adaptive path change.
 
 use assao_model::uniforms::sizes;
-use assao_model::DepthPrecision;
+use assao_model::{DepthPrecision, Stage};
 
 /// Indices of the three AO arrays (R = AO, G = packed edges; 4 layers, Hw×Hh).
 pub(crate) const PING: usize = 0;
@@ -17,6 +17,8 @@ pub(crate) struct Shape {
     pub depth: DepthPrecision,
     pub reconstruct_normals: bool,
     pub adaptive: bool,
+    /// Compute: storage textures; fragment: render attachments with single-layer views.
+    pub stage: Stage,
 }
 
 pub(crate) struct Resources {
@@ -26,10 +28,13 @@ pub(crate) struct Resources {
     pub depths_all: wgpu::TextureView,
     /// One view per MIP level (0..4), each a single-level array of the 4 slices.
     pub depths_level: Vec<wgpu::TextureView>,
+    /// Fragment stage: `[level][slice]` single-layer views, the render targets.
+    pub depth_targets: Vec<[wgpu::TextureView; 4]>,
     pub ao: [wgpu::Texture; 3],
     pub ao_views: [wgpu::TextureView; 3],
-    /// Single-layer views of the AO arrays, for the one-time clear.
-    ao_layer_views: Vec<wgpu::TextureView>,
+    /// Single-layer views of the AO arrays (`array * 4 + slice`): the one-time clear and the
+    /// fragment stage's render targets.
+    pub ao_layer_views: Vec<wgpu::TextureView>,
     pub normals: Option<(wgpu::Texture, wgpu::TextureView)>,
     /// Importance map and its pong (Qw×Qh), adaptive only.
     pub importance: Option<[(wgpu::Texture, wgpu::TextureView); 2]>,
@@ -48,6 +53,7 @@ struct Spec<'a> {
     format: wgpu::TextureFormat,
     /// Also a render attachment (for the one-time clear).
     render: bool,
+    stage: Stage,
 }
 
 fn texture(device: &wgpu::Device, spec: Spec, bytes: &mut u64) -> wgpu::Texture {
@@ -58,10 +64,13 @@ fn texture(device: &wgpu::Device, spec: Spec, bytes: &mut u64) -> wgpu::Texture 
         mips,
         format,
         render,
+        stage,
     } = spec;
-    let mut usage = wgpu::TextureUsages::TEXTURE_BINDING
-        | wgpu::TextureUsages::STORAGE_BINDING
-        | wgpu::TextureUsages::COPY_SRC;
+    let mut usage = wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_SRC;
+    usage |= match stage {
+        Stage::Compute => wgpu::TextureUsages::STORAGE_BINDING,
+        Stage::Fragment => wgpu::TextureUsages::RENDER_ATTACHMENT,
+    };
     if render {
         usage |= wgpu::TextureUsages::RENDER_ATTACHMENT;
     }
@@ -123,6 +132,7 @@ impl Resources {
             mips,
             format,
             render,
+            stage: shape.stage,
         };
         let depths = texture(
             device,
@@ -133,6 +143,14 @@ impl Resources {
         let depths_level = (0..mips)
             .map(|k| view(&depths, "assao_depths_level", D2Array, Some(k), None))
             .collect();
+        let depth_targets = match shape.stage {
+            Stage::Compute => Vec::new(),
+            Stage::Fragment => (0..mips)
+                .map(|k| {
+                    [0, 1, 2, 3].map(|l| view(&depths, "assao_depths_target", D2, Some(k), Some(l)))
+                })
+                .collect(),
+        };
         let rgba8 = wgpu::TextureFormat::Rgba8Unorm;
         let ao =
             AO_NAMES.map(|name| texture(device, spec(name, half, 4, 1, rgba8, true), &mut bytes));
@@ -168,6 +186,7 @@ impl Resources {
             depths,
             depths_all,
             depths_level,
+            depth_targets,
             ao,
             ao_views,
             ao_layer_views,

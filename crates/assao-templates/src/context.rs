@@ -1,6 +1,8 @@
 //! The template context of one pass key: the only place a key becomes template values.
 
-use assao_model::{bindings, constants, kernel, Features, Layers, NormalSource, Pass, PassKey};
+use assao_model::{
+    bindings, constants, kernel, Features, Layers, NormalSource, Pass, PassKey, Stage,
+};
 use serde::Serialize;
 use std::collections::BTreeMap;
 
@@ -8,6 +10,13 @@ use std::collections::BTreeMap;
 #[derive(Serialize)]
 pub struct Context {
     pub slug: String,
+    /// The stage: `compute` (storage-texture writes) or `fragment` (render targets).
+    pub compute: bool,
+    pub fragment: bool,
+    /// Fragment stage: the generated output struct (empty for compute).
+    pub outputs: String,
+    /// The slices computed, in order (0..3, or 0 and 3 on the checkerboard).
+    pub slices: Vec<u32>,
     /// `is.<pass_name>`: true for this key's pass (names with `_` for `-`).
     pub is: BTreeMap<String, bool>,
     /// `f.<feature field>`: the key's (projected) features, plus `any_edges`.
@@ -100,14 +109,23 @@ impl Context {
         let dispatch = key.pass.dispatch();
         Context {
             slug: key.slug(),
+            compute: key.stage == Stage::Compute,
+            fragment: key.stage == Stage::Fragment,
+            outputs: bindings::wgsl_outputs(key),
+            slices: if key.features.contains(Features::HALF_SLICES) {
+                vec![0, 3]
+            } else {
+                vec![0, 1, 2, 3]
+            },
             is,
             f,
             base,
             supplied: key.normals == Some(NormalSource::Supplied),
             reconstructed: key.normals == Some(NormalSource::Reconstructed),
             slice_count: key.slice_count(),
-            slice_layers: dispatch.layers == Layers::Slices
-                || key.pass.reads().features.contains(Features::HALF_SLICES),
+            slice_layers: key.stage == Stage::Compute
+                && (dispatch.layers == Layers::Slices
+                    || key.pass.reads().features.contains(Features::HALF_SLICES)),
             taps,
             tap_count,
             adaptive_taps: if key.features.contains(Features::ADAPTIVE) {
