@@ -25,9 +25,9 @@ fn engine(bundle: &Bundle) -> &EngineEntry {
 
 /// Files of a bundle holding every valid key of both stages on every target of its stage: one
 /// per key and target, less the GLSL ES files skipped (r16float storage for ES 3.10, the load
-/// counter for ES 3.00), plus the manifest.
+/// counter for ES 3.00), plus the manifest and its reflection document.
 fn full_matrix_files(keys: &[PassKey]) -> usize {
-    1 + keys
+    2 + keys
         .iter()
         .map(|k| {
             let layout = Layout::new(k);
@@ -59,7 +59,7 @@ const EXAMPLES: &[Expected] = &[
         file: "deferred.ron",
         permutations: 4, // High, Highest × supplied × f16, f32
         modules: 13,
-        files: 53,
+        files: 54,
         targets: &[
             Target::Wgsl,
             Target::Spirv,
@@ -80,7 +80,7 @@ const EXAMPLES: &[Expected] = &[
         // 5 compute modules (Metal, Vulkan) + 6 fragment modules (D3D11: prepare-normals is
         // its own pass there).
         modules: 11,
-        files: 33,
+        files: 34,
         targets: &[
             Target::Wgsl,
             Target::Spirv,
@@ -101,7 +101,7 @@ const EXAMPLES: &[Expected] = &[
         permutations: 1, // Low × reconstructed × f32
         // 4 compute modules (WebGPU) + 5 fragment modules (WebGL2).
         modules: 9,
-        files: 20,
+        files: 21,
         targets: &[
             Target::Wgsl,
             Target::GlslEs300Vertex,
@@ -154,7 +154,11 @@ fn example_manifests_need_far_fewer_permutations_than_the_full_matrix() {
         assert_eq!(e.targets, ex.targets, "{}", ex.file);
 
         // Only the selected targets' files, and every module entry lists only those.
-        for path in bundle.files.keys().filter(|p| *p != "manifest.ron") {
+        for path in bundle
+            .files
+            .keys()
+            .filter(|p| *p != "manifest.ron" && *p != "REFLECTION.md")
+        {
             assert!(
                 ex.targets
                     .iter()

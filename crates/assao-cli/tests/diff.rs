@@ -90,6 +90,7 @@ fn one_changed_template_line_shows_in_its_modules_and_the_presets_that_run_them(
     let headers: Vec<&str> = full.lines().filter(|l| l.starts_with("+++ ")).collect();
     // The manifest (hashes), the compute module's 8 text targets and the fragment module's
     // 6 (its GLSL ES vertex shader does not contain the line); the SPIR-V binaries are a line.
+    // REFLECTION.md restates the manifest and is not compared.
     assert_eq!(headers.len(), 15, "{headers:#?}");
     for h in &headers[1..] {
         let expected = format!("+++ {}/modules/{MODULE}.", b.display());

@@ -5,6 +5,8 @@
 //!
 //! Layout of a bundle directory:
 //! - `manifest.ron`: see [`Manifest`];
+//! - `REFLECTION.md`: the manifest as a human-readable document (objects, uniform layout, pass
+//!   order, and per module its bindings in every target, render targets, reads and writes);
 //! - `modules/<slug>.<ext>`: one file per module and target ([`Target::extension`]).
 //!
 //! Content hashes are SHA-256. A module's hash covers, for each emitted target in
@@ -17,7 +19,7 @@ use crate::compile::{compile, generator, CompiledModule};
 use crate::reflect::BindingReflection;
 use crate::targets::{Emitted, EntryPoint, Target};
 use crate::{Error, TemplateSet};
-use assao_model::bindings::RenderTarget;
+use assao_model::bindings::{BindingKind, ObjectInfo, RenderTarget, Resource, OBJECTS};
 use assao_model::constants::{self, Field};
 use assao_model::{
     Api, Capabilities, DepthInput, DepthPrecision, Dispatch, EngineError, EngineManifest, Features,
@@ -31,7 +33,7 @@ use std::path::{Path, PathBuf};
 /// The manifest's `format` value; a directory whose manifest has it is a bundle.
 pub const FORMAT: &str = "assao-bundle";
 /// Bumped when the manifest's structure changes.
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2;
 /// The manifest file name inside a bundle.
 pub const MANIFEST: &str = "manifest.ron";
 /// The folder holding the module files.
@@ -417,6 +419,9 @@ pub struct Manifest {
     pub engine: Option<EngineEntry>,
     /// Layout of the one uniform buffer every module binds at `@group(0) @binding(0)`.
     pub constants: ConstantsLayout,
+    /// Every buffer, texture and sampler the effect uses: owner, size relative to the
+    /// viewport, layers, MIP levels and format.
+    pub objects: &'static [ObjectInfo],
     pub presets: Vec<PresetEntry>,
     pub modules: Vec<ModuleEntry>,
 }
@@ -518,9 +523,54 @@ pub struct ModuleEntry {
     pub bindings: Vec<BindingReflection>,
     /// Fragment stage: colour attachments by location (empty for compute).
     pub render_targets: Vec<RenderTarget>,
+    /// What the pass reads and writes, as views of [`Manifest::objects`].
+    pub reads: Vec<Access>,
+    pub writes: Vec<Access>,
     pub targets: Vec<TargetEntry>,
     /// SHA-256 over the module's files (see the module docs).
     pub hash: String,
+}
+
+/// One resource a pass reads or writes: its binding role and the object it is a view of.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Access {
+    pub resource: Resource,
+    pub object: &'static str,
+    pub part: &'static str,
+}
+
+impl Access {
+    fn new(resource: Resource) -> Access {
+        let (object, part) = resource.object();
+        Access {
+            resource,
+            object,
+            part,
+        }
+    }
+}
+
+/// Reads and writes of a module, from its bindings and render targets.
+fn accesses(m: &CompiledModule) -> (Vec<Access>, Vec<Access>) {
+    let mut reads = Vec::new();
+    let mut writes = Vec::new();
+    for b in &m.layout.bindings {
+        match b.kind {
+            BindingKind::StorageTexture { .. } => writes.push(Access::new(b.resource)),
+            BindingKind::LoadCounter { read_write: true } => {
+                reads.push(Access::new(b.resource));
+                writes.push(Access::new(b.resource));
+            }
+            _ => reads.push(Access::new(b.resource)),
+        }
+    }
+    for t in &m.layout.render_targets {
+        let a = Access::new(t.resource);
+        if !writes.contains(&a) {
+            writes.push(a);
+        }
+    }
+    (reads, writes)
 }
 
 #[derive(Clone, Debug, Serialize)]
@@ -571,6 +621,7 @@ fn module_entry(m: &CompiledModule) -> ModuleEntry {
         });
     }
     let dispatch = m.key.pass.dispatch();
+    let (reads, writes) = accesses(m);
     ModuleEntry {
         slug,
         stage: m.key.stage,
@@ -587,6 +638,8 @@ fn module_entry(m: &CompiledModule) -> ModuleEntry {
         },
         bindings: m.layout.bindings.clone(),
         render_targets: m.layout.render_targets.clone(),
+        reads,
+        writes,
         targets,
         hash: hex(&h.finalize()),
     }
@@ -714,12 +767,17 @@ impl Bundle {
                 slice_struct_size: constants::struct_size_align(constants::SLICE_FIELDS).0,
                 slice_fields: field_entries(constants::SLICE_FIELDS),
             },
+            objects: OBJECTS,
             presets,
             modules,
         };
         let text = ron::ser::to_string_pretty(&manifest, ron::ser::PrettyConfig::new())
             .map_err(|e| Error::Internal(format!("manifest serialisation: {e}")))?;
         files.insert(MANIFEST.to_owned(), format!("{text}\n").into_bytes());
+        files.insert(
+            crate::document::REFLECTION.to_owned(),
+            crate::document::reflection_markdown(&manifest).into_bytes(),
+        );
         Ok(Bundle { manifest, files })
     }
 

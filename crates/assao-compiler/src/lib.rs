@@ -21,6 +21,7 @@
 
 pub mod bundle;
 mod compile;
+pub mod document;
 mod error;
 pub mod reflect;
 pub mod targets;
@@ -30,4 +31,4 @@ pub use assao_templates::{TemplateSet, TEMPLATE_FILES};
 pub use bundle::{Bundle, BundleInputs};
 pub use compile::{compile, generator, parse_and_validate, render, CompiledModule};
 pub use error::Error;
-pub use targets::{Emitted, EntryPoint, ShaderStage, Target};
+pub use targets::{Emitted, EntryPoint, GlName, ShaderStage, Target};

@@ -31,7 +31,8 @@ pub struct BindingReflection {
     /// GLSL `layout(binding = N)`: texture units, image units, UBO and SSBO points are numbered
     /// separately; samplers have none (naga combines them with the textures they sample).
     pub glsl_binding: Option<u8>,
-    /// HLSL register, e.g. `t1, space0`; samplers go through naga's sampler heap.
+    /// HLSL register as naga writes it, e.g. `t1` (`, spaceN` only for group N > 0); samplers
+    /// go through naga's sampler heap (compute modules only).
     pub hlsl_register: String,
     /// MSL argument slot within its table ([`msl_table`]): `[[buffer(n)]]`, `[[texture(n)]]`
     /// or `[[sampler(n)]]`.
@@ -87,17 +88,23 @@ impl Layout {
                     BindingClass::StorageBuffer => Some(next(&mut glsl_next, "ssbo")),
                     BindingClass::Sampler => None,
                 };
+                // As naga writes it: the space only when it is not 0 (shader model 5.0 has none).
+                let space = if b.group == 0 {
+                    String::new()
+                } else {
+                    format!(", space{}", b.group)
+                };
                 let hlsl_register = match (c, b.kind) {
-                    (BindingClass::Uniform, _) => format!("b{}, space{}", b.binding, b.group),
+                    (BindingClass::Uniform, _) => format!("b{}{space}", b.binding),
                     (BindingClass::SampledTexture, _)
                     | (_, BindingKind::LoadCounter { read_write: false }) => {
-                        format!("t{}, space{}", b.binding, b.group)
+                        format!("t{}{space}", b.binding)
                     }
                     (BindingClass::StorageTexture | BindingClass::StorageBuffer, _) => {
-                        format!("u{}, space{}", b.binding, b.group)
+                        format!("u{}{space}", b.binding)
                     }
                     (BindingClass::Sampler, _) => format!(
-                        "sampler heap nagaSamplerHeap[nagaGroup{}SamplerIndexArray[{}]]",
+                        "sampler heap nagaSamplerHeap[nagaGroup{}SamplerIndexArray[{}]] (SM 5.1+)",
                         b.group, b.binding
                     ),
                 };

@@ -189,6 +189,45 @@ impl ShaderStage {
 pub struct EntryPoint {
     pub stage: ShaderStage,
     pub name: String,
+    /// GLSL only: the names naga gave the bindings this entry point uses, from its GLSL
+    /// reflection (what `glGetUniformBlockIndex` / `glGetUniformLocation` take; GLSL ES 3.00
+    /// has no binding qualifiers). Empty for the other targets.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub gl_names: Vec<GlName>,
+}
+
+/// One GLSL name of a binding: a uniform or storage block, an image, or a combined
+/// texture-sampler (`sampler` is the sampler's binding then).
+#[derive(Clone, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize)]
+pub struct GlName {
+    pub binding: u32,
+    pub name: String,
+    pub sampler: Option<u32>,
+}
+
+fn gl_names(module: &naga::Module, info: &glsl::ReflectionInfo) -> Vec<GlName> {
+    let binding = |h: naga::Handle<naga::GlobalVariable>| {
+        module.global_variables[h]
+            .binding
+            .as_ref()
+            .map_or(u32::MAX, |b| b.binding)
+    };
+    let mut out: Vec<GlName> = info
+        .texture_mapping
+        .iter()
+        .map(|(name, m)| GlName {
+            binding: binding(m.texture),
+            name: name.clone(),
+            sampler: m.sampler.map(binding),
+        })
+        .chain(info.uniforms.iter().map(|(&h, name)| GlName {
+            binding: binding(h),
+            name: name.clone(),
+            sampler: None,
+        }))
+        .collect();
+    out.sort();
+    out
 }
 
 /// What one target produced: the file, or why it was not emitted.
@@ -240,6 +279,7 @@ pub fn wgsl_entry_points(stage: Stage) -> Vec<EntryPoint> {
         .map(|&s| EntryPoint {
             stage: s,
             name: s.wgsl_entry().to_owned(),
+            gl_names: Vec::new(),
         })
         .collect()
 }
@@ -261,7 +301,11 @@ pub fn emit_all(
         stages
             .iter()
             .zip(names)
-            .map(|(&stage, name)| EntryPoint { stage, name })
+            .map(|(&stage, name)| EntryPoint {
+                stage,
+                name,
+                gl_names: Vec::new(),
+            })
             .collect()
     };
     let file = |bytes: Vec<u8>, entry_points: Vec<EntryPoint>| Emitted::File {
@@ -350,11 +394,12 @@ pub fn emit_all(
             naga::proc::BoundsCheckPolicies::default(),
         )
         .map_err(|e| backend_error(slug, target, e))?;
-        writer.write().map_err(|e| backend_error(slug, target, e))?;
+        let reflection = writer.write().map_err(|e| backend_error(slug, target, e))?;
         // A GLSL shader's entry point is always `main`.
         let entry = vec![EntryPoint {
             stage: shader_stage,
             name: "main".to_owned(),
+            gl_names: gl_names(module, &reflection),
         }];
         out.insert(target, file(with_header(target, text), entry));
     }
