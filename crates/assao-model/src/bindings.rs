@@ -123,7 +123,13 @@ pub fn render_targets(key: &PassKey) -> Vec<RenderTarget> {
     if key.stage == Stage::Compute {
         return Vec::new();
     }
-    const SLICE_NAMES: [&str; 4] = ["slice0", "slice1", "slice2", "slice3"];
+    // No name ends in a digit: naga appends `_` to those in its outputs.
+    const SLICE_NAMES: [&str; 4] = [
+        "slice0_depth",
+        "slice1_depth",
+        "slice2_depth",
+        "slice3_depth",
+    ];
     let depth_format = depth_format(key);
     let target = |location: u32, name, resource, format, layer| RenderTarget {
         location,
