@@ -25,8 +25,6 @@ pub struct Context {
     pub base: bool,
     pub supplied: bool,
     pub reconstructed: bool,
-    /// Slices computed (4, or 2 on the checkerboard).
-    pub slice_count: u32,
     /// The pass maps invocations or loop indices to slices.
     pub slice_layers: bool,
     /// Fixed taps as WGSL `vec4<f32>(x, y, weight, mip bias)` literals.
@@ -122,7 +120,6 @@ impl Context {
             base,
             supplied: key.normals == Some(NormalSource::Supplied),
             reconstructed: key.normals == Some(NormalSource::Reconstructed),
-            slice_count: key.slice_count(),
             slice_layers: key.stage == Stage::Compute
                 && (dispatch.layers == Layers::Slices
                     || key.pass.reads().features.contains(Features::HALF_SLICES)),
