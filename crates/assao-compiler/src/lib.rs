@@ -21,6 +21,7 @@
 
 pub mod bundle;
 mod compile;
+pub mod cost;
 pub mod document;
 mod error;
 pub mod reflect;

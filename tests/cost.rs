@@ -1,0 +1,152 @@
+//! The static cost count (`assao_compiler::cost`) against fetch counts derived by hand from
+//! the specification's kernels (spec §4.3-§4.7, §5, §6, §7.1), for every module of both stages:
+//! the bench's cost model rests on these numbers.
+
+use assao_compiler::cost::{key_cost, Cost};
+use assao_compiler::TemplateSet;
+use assao_model::{kernel, Features, NormalSource, Pass, PassKey, Stage};
+use std::collections::BTreeMap;
+
+fn map(entries: &[(&str, u32)]) -> BTreeMap<String, u32> {
+    entries
+        .iter()
+        .filter(|(_, n)| *n > 0)
+        .map(|(k, n)| (k.to_string(), *n))
+        .collect()
+}
+
+/// What a pass must fetch and store per invocation, from the spec.
+fn expected(key: &PassKey) -> Cost {
+    let f = key.features;
+    let compute = key.stage == Stage::Compute;
+    let slices = key.slice_count();
+    let flag = |b: bool| u32::from(b);
+    // A bilinear tap: one filtered sample (compute), or four loads filtered by hand (fragment).
+    let bilinear = |name: &str,
+                    taps: u32,
+                    loads: &mut Vec<(String, u32)>,
+                    samples: &mut Vec<(String, u32)>| {
+        if compute {
+            samples.push((name.to_owned(), taps));
+        } else {
+            loads.push((name.to_owned(), 4 * taps));
+        }
+    };
+    let mut loads: Vec<(String, u32)> = Vec::new();
+    let mut samples: Vec<(String, u32)> = Vec::new();
+    let mut stores: Vec<(&str, u32)> = Vec::new();
+    let mut atomics = 0;
+    let out = |name: &'static str, n: u32, stores: &mut Vec<(&str, u32)>| {
+        if compute {
+            stores.push((name, n));
+        }
+    };
+    let reconstructed = key.normals == Some(NormalSource::Reconstructed);
+    match key.pass {
+        Pass::PrepareDepths => {
+            // One depth per slice; the compute pass also reconstructs each slice pixel's normal
+            // from its own and four neighbours' depths (§7.1).
+            let per_slice = 1 + if compute && reconstructed { 5 } else { 0 };
+            loads.push(("source_depth".into(), slices * per_slice));
+            out("depths_out", slices, &mut stores);
+            if compute && reconstructed {
+                stores.push(("normals_out", slices));
+            }
+        }
+        Pass::PrepareNormals => loads.push(("source_depth".into(), 5)),
+        Pass::DepthMip => {
+            loads.push(("mip_source".into(), 16));
+            out("mip_target", 4, &mut stores);
+        }
+        Pass::AdaptiveBase | Pass::Generate => {
+            let adaptive = f.contains(Features::ADAPTIVE);
+            let taps = if key.pass == Pass::AdaptiveBase {
+                kernel::ADAPTIVE_BASE_TAPS
+            } else if adaptive {
+                // Every extra tap (the count is for a texel that takes them all).
+                kernel::ADAPTIVE_EXTRA_TAPS
+            } else {
+                key.quality.unwrap().fixed_taps()
+            };
+            let neighbours = key.pass == Pass::Generate
+                && f.intersects(Features::DEPTH_EDGES | Features::DETAIL_AO);
+            // Centre, the four neighbours for edges or detail (§4.5, §4.7), two sides a tap.
+            loads.push(("depths".into(), 1 + 4 * flag(neighbours) + 2 * taps));
+            let normal_edges = key.pass == Pass::Generate && f.contains(Features::NORMAL_EDGES);
+            loads.push(("normals".into(), 1 + 4 * flag(normal_edges)));
+            if key.pass == Pass::Generate && adaptive {
+                loads.push(("base_ao".into(), 1));
+                bilinear("importance", 1, &mut loads, &mut samples);
+            }
+            out("ao_out", 1, &mut stores);
+        }
+        Pass::ImportanceGenerate => {
+            loads.push(("base_ao".into(), 16));
+            out("importance_out", 1, &mut stores);
+        }
+        Pass::ImportancePostA | Pass::ImportancePostB => {
+            bilinear("importance_in", 4, &mut loads, &mut samples);
+            out("importance_out", 1, &mut stores);
+            atomics = flag(key.pass == Pass::ImportancePostB);
+        }
+        Pass::BlurSmart | Pass::BlurWide => {
+            loads.push(("ao_in".into(), 5));
+            out("ao_out", 1, &mut stores);
+        }
+        Pass::BlurNonSmart => {
+            loads.push(("ao_in".into(), 1));
+            bilinear("ao_in", 4, &mut loads, &mut samples);
+            out("ao_out", 1, &mut stores);
+        }
+        Pass::ApplySmart => {
+            loads.push(("final_ao".into(), 1));
+            bilinear("final_ao", 3, &mut loads, &mut samples);
+            out("output", 1, &mut stores);
+        }
+        Pass::ApplyNonSmart => {
+            bilinear("final_ao", 4, &mut loads, &mut samples);
+            out("output", 1, &mut stores);
+        }
+        Pass::ApplyNonSmartHalf => {
+            bilinear("final_ao", 2, &mut loads, &mut samples);
+            out("output", 1, &mut stores);
+        }
+    }
+    let merge = |v: Vec<(String, u32)>| {
+        let mut m = BTreeMap::new();
+        for (k, n) in v {
+            if n > 0 {
+                *m.entry(k).or_insert(0) += n;
+            }
+        }
+        m
+    };
+    Cost {
+        loads: merge(loads),
+        samples: merge(samples),
+        stores: map(&stores),
+        atomics,
+    }
+}
+
+#[test]
+fn every_module_fetches_what_the_spec_says() {
+    let templates = TemplateSet::embedded().unwrap();
+    let mut failures = Vec::new();
+    let mut checked = 0;
+    for stage in Stage::ALL {
+        for key in PassKey::all_in(*stage) {
+            let got = key_cost(&templates, &key).unwrap_or_else(|e| panic!("{e}"));
+            let want = expected(&key);
+            if got != want {
+                failures.push(format!(
+                    "{}: counted {got:?}, expected {want:?}",
+                    key.slug()
+                ));
+            }
+            checked += 1;
+        }
+    }
+    assert!(checked > 1400, "{checked}");
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
