@@ -288,14 +288,39 @@ fn bench_writes_table_csv_and_plot_naming_the_adapter() {
         md.contains("Adapter: **") && csv.starts_with("# adapter: ") && svg.contains("on "),
         "adapter named"
     );
-    // 5 presets × 2 normal sources, one size: 10 data rows after the comment and header.
-    assert_eq!(csv.lines().count(), 12, "{csv}");
-    for line in csv.lines().skip(2) {
+    // 5 presets × 2 normal sources, one size: 10 data rows after the two comments (adapter,
+    // measured limits) and the header.
+    assert_eq!(csv.lines().count(), 13, "{csv}");
+    assert!(csv
+        .lines()
+        .nth(1)
+        .unwrap()
+        .starts_with("# limits: r32float "));
+    let header: Vec<&str> = csv.lines().nth(2).unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    for line in csv.lines().skip(3) {
         let fields: Vec<&str> = line.split(',').collect();
-        let gpu_ms: f64 = fields[7].parse().unwrap();
-        let rmse: f64 = fields[17].parse().unwrap();
-        assert!(gpu_ms > 0.0 && (0.0..=1.0).contains(&rmse), "{line}");
+        let num = |name: &str| -> f64 { fields[col(name)].parse().unwrap() };
+        assert!(num("gpu_ms_median") > 0.0, "{line}");
+        assert!((0.0..=1.0).contains(&num("rmse_vs_converged")), "{line}");
+        // The cost model: every frame fetches and moves bytes, so its bound is positive.
+        assert!(
+            num("fetches_per_px") > 1.0 && num("bytes_per_px") > 1.0,
+            "{line}"
+        );
+        assert!(
+            num("bound_ms") > 0.0 && num("ratio_to_bound") > 0.0,
+            "{line}"
+        );
+        assert!(
+            fields[col("pass_bounds_ms")].contains("generate="),
+            "{line}"
+        );
     }
+    assert!(
+        md.contains("## Limits of this GPU") && md.contains("× bound"),
+        "{md}"
+    );
     assert!(svg.contains("<polyline"), "Pareto front drawn");
     // The references are cached: a second run reads them instead of ray tracing again.
     let files = std::fs::read_dir(&cache).unwrap().count();

@@ -129,6 +129,9 @@ pub struct StepInfo {
     pub key: PassKey,
     pub writes: Written,
     pub work: Work,
+    /// Texels the step computes: its extent times its slices (compute), or the scissor area
+    /// of the draw.
+    pub texels: u64,
 }
 
 struct Step {
@@ -572,6 +575,7 @@ impl Effect {
                     layout: &pipeline.layout,
                     entries: &entries,
                 });
+                let area = |e: [u32; 2]| e[0] as u64 * e[1] as u64;
                 let (work, targets) = match stage {
                     Stage::Compute => (
                         Work::Dispatch(dispatch.workgroups(extent, perm.slice_count())),
@@ -599,12 +603,25 @@ impl Effect {
                         )
                     }
                 };
+                let texels = match work {
+                    Work::Dispatch(_) => {
+                        let layers = match dispatch.layers {
+                            Layers::One => 1,
+                            Layers::Slices => perm.slice_count() as u64,
+                        };
+                        area(extent) * layers
+                    }
+                    Work::Draw { scissor, .. } => {
+                        area([scissor[2] - scissor[0], scissor[3] - scissor[1]])
+                    }
+                };
                 steps.push(Step {
                     info: StepInfo {
                         pass,
                         key: pass_key,
                         writes,
                         work,
+                        texels,
                     },
                     label,
                     bind_group,

@@ -17,6 +17,8 @@
 
 mod configs;
 mod errors;
+mod limits;
+mod model;
 mod plot;
 mod report;
 mod timing;
@@ -62,6 +64,10 @@ pub struct BenchArgs {
     /// Measure only the errors (no timing): for machines without a GPU worth timing.
     #[arg(long)]
     pub errors_only: bool,
+    /// Timed runs of each limit microbenchmark (fetch rate per format, bandwidth); the median
+    /// is kept.
+    #[arg(long, default_value_t = 20)]
+    pub limit_runs: u32,
     /// Where the references are cached.
     #[arg(long, default_value = ".assao-cache")]
     pub cache: PathBuf,
@@ -110,14 +116,44 @@ pub fn bench(args: BenchArgs) -> Result<()> {
         "references ready after {:.1} s",
         started.elapsed().as_secs_f64()
     );
+    // The machine's limits on the same GPU, at the half size of the largest timed viewport.
+    let limits = match sizes.iter().max_by_key(|s| s[0] as u64 * s[1] as u64) {
+        Some(&largest) => {
+            let [_, half, _] = assao_model::uniforms::sizes(largest);
+            let l = limits::measure(&device, &queue, half, args.limit_runs)
+                .context("measuring the fetch rate and bandwidth")?;
+            eprintln!(
+                "limits: {}; bandwidth {:.0} GB/s",
+                l.fetch_rate
+                    .iter()
+                    .map(|(f, r)| format!("{} {:.3} Gfetch/s", f.name(), r * 1e-9))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                l.bandwidth * 1e-9
+            );
+            Some(l)
+        }
+        None => None,
+    };
+    let mut model = model::Model::new()?;
     let mut rows = Vec::new();
     let mut timer = timing::Timer::new(&device, &queue)?;
     let mut error_effect = assao_runtime::offline::effect(&device, &queue)?;
     for (c, config) in configs.iter().enumerate() {
         let errors = errors::measure(&device, &queue, &mut error_effect, config, &references)?;
         let mut timings = Vec::new();
-        for &size in &sizes {
-            timings.push(timer.time(config, &scenes, size, args.warmup, args.frames)?);
+        if let Some(limits) = &limits {
+            for &size in &sizes {
+                timings.push(timer.time(
+                    config,
+                    &scenes,
+                    size,
+                    args.warmup,
+                    args.frames,
+                    &mut model,
+                    limits,
+                )?);
+            }
         }
         eprintln!(
             "[{}/{}] {}: {}",
@@ -139,11 +175,27 @@ pub fn bench(args: BenchArgs) -> Result<()> {
         // leaves complete files for what it measured (they say how many configurations).
         report::write(
             &args.out,
-            &meta(&args, &summary, &scenes, &references, started, error_size),
+            &meta(
+                &args,
+                &summary,
+                &scenes,
+                &references,
+                &limits,
+                started,
+                error_size,
+            ),
             &rows,
         )?;
     }
-    let meta = meta(&args, &summary, &scenes, &references, started, error_size);
+    let meta = meta(
+        &args,
+        &summary,
+        &scenes,
+        &references,
+        &limits,
+        started,
+        error_size,
+    );
     report::write(&args.out, &meta, &rows)?;
     println!(
         "wrote {} (bench.md, bench.csv, bench.svg) in {:.0} s",
@@ -158,6 +210,7 @@ fn meta(
     adapter: &gpu::AdapterSummary,
     scenes: &[Scene],
     references: &errors::References,
+    limits: &Option<limits::Limits>,
     started: Instant,
     error_size: [u32; 2],
 ) -> report::Meta {
@@ -172,6 +225,7 @@ fn meta(
         border: args.border,
         scenes: scenes.iter().map(|s| s.name.clone()).collect(),
         model_bias: references.model_bias(),
+        limits: limits.clone(),
         seconds: started.elapsed().as_secs_f64(),
     }
 }

@@ -1,6 +1,8 @@
 //! bench.md, bench.csv and bench.svg.
 
 use super::errors::Errors;
+use super::limits::Limits;
+use super::model::FrameCost;
 use super::timing::Timing;
 use super::Config;
 use anyhow::{Context as _, Result};
@@ -26,7 +28,15 @@ pub struct Meta {
     pub border: u32,
     pub scenes: Vec<String>,
     pub model_bias: Vec<(String, bool, Stats)>,
+    pub limits: Option<Limits>,
     pub seconds: f64,
+}
+
+/// Bound in ms and measured / bound of a timing.
+fn bound(t: &Timing) -> Option<(f64, f64)> {
+    let m: &FrameCost = t.model.as_ref()?;
+    let ms = m.bound_s * 1e3;
+    Some((ms, t.total.median_ms / ms))
 }
 
 fn normals(supplied: bool) -> &'static str {
@@ -63,7 +73,19 @@ pub fn csv(meta: &Meta, rows: &[Row]) -> String {
         meta.adapter.backend,
         meta.command
     );
-    out.push_str("preset,normals,blur_passes,blur_runs,adaptive_limit,width,height,gpu_ms_median,gpu_ms_p10,gpu_ms_p90,frames,record_us_median,memory_bytes,passes,rmse_vs_converged,max_vs_converged,psnr_vs_converged,rmse_vs_truth,max_vs_truth,psnr_vs_truth,bias_vs_truth\n");
+    if let Some(l) = &meta.limits {
+        let _ = writeln!(
+            out,
+            "# limits: {}; bandwidth {:.1} GB/s",
+            l.fetch_rate
+                .iter()
+                .map(|(f, r)| format!("{} {:.2} Gfetch/s", f.name(), r * 1e-9))
+                .collect::<Vec<_>>()
+                .join(", "),
+            l.bandwidth * 1e-9
+        );
+    }
+    out.push_str("preset,normals,blur_passes,blur_runs,adaptive_limit,width,height,gpu_ms_median,gpu_ms_p10,gpu_ms_p90,frames,record_us_median,memory_bytes,passes,bound_ms,ratio_to_bound,fetches_per_px,bytes_per_px,pass_bounds_ms,rmse_vs_converged,max_vs_converged,psnr_vs_converged,rmse_vs_truth,max_vs_truth,psnr_vs_truth,bias_vs_truth\n");
     for r in rows {
         let c = &r.config;
         for t in &r.timings {
@@ -73,9 +95,25 @@ pub fn csv(meta: &Meta, rows: &[Row]) -> String {
                 .map(|(p, s)| format!("{}={:.4}", p.name(), s.median_ms))
                 .collect();
             let e = &r.errors;
+            let px = t.size[0] as f64 * t.size[1] as f64;
+            let (bound_ms, ratio) = bound(t).unwrap_or((f64::NAN, f64::NAN));
+            let (fetches, bytes, pass_bounds) =
+                t.model
+                    .as_ref()
+                    .map_or((f64::NAN, f64::NAN, String::new()), |m| {
+                        (
+                            m.fetches / px,
+                            m.bytes / px,
+                            m.passes
+                                .iter()
+                                .map(|(p, c)| format!("{}={:.4}", p.name(), c.bound_s * 1e3))
+                                .collect::<Vec<_>>()
+                                .join(" "),
+                        )
+                    });
             let _ = writeln!(
                 out,
-                "{},{},{},{},{},{},{},{:.4},{:.4},{:.4},{},{:.1},{},{},{:.5},{:.5},{:.2},{:.5},{:.5},{:.2},{:.5}",
+                "{},{},{},{},{},{},{},{:.4},{:.4},{:.4},{},{:.1},{},{},{:.4},{:.2},{:.1},{:.1},{},{:.5},{:.5},{:.2},{:.5},{:.5},{:.2},{:.5}",
                 c.preset.name,
                 normals(c.supplied_normals),
                 c.settings.blur_pass_count,
@@ -90,6 +128,11 @@ pub fn csv(meta: &Meta, rows: &[Row]) -> String {
                 t.record_us,
                 t.memory_bytes,
                 passes.join(" "),
+                bound_ms,
+                ratio,
+                fetches,
+                bytes,
+                pass_bounds,
                 e.vs_converged.rmse,
                 e.vs_converged.max_abs,
                 e.vs_converged.psnr_db,
@@ -139,6 +182,32 @@ pub fn markdown(meta: &Meta, rows: &[Row]) -> String {
         meta.seconds
     );
     let _ = writeln!(out, "![GPU time against error](bench.svg)\n");
+    if let Some(l) = &meta.limits {
+        let _ = writeln!(out, "## Limits of this GPU (measured in this run)\n");
+        let _ = writeln!(
+            out,
+            "Point-sampled fetches from a {}x{}x4 2D array, 32 per invocation at the effect's sample-disk offsets scaled to {:.0} texels and rotated per 4x4 pattern and slice (median of {} runs); bandwidth from a copy of {} MiB between two storage buffers (read + write, median of {} runs).\n",
+            l.fetch_size[0],
+            l.fetch_size[1],
+            l.fetch_radius,
+            l.runs,
+            l.copy_bytes >> 20,
+            l.runs
+        );
+        let _ = writeln!(out, "| limit | measured |\n|---|---|");
+        for (f, r) in &l.fetch_rate {
+            let _ = writeln!(out, "| {} fetches | {:.3} G/s |", f.name(), r * 1e-9);
+        }
+        let _ = writeln!(
+            out,
+            "| memory bandwidth | {:.0} GB/s |\n",
+            l.bandwidth * 1e-9
+        );
+        let _ = writeln!(
+            out,
+            "The cost model: per pass, the texture fetches (each module's static count per invocation, from its naga IR, times the texels it computes) and the bytes it must move (each texture it reads once, each texel it writes once); its lower bound is the larger of fetches / fetch rate (by format) and bytes / bandwidth, summed over the passes. The ratio is measured median / bound: 1 would be a pass running at the machine's measured limit.\n"
+        );
+    }
     let _ = writeln!(
         out,
         "## Model bias of the estimator (converged vs ray-traced)\n"
@@ -168,6 +237,10 @@ pub fn markdown(meta: &Meta, rows: &[Row]) -> String {
         let _ = write!(header, " GPU ms {}x{} |", s[0], s[1]);
         rule.push_str("---|");
     }
+    for s in &sizes {
+        let _ = write!(header, " bound ms (× bound) {}x{} |", s[0], s[1]);
+        rule.push_str("---|");
+    }
     header.push_str(" record µs | memory MiB | RMSE vs converged | RMSE vs truth | max vs truth |");
     rule.push_str("---|---|---|---|---|");
     let _ = writeln!(out, "{header}\n{rule}");
@@ -192,6 +265,14 @@ pub fn markdown(meta: &Meta, rows: &[Row]) -> String {
                 t.total.median_ms, t.total.p10_ms, t.total.p90_ms
             );
         }
+        for t in &r.timings {
+            match bound(t) {
+                Some((ms, ratio)) => {
+                    let _ = write!(line, " {ms:.3} ({ratio:.1}×) |");
+                }
+                None => line.push_str(" – |"),
+            }
+        }
         let last = r.timings.last();
         let _ = write!(
             line,
@@ -204,26 +285,61 @@ pub fn markdown(meta: &Meta, rows: &[Row]) -> String {
         );
         let _ = writeln!(out, "{line}");
     }
-    let _ = writeln!(out, "\n## Per pass (median ms) at the defaults\n");
+    let _ = writeln!(
+        out,
+        "\n## Per pass at the defaults: measured and modelled\n"
+    );
     for r in rows
         .iter()
         .filter(|r| r.config.settings == r.config.preset.settings)
     {
         for t in &r.timings {
-            let passes: Vec<String> = t
-                .passes
-                .iter()
-                .map(|(p, s)| format!("{} {:.3}", p.name(), s.median_ms))
-                .collect();
+            let px = t.size[0] as f64 * t.size[1] as f64;
             let _ = writeln!(
                 out,
-                "- {} {} {}x{}: {}",
+                "### {} {} {}x{}: {:.3} ms\n",
                 r.config.preset.name,
                 normals(r.config.supplied_normals),
                 t.size[0],
                 t.size[1],
-                passes.join(", ")
+                t.total.median_ms
             );
+            let _ = writeln!(
+                out,
+                "| pass | GPU ms (median) | fetches / px | bytes / px | fetch bound ms | byte bound ms | bound ms | × bound |\n|---|---|---|---|---|---|---|---|"
+            );
+            for (pass, spread) in &t.passes {
+                let c = t
+                    .model
+                    .as_ref()
+                    .and_then(|m| m.passes.iter().find(|(p, _)| p == pass))
+                    .map(|(_, c)| *c);
+                match c {
+                    Some(c) => {
+                        let _ = writeln!(
+                            out,
+                            "| {} | {:.4} | {:.1} | {:.1} | {:.4} | {:.4} | {:.4} | {:.1} |",
+                            pass.name(),
+                            spread.median_ms,
+                            c.fetches / px,
+                            c.bytes / px,
+                            c.fetch_s * 1e3,
+                            c.bytes_s * 1e3,
+                            c.bound_s * 1e3,
+                            spread.median_ms / (c.bound_s * 1e3)
+                        );
+                    }
+                    None => {
+                        let _ = writeln!(
+                            out,
+                            "| {} | {:.4} | – | – | – | – | – | – |",
+                            pass.name(),
+                            spread.median_ms
+                        );
+                    }
+                }
+            }
+            let _ = writeln!(out);
         }
     }
     out

@@ -1,9 +1,11 @@
 //! GPU time from timestamp queries (per pass and in total), CPU recording time and memory.
 
+use super::limits::Limits;
+use super::model::{FrameCost, Model};
 use super::Config;
 use anyhow::{Context as _, Result};
 use assao_reference::scene::{DepthConvention, Scene};
-use assao_runtime::{gpu, Effect, EffectDesc, Frame, NormalsInput, Pass, Timestamps};
+use assao_runtime::{gpu, Effect, EffectDesc, Frame, NormalsInput, Pass, StepInfo, Timestamps};
 use std::collections::{BTreeMap, HashMap};
 use std::time::Instant;
 
@@ -42,6 +44,8 @@ pub struct Timing {
     pub record_us: f64,
     pub memory_bytes: u64,
     pub frames: usize,
+    /// The cost model of this configuration's frame at this size (with the measured limits).
+    pub model: Option<FrameCost>,
 }
 
 struct SceneTextures {
@@ -141,7 +145,8 @@ impl Timer {
         })
     }
 
-    /// Times one configuration at one size over every scene.
+    /// Times one configuration at one size over every scene, and models its frame.
+    #[allow(clippy::too_many_arguments)]
     pub fn time(
         &mut self,
         config: &Config,
@@ -149,7 +154,10 @@ impl Timer {
         size: [u32; 2],
         warmup: u32,
         frames: u32,
+        model: &mut Model,
+        limits: &Limits,
     ) -> Result<Timing> {
+        let mut frame_cost = None;
         let mut totals = Vec::new();
         let mut per_pass: BTreeMap<usize, (Pass, Vec<f64>)> = BTreeMap::new();
         let mut record_us = Vec::new();
@@ -178,7 +186,11 @@ impl Timer {
                 effect.record(&mut encoder, &config.preset, &config.settings, &frame)?;
                 self.queue.submit([encoder.finish()]);
             }
-            let steps: Vec<Pass> = effect.steps().map(|s| s.pass).collect();
+            let infos: Vec<StepInfo> = effect.steps().collect();
+            if frame_cost.is_none() {
+                frame_cost = Some(model.frame(&infos, size, Default::default(), limits)?);
+            }
+            let steps: Vec<Pass> = infos.iter().map(|s| s.pass).collect();
             let per_frame = 2 * steps.len() as u32;
             let batch = (QUERIES / per_frame).max(1);
             let mut done = 0;
@@ -238,6 +250,7 @@ impl Timer {
             record_us: Spread::of(record_us).median_ms,
             memory_bytes,
             frames: frames_measured,
+            model: frame_cost,
         })
     }
 }

@@ -1,0 +1,363 @@
+//! The machine's achievable limits, measured on the same GPU in the same run as the effect:
+//! point-sampled texture fetches with an ASSAO-like scattered footprint (per format), and
+//! memory bandwidth (a buffer copy larger than any cache). They are the denominators of the cost
+//! model's lower bound ([`super::model`]).
+//!
+//! The shaders here are measurement tooling, not ASSAO passes, so they are written in this file
+//! rather than in `templates/` and are in no bundle.
+
+use anyhow::{Context as _, Result};
+use assao_model::kernel;
+use std::fmt::Write as _;
+
+/// Texel formats the passes fetch.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum FetchFormat {
+    R32Float,
+    R16Float,
+    Rgba8Unorm,
+}
+
+impl FetchFormat {
+    pub const ALL: [FetchFormat; 3] = [
+        FetchFormat::R32Float,
+        FetchFormat::R16Float,
+        FetchFormat::Rgba8Unorm,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            FetchFormat::R32Float => "r32float",
+            FetchFormat::R16Float => "r16float",
+            FetchFormat::Rgba8Unorm => "rgba8unorm",
+        }
+    }
+
+    pub fn bytes(self) -> u64 {
+        match self {
+            FetchFormat::R32Float | FetchFormat::Rgba8Unorm => 4,
+            FetchFormat::R16Float => 2,
+        }
+    }
+
+    fn wgpu(self) -> wgpu::TextureFormat {
+        match self {
+            FetchFormat::R32Float => wgpu::TextureFormat::R32Float,
+            FetchFormat::R16Float => wgpu::TextureFormat::R16Float,
+            FetchFormat::Rgba8Unorm => wgpu::TextureFormat::Rgba8Unorm,
+        }
+    }
+}
+
+/// What was measured.
+#[derive(Clone, Debug)]
+pub struct Limits {
+    /// Texture size of the fetch test (a half-resolution slice array: W×H×4 layers).
+    pub fetch_size: [u32; 2],
+    /// Radius of the scattered footprint, in texels.
+    pub fetch_radius: f32,
+    /// Point-sampled fetches per second by format (median of the runs).
+    pub fetch_rate: Vec<(FetchFormat, f64)>,
+    /// Bytes per second read plus written by a buffer copy of `copy_bytes` (median).
+    pub bandwidth: f64,
+    pub copy_bytes: u64,
+    pub runs: u32,
+}
+
+impl Limits {
+    pub fn rate(&self, format: FetchFormat) -> f64 {
+        self.fetch_rate
+            .iter()
+            .find(|(f, _)| *f == format)
+            .map_or(f64::NAN, |(_, r)| *r)
+    }
+}
+
+const TAPS: usize = 32;
+const WORKGROUP: u32 = 8;
+
+/// A compute shader fetching `TAPS` texels per invocation from one slice of a 2D array, at the
+/// sample disk's offsets (the effect's own, spec §4.3) scaled to `radius` and rotated per 4x4
+/// pixel pattern and slice, as the generate pass does; it writes the sum so nothing is elided.
+fn fetch_shader() -> String {
+    let mut disk = String::new();
+    for t in &kernel::SAMPLE_DISK[..TAPS] {
+        let _ = write!(disk, "vec2<f32>({:?}, {:?}), ", t[0], t[1]);
+    }
+    format!(
+        "struct Params {{ size: vec2<u32>, radius: f32, pad: u32 }}
+@group(0) @binding(0) var<uniform> params: Params;
+@group(0) @binding(1) var src: texture_2d_array<f32>;
+@group(0) @binding(2) var dst: texture_storage_2d_array<r32float, write>;
+const DISK = array<vec2<f32>, {TAPS}>({disk});
+@compute @workgroup_size({WORKGROUP}, {WORKGROUP}, 1)
+fn main(@builtin(global_invocation_id) gid: vec3<u32>) {{
+    if (any(gid.xy >= params.size)) {{ return; }}
+    let k = f32((gid.x & 3u) + 4u * (gid.y & 3u)) + f32(gid.z) * 0.25;
+    let a = k * 0.3926991;
+    let c = cos(a) * params.radius;
+    let s = sin(a) * params.radius;
+    let last = vec2<i32>(params.size) - 1;
+    let p = vec2<i32>(gid.xy);
+    var sum = 0.0;
+    for (var i = 0; i < {TAPS}; i++) {{
+        let d = DISK[i];
+        let o = vec2<i32>(round(vec2<f32>(c * d.x - s * d.y, s * d.x + c * d.y)));
+        sum += textureLoad(src, clamp(p + o, vec2<i32>(0), last), i32(gid.z), 0).x;
+    }}
+    textureStore(dst, gid.xy, i32(gid.z), vec4<f32>(sum, 0.0, 0.0, 0.0));
+}}
+"
+    )
+}
+
+const COPY_SHADER: &str = "
+@group(0) @binding(0) var<storage, read> src: array<vec4<u32>>;
+@group(0) @binding(1) var<storage, read_write> dst: array<vec4<u32>>;
+@compute @workgroup_size(256, 1, 1)
+fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) n: vec3<u32>) {
+    let i = gid.x + gid.y * n.x * 256u;
+    if (i < arrayLength(&src)) {
+        dst[i] = src[i];
+    }
+}
+";
+
+struct Gpu<'a> {
+    device: &'a wgpu::Device,
+    queue: &'a wgpu::Queue,
+    query_set: wgpu::QuerySet,
+    resolve: wgpu::Buffer,
+    readback: wgpu::Buffer,
+}
+
+impl Gpu<'_> {
+    /// Median GPU time in seconds of `runs` dispatches, each in its own compute pass.
+    fn time(
+        &self,
+        pipeline: &wgpu::ComputePipeline,
+        bind_group: &wgpu::BindGroup,
+        groups: [u32; 3],
+        runs: u32,
+    ) -> Result<f64> {
+        let mut encoder = self.device.create_command_encoder(&Default::default());
+        // One untimed warm-up dispatch.
+        for r in 0..=runs {
+            let timestamp_writes = (r > 0).then(|| wgpu::ComputePassTimestampWrites {
+                query_set: &self.query_set,
+                beginning_of_pass_write_index: Some(2 * (r - 1)),
+                end_of_pass_write_index: Some(2 * (r - 1) + 1),
+            });
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("assao_bench_limits"),
+                timestamp_writes,
+            });
+            pass.set_pipeline(pipeline);
+            pass.set_bind_group(0, bind_group, &[]);
+            pass.dispatch_workgroups(groups[0], groups[1], groups[2]);
+        }
+        encoder.resolve_query_set(&self.query_set, 0..2 * runs, &self.resolve, 0);
+        encoder.copy_buffer_to_buffer(&self.resolve, 0, &self.readback, 0, 16 * runs as u64);
+        self.queue.submit([encoder.finish()]);
+        let slice = self.readback.slice(..16 * runs as u64);
+        slice.map_async(wgpu::MapMode::Read, |_| {});
+        self.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .context("waiting for the GPU")?;
+        let ticks: Vec<u64> = {
+            let view = slice.get_mapped_range().context("mapping timestamps")?;
+            view.chunks_exact(8)
+                .map(|c| u64::from_le_bytes(c.try_into().expect("8 bytes")))
+                .collect()
+        };
+        self.readback.unmap();
+        let period = self.queue.get_timestamp_period() as f64 * 1e-9;
+        let mut times: Vec<f64> = ticks
+            .chunks_exact(2)
+            .map(|t| t[1].saturating_sub(t[0]) as f64 * period)
+            .collect();
+        times.sort_by(f64::total_cmp);
+        Ok(times[times.len() / 2])
+    }
+}
+
+fn pipeline(device: &wgpu::Device, label: &str, wgsl: &str) -> wgpu::ComputePipeline {
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some(label),
+        source: wgpu::ShaderSource::Wgsl(wgsl.into()),
+    });
+    device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        label: Some(label),
+        layout: None,
+        module: &module,
+        entry_point: Some("main"),
+        compilation_options: Default::default(),
+        cache: None,
+    })
+}
+
+/// Measures the fetch rates on a `fetch_size` × 4-layer array (the half-resolution slices of
+/// the largest timed viewport) and the bandwidth on a copy of up to 128 MiB.
+pub fn measure(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    fetch_size: [u32; 2],
+    runs: u32,
+) -> Result<Limits> {
+    let runs = runs.max(1);
+    let bytes = 16 * runs as u64;
+    let gpu = Gpu {
+        device,
+        queue,
+        query_set: device.create_query_set(&wgpu::QuerySetDescriptor {
+            label: Some("assao_bench_limits"),
+            ty: wgpu::QueryType::Timestamp,
+            count: 2 * runs,
+        }),
+        resolve: device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("assao_bench_limits_resolve"),
+            size: bytes,
+            usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: false,
+        }),
+        readback: device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("assao_bench_limits_readback"),
+            size: bytes,
+            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+            mapped_at_creation: false,
+        }),
+    };
+
+    // Fetch rate per format.
+    let [w, h] = fetch_size;
+    let radius = 24.0f32.min(w.min(h) as f32 / 4.0).max(1.0);
+    let fetch = pipeline(device, "assao_bench_fetch", &fetch_shader());
+    let extent = wgpu::Extent3d {
+        width: w,
+        height: h,
+        depth_or_array_layers: 4,
+    };
+    let dst = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("assao_bench_fetch_dst"),
+        size: extent,
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: wgpu::TextureFormat::R32Float,
+        usage: wgpu::TextureUsages::STORAGE_BINDING,
+        view_formats: &[],
+    });
+    let mut params = Vec::new();
+    params.extend_from_slice(&w.to_le_bytes());
+    params.extend_from_slice(&h.to_le_bytes());
+    params.extend_from_slice(&radius.to_le_bytes());
+    params.extend_from_slice(&0u32.to_le_bytes());
+    let uniform = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("assao_bench_fetch_params"),
+        size: 16,
+        usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    queue.write_buffer(&uniform, 0, &params);
+    let dst_view = dst.create_view(&Default::default());
+    let invocations = w as u64 * h as u64 * 4;
+    let mut fetch_rate = Vec::new();
+    for format in FetchFormat::ALL {
+        let src = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("assao_bench_fetch_src"),
+            size: extent,
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: format.wgpu(),
+            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+            view_formats: &[],
+        });
+        // Deterministic, varied contents (a hash of the texel index); any values will do.
+        let texel = format.bytes() as usize;
+        let data: Vec<u8> = (0..invocations as usize * texel)
+            .map(|i| (i.wrapping_mul(2654435761) >> 13) as u8 & 0x3f)
+            .collect();
+        queue.write_texture(
+            src.as_image_copy(),
+            &data,
+            wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(w * texel as u32),
+                rows_per_image: Some(h),
+            },
+            extent,
+        );
+        let src_view = src.create_view(&wgpu::TextureViewDescriptor {
+            dimension: Some(wgpu::TextureViewDimension::D2Array),
+            ..Default::default()
+        });
+        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("assao_bench_fetch"),
+            layout: &fetch.get_bind_group_layout(0),
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: uniform.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: wgpu::BindingResource::TextureView(&src_view),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: wgpu::BindingResource::TextureView(&dst_view),
+                },
+            ],
+        });
+        let groups = [w.div_ceil(WORKGROUP), h.div_ceil(WORKGROUP), 4];
+        let seconds = gpu.time(&fetch, &bind_group, groups, runs)?;
+        fetch_rate.push((format, invocations as f64 * TAPS as f64 / seconds));
+    }
+
+    // Bandwidth: a copy between two buffers larger than any cache.
+    let limit = device.limits().max_storage_buffer_binding_size;
+    let copy_bytes = (limit as u64).min(128 << 20) / 16 * 16;
+    let make = |label, usage| {
+        device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(label),
+            size: copy_bytes,
+            usage,
+            mapped_at_creation: false,
+        })
+    };
+    let src = make("assao_bench_copy_src", wgpu::BufferUsages::STORAGE);
+    let dst = make("assao_bench_copy_dst", wgpu::BufferUsages::STORAGE);
+    let copy = pipeline(device, "assao_bench_copy", COPY_SHADER);
+    let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("assao_bench_copy"),
+        layout: &copy.get_bind_group_layout(0),
+        entries: &[
+            wgpu::BindGroupEntry {
+                binding: 0,
+                resource: src.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 1,
+                resource: dst.as_entire_binding(),
+            },
+        ],
+    });
+    let elements = copy_bytes / 16;
+    let groups = elements.div_ceil(256);
+    let max_x = device.limits().max_compute_workgroups_per_dimension as u64;
+    let (gx, gy) = if groups <= max_x {
+        (groups, 1)
+    } else {
+        (max_x, groups.div_ceil(max_x))
+    };
+    let seconds = gpu.time(&copy, &bind_group, [gx as u32, gy as u32, 1], runs)?;
+    Ok(Limits {
+        fetch_size,
+        fetch_radius: radius,
+        fetch_rate,
+        bandwidth: 2.0 * copy_bytes as f64 / seconds,
+        copy_bytes,
+        runs,
+    })
+}

@@ -1,0 +1,169 @@
+//! The cost model: for every step of a frame, the texture fetches (each module's static count
+//! per invocation, `assao_compiler::cost`, times the texels the step computes) and the bytes it
+//! must move at least (every texture it reads once, every texel it writes once), and from the
+//! measured [`Limits`] the lower bound of its GPU time: the larger of fetches / fetch rate and
+//! bytes / bandwidth. The sum over the steps bounds the frame.
+
+use super::limits::{FetchFormat, Limits};
+use anyhow::{anyhow, Result};
+use assao_compiler::cost::{key_cost, Cost};
+use assao_compiler::TemplateSet;
+use assao_model::bindings::{self, BindingKind, Resource, StorageFormat};
+use assao_model::uniforms::{depth_mip_levels, sizes};
+use assao_model::{DepthPrecision, Pass, PassKey};
+use assao_runtime::{StepInfo, Written};
+use std::collections::HashMap;
+
+/// The model of one pass kind in one frame (its steps summed).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct PassCost {
+    pub fetches: f64,
+    pub bytes: f64,
+    /// Seconds at the measured fetch rates.
+    pub fetch_s: f64,
+    /// Seconds at the measured bandwidth.
+    pub bytes_s: f64,
+    /// Σ over the steps of max(fetch_s, bytes_s).
+    pub bound_s: f64,
+}
+
+/// The model of one frame.
+#[derive(Clone, Debug, Default)]
+pub struct FrameCost {
+    pub passes: Vec<(Pass, PassCost)>,
+    pub fetches: f64,
+    pub bytes: f64,
+    pub bound_s: f64,
+}
+
+/// Static costs per module, computed once.
+pub struct Model {
+    templates: TemplateSet,
+    costs: HashMap<PassKey, Cost>,
+}
+
+fn storage(format: StorageFormat) -> FetchFormat {
+    match format {
+        StorageFormat::R16Float => FetchFormat::R16Float,
+        StorageFormat::R32Float => FetchFormat::R32Float,
+        StorageFormat::Rgba8Unorm => FetchFormat::Rgba8Unorm,
+    }
+}
+
+impl Model {
+    pub fn new() -> Result<Model> {
+        Ok(Model {
+            templates: TemplateSet::embedded()?,
+            costs: HashMap::new(),
+        })
+    }
+
+    fn cost(&mut self, key: &PassKey) -> Result<&Cost> {
+        if !self.costs.contains_key(key) {
+            let c = key_cost(&self.templates, key)?;
+            self.costs.insert(*key, c);
+        }
+        Ok(&self.costs[key])
+    }
+
+    /// The model of a frame with these steps at this viewport. `depth` is the depth storage;
+    /// the caller's depth is r32float and supplied normals rgba8unorm (as the bench uploads
+    /// them).
+    pub fn frame(
+        &mut self,
+        steps: &[StepInfo],
+        viewport: [u32; 2],
+        depth: DepthPrecision,
+        limits: &Limits,
+    ) -> Result<FrameCost> {
+        let [full, half, quarter] = sizes(viewport);
+        let area = |s: [u32; 2]| s[0] as f64 * s[1] as f64;
+        let depth_format = match depth {
+            DepthPrecision::F16 => FetchFormat::R16Float,
+            DepthPrecision::F32 => FetchFormat::R32Float,
+        };
+        let levels = depth_mip_levels(viewport);
+        let level_area = |k: u32| area([(half[0] >> k).max(1), (half[1] >> k).max(1)]);
+        let mut frame = FrameCost::default();
+        for step in steps {
+            let cost = self.cost(&step.key)?.clone();
+            let binds = bindings::bindings(&step.key);
+            let texels = step.texels as f64;
+            let mip = match step.writes {
+                Written::Depths(k) => k,
+                _ => 0,
+            };
+            // What a read binding's texel is, and the bytes of the part of the object it reads.
+            let read = |resource: Resource| -> Option<(FetchFormat, f64)> {
+                let d = depth_format.bytes() as f64;
+                Some(match resource {
+                    Resource::SourceDepth => (FetchFormat::R32Float, 4.0 * area(full)),
+                    Resource::Normals => (FetchFormat::Rgba8Unorm, 4.0 * area(full)),
+                    Resource::Depths => (
+                        depth_format,
+                        4.0 * d * (0..levels).map(level_area).sum::<f64>(),
+                    ),
+                    Resource::DepthMipSource => {
+                        (depth_format, 4.0 * d * level_area(mip.saturating_sub(1)))
+                    }
+                    Resource::AoIn | Resource::FinalAo => {
+                        (FetchFormat::Rgba8Unorm, 4.0 * 4.0 * area(half))
+                    }
+                    Resource::ImportanceIn => (FetchFormat::Rgba8Unorm, 4.0 * area(quarter)),
+                    _ => return None,
+                })
+            };
+            let mut fetch_s = 0.0;
+            let mut fetches = 0.0;
+            let mut bytes = 0.0;
+            for b in &binds {
+                let n = cost.loads.get(b.name).copied().unwrap_or(0)
+                    + cost.samples.get(b.name).copied().unwrap_or(0);
+                match b.kind {
+                    BindingKind::Texture { .. } if n > 0 => {
+                        let (format, footprint) = read(b.resource).ok_or_else(|| {
+                            anyhow!("{}: no footprint for {:?}", step.key, b.resource)
+                        })?;
+                        let count = n as f64 * texels;
+                        fetches += count;
+                        fetch_s += count / limits.rate(format);
+                        bytes += footprint;
+                    }
+                    BindingKind::StorageTexture { format, .. } => {
+                        let stores = cost.stores.get(b.name).copied().unwrap_or(0) as f64;
+                        bytes += stores * texels * storage(format).bytes() as f64;
+                    }
+                    _ => {}
+                }
+            }
+            for t in bindings::render_targets(&step.key) {
+                bytes += texels * storage(t.format).bytes() as f64;
+            }
+            let bytes_s = bytes / limits.bandwidth;
+            let bound_s = fetch_s.max(bytes_s);
+            match frame.passes.iter_mut().find(|(p, _)| *p == step.pass) {
+                Some((_, c)) => {
+                    c.fetches += fetches;
+                    c.bytes += bytes;
+                    c.fetch_s += fetch_s;
+                    c.bytes_s += bytes_s;
+                    c.bound_s += bound_s;
+                }
+                None => frame.passes.push((
+                    step.pass,
+                    PassCost {
+                        fetches,
+                        bytes,
+                        fetch_s,
+                        bytes_s,
+                        bound_s,
+                    },
+                )),
+            }
+            frame.fetches += fetches;
+            frame.bytes += bytes;
+            frame.bound_s += bound_s;
+        }
+        Ok(frame)
+    }
+}
