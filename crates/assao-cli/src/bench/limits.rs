@@ -317,7 +317,7 @@ pub fn measure(
 
     // Bandwidth: a copy between two buffers larger than any cache.
     let limit = device.limits().max_storage_buffer_binding_size;
-    let copy_bytes = (limit as u64).min(128 << 20) / 16 * 16;
+    let copy_bytes = limit.min(128 << 20) / 16 * 16;
     let make = |label, usage| {
         device.create_buffer(&wgpu::BufferDescriptor {
             label: Some(label),
