@@ -64,6 +64,16 @@ pub struct Limits {
     pub runs: u32,
 }
 
+impl std::fmt::Display for Limits {
+    /// One line: every fetch rate and the bandwidth.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        for (format, rate) in &self.fetch_rate {
+            write!(f, "{} {:.3} Gfetch/s, ", format.name(), rate * 1e-9)?;
+        }
+        write!(f, "bandwidth {:.1} GB/s", self.bandwidth * 1e-9)
+    }
+}
+
 impl Limits {
     pub fn rate(&self, format: FetchFormat) -> f64 {
         self.fetch_rate

@@ -122,18 +122,21 @@ pub fn bench(args: BenchArgs) -> Result<()> {
             let [_, half, _] = assao_model::uniforms::sizes(largest);
             let l = limits::measure(&device, &queue, half, args.limit_runs)
                 .context("measuring the fetch rate and bandwidth")?;
-            eprintln!(
-                "limits: {}; bandwidth {:.0} GB/s",
-                l.fetch_rate
-                    .iter()
-                    .map(|(f, r)| format!("{} {:.3} Gfetch/s", f.name(), r * 1e-9))
-                    .collect::<Vec<_>>()
-                    .join(", "),
-                l.bandwidth * 1e-9
-            );
+            eprintln!("limits: {l}");
             Some(l)
         }
         None => None,
+    };
+    let meta_now = || {
+        meta(
+            &args,
+            &summary,
+            &scenes,
+            &references,
+            &limits,
+            started,
+            error_size,
+        )
     };
     let mut model = model::Model::new()?;
     let mut rows = Vec::new();
@@ -173,30 +176,9 @@ pub fn bench(args: BenchArgs) -> Result<()> {
         });
         // The reports are rewritten after every configuration, so an interrupted run still
         // leaves complete files for what it measured (they say how many configurations).
-        report::write(
-            &args.out,
-            &meta(
-                &args,
-                &summary,
-                &scenes,
-                &references,
-                &limits,
-                started,
-                error_size,
-            ),
-            &rows,
-        )?;
+        report::write(&args.out, &meta_now(), &rows)?;
     }
-    let meta = meta(
-        &args,
-        &summary,
-        &scenes,
-        &references,
-        &limits,
-        started,
-        error_size,
-    );
-    report::write(&args.out, &meta, &rows)?;
+    report::write(&args.out, &meta_now(), &rows)?;
     println!(
         "wrote {} (bench.md, bench.csv, bench.svg) in {:.0} s",
         args.out.display(),

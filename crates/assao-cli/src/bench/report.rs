@@ -74,16 +74,7 @@ pub fn csv(meta: &Meta, rows: &[Row]) -> String {
         meta.command
     );
     if let Some(l) = &meta.limits {
-        let _ = writeln!(
-            out,
-            "# limits: {}; bandwidth {:.1} GB/s",
-            l.fetch_rate
-                .iter()
-                .map(|(f, r)| format!("{} {:.2} Gfetch/s", f.name(), r * 1e-9))
-                .collect::<Vec<_>>()
-                .join(", "),
-            l.bandwidth * 1e-9
-        );
+        let _ = writeln!(out, "# limits: {l}");
     }
     out.push_str("preset,normals,blur_passes,blur_runs,adaptive_limit,width,height,gpu_ms_median,gpu_ms_p10,gpu_ms_p90,frames,record_us_median,memory_bytes,passes,bound_ms,ratio_to_bound,fetches_per_px,bytes_per_px,pass_bounds_ms,rmse_vs_converged,max_vs_converged,psnr_vs_converged,rmse_vs_truth,max_vs_truth,psnr_vs_truth,bias_vs_truth\n");
     for r in rows {
