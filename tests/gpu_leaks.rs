@@ -4,6 +4,7 @@
 //! dropping the effect leave the device where it started.
 mod common;
 
+use assao_model::Stage;
 use assao_reference::scene::{DepthConvention, Scene};
 use assao_runtime::{Effect, EffectDesc, Frame, NormalsInput, Preset};
 use common::gpu;
@@ -90,9 +91,25 @@ fn steady_frames_create_nothing_and_dropping_releases_everything() {
             g.queue.submit([enc.finish()]);
         });
     };
+    for stage in Stage::ALL {
+        leak_check(*stage, &sizes, &frame, &record);
+    }
+}
+
+fn leak_check<'a>(
+    stage: Stage,
+    sizes: &[[u32; 2]],
+    frame: &dyn Fn(usize, bool) -> Frame<'a>,
+    record: &dyn Fn(&mut Effect, &Preset, &Frame),
+) {
+    let g = gpu();
     let baseline = counts();
     {
-        let mut effect = Effect::new(&g.device, &g.queue, EffectDesc::default()).unwrap();
+        let desc = EffectDesc {
+            stage,
+            ..Default::default()
+        };
+        let mut effect = Effect::new(&g.device, &g.queue, desc).unwrap();
         let presets = Preset::builtin();
         for round in 0..4 {
             for i in 0..sizes.len() {
@@ -110,14 +127,18 @@ fn steady_frames_create_nothing_and_dropping_releases_everything() {
         }
         let after = counts();
         for k in 0..NAMES.len() {
-            assert_eq!(before[k], after[k], "{} changed on steady frames", NAMES[k]);
+            assert_eq!(
+                before[k], after[k],
+                "{stage}: {} changed on steady frames",
+                NAMES[k]
+            );
         }
     }
     let end = counts();
     for k in 0..NAMES.len() {
         assert_eq!(
             baseline[k], end[k],
-            "{}: {} before the effect, {} after dropping it",
+            "{stage} {}: {} before the effect, {} after dropping it",
             NAMES[k], baseline[k], end[k]
         );
     }

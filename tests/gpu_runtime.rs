@@ -3,6 +3,7 @@
 //! errors for bad inputs. Every GPU call runs inside validation error scopes.
 mod common;
 
+use assao_model::Stage;
 use assao_reference::scene::{DepthConvention, Scene};
 use assao_runtime::{
     Composite, CompositeMode, DepthPrecision, Effect, EffectDesc, Error, Frame, NormalsInput,
@@ -112,7 +113,10 @@ fn pixels_outside_the_scissor_are_untouched() {
     let g = gpu();
     let input = inputs("room_corner", [64, 48], wgpu::TextureFormat::R32Float);
     let scissor = [10, 7, 41, 30];
-    for preset in Preset::builtin() {
+    for (stage, preset) in Stage::ALL
+        .iter()
+        .flat_map(|&s| Preset::builtin().into_iter().map(move |p| (s, p)))
+    {
         // The caller's colour target: filled with a colour, composited (multiply) in the scissor.
         let colour: Vec<u8> = [200u8, 100, 50, 77].repeat(64 * 48);
         let target = assao_runtime::gpu::upload_texture(
@@ -131,7 +135,10 @@ fn pixels_outside_the_scissor_are_untouched() {
             target: &view,
             mode: CompositeMode::Multiply,
         });
-        let mut effect = new_effect(EffectDesc::default());
+        let mut effect = new_effect(EffectDesc {
+            stage,
+            ..Default::default()
+        });
         record(&mut effect, &preset, &preset.settings, &frame);
         let ao = ao_bytes(&effect);
         let out = g.read(&target, 0, 0);
@@ -144,7 +151,7 @@ fn pixels_outside_the_scissor_are_untouched() {
                 if !inside {
                     assert_eq!(
                         ao[i], 255,
-                        "{}: AO outside the scissor at ({x},{y})",
+                        "{stage} {}: AO outside the scissor at ({x},{y})",
                         preset.name
                     );
                     assert_eq!(
@@ -256,10 +263,17 @@ fn a_bundle_directory_gives_the_embedded_result() {
         .write(&bundle_dir)
         .unwrap();
     let input = inputs("sky", [50, 30], wgpu::TextureFormat::R32Float);
-    for preset in Preset::builtin() {
-        let mut embedded = new_effect(EffectDesc::default());
+    for (stage, preset) in Stage::ALL
+        .iter()
+        .flat_map(|&s| Preset::builtin().into_iter().map(move |p| (s, p)))
+    {
+        let mut embedded = new_effect(EffectDesc {
+            stage,
+            ..Default::default()
+        });
         let mut loaded = new_effect(EffectDesc {
             shaders: ShaderSource::Bundle(bundle_dir.clone()),
+            stage,
             ..Default::default()
         });
         record(
@@ -269,7 +283,12 @@ fn a_bundle_directory_gives_the_embedded_result() {
             &input.frame(false),
         );
         record(&mut loaded, &preset, &preset.settings, &input.frame(false));
-        assert_eq!(ao_bytes(&embedded), ao_bytes(&loaded), "{}", preset.name);
+        assert_eq!(
+            ao_bytes(&embedded),
+            ao_bytes(&loaded),
+            "{stage} {}",
+            preset.name
+        );
     }
     // A custom preset is not embedded: the error says how to get it.
     let custom = Preset::parse(
@@ -296,7 +315,16 @@ fn resizing_and_switching_presets_reuses_pipelines_and_reports_no_error() {
         .map(|&s| inputs("ball_on_floor", s, wgpu::TextureFormat::R32Float))
         .collect();
     let presets = Preset::builtin();
-    let mut effect = new_effect(EffectDesc::default());
+    for stage in Stage::ALL {
+        resize_and_switch(*stage, &inputs, &presets);
+    }
+}
+
+fn resize_and_switch(stage: Stage, inputs: &[Inputs], presets: &[Preset]) {
+    let mut effect = new_effect(EffectDesc {
+        stage,
+        ..Default::default()
+    });
     for round in 0..3 {
         for (i, input) in inputs.iter().enumerate() {
             for (p, preset) in presets.iter().enumerate() {
@@ -312,11 +340,18 @@ fn resizing_and_switching_presets_reuses_pipelines_and_reports_no_error() {
             continue;
         }
         // Every key was seen in round 0: later rounds create no pipeline.
-        assert_eq!(effect.pipeline_count(), pipelines_after_round0(&presets));
+        assert_eq!(
+            effect.pipeline_count(),
+            pipelines_after_round0(presets, stage),
+            "{stage}"
+        );
     }
     // Memory follows the current size only.
     let last = effect.allocated_bytes();
-    let mut small = new_effect(EffectDesc::default());
+    let mut small = new_effect(EffectDesc {
+        stage,
+        ..Default::default()
+    });
     record(
         &mut small,
         &presets[4],
@@ -330,12 +365,15 @@ fn resizing_and_switching_presets_reuses_pipelines_and_reports_no_error() {
     );
 }
 
-fn pipelines_after_round0(presets: &[Preset]) -> usize {
+fn pipelines_after_round0(presets: &[Preset], stage: Stage) -> usize {
     let mut keys = std::collections::BTreeSet::new();
     for preset in presets {
         for normals in assao_model::NormalSource::ALL {
-            for key in preset.permutation(*normals, DepthPrecision::F32).keys() {
-                keys.insert(key.project().slug());
+            for key in preset
+                .permutation(*normals, DepthPrecision::F32)
+                .pass_keys(stage)
+            {
+                keys.insert(key.slug());
             }
         }
     }
@@ -346,15 +384,24 @@ fn pipelines_after_round0(presets: &[Preset]) -> usize {
 fn a_steady_frame_creates_nothing() {
     let input = inputs("stairs", [33, 21], wgpu::TextureFormat::R32Float);
     let preset = Preset::builtin_named("highest").unwrap();
-    let mut effect = new_effect(EffectDesc::default());
-    record(&mut effect, &preset, &preset.settings, &input.frame(true));
-    let first = ao_bytes(&effect);
-    let pipelines = effect.pipeline_count();
-    for _ in 0..5 {
+    for stage in Stage::ALL {
+        let mut effect = new_effect(EffectDesc {
+            stage: *stage,
+            ..Default::default()
+        });
         record(&mut effect, &preset, &preset.settings, &input.frame(true));
+        let first = ao_bytes(&effect);
+        let pipelines = effect.pipeline_count();
+        for _ in 0..5 {
+            record(&mut effect, &preset, &preset.settings, &input.frame(true));
+        }
+        assert_eq!(effect.pipeline_count(), pipelines, "{stage}");
+        assert_eq!(
+            ao_bytes(&effect),
+            first,
+            "{stage}: the same inputs give the same AO"
+        );
     }
-    assert_eq!(effect.pipeline_count(), pipelines);
-    assert_eq!(ao_bytes(&effect), first, "the same inputs give the same AO");
 }
 
 #[test]

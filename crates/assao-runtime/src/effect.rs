@@ -399,25 +399,25 @@ impl Effect {
                     pass.pop_debug_group();
                 }
                 (Pipeline::Render(p), Work::Draw { scissor, .. }) => {
-                    let attachments: Vec<Option<wgpu::RenderPassColorAttachment>> = step
-                        .targets
-                        .iter()
-                        .map(|view| {
-                            Some(wgpu::RenderPassColorAttachment {
-                                view,
-                                depth_slice: None,
-                                resolve_target: None,
-                                // Load: texels outside the scissor keep their values (§5.9).
-                                ops: wgpu::Operations {
-                                    load: wgpu::LoadOp::Load,
-                                    store: wgpu::StoreOp::Store,
-                                },
-                            })
-                        })
-                        .collect();
+                    // At most 4 targets (the four slices): a fixed array, no allocation.
+                    let attachments: [Option<wgpu::RenderPassColorAttachment>; 4] =
+                        std::array::from_fn(|i| {
+                            step.targets
+                                .get(i)
+                                .map(|view| wgpu::RenderPassColorAttachment {
+                                    view,
+                                    depth_slice: None,
+                                    resolve_target: None,
+                                    // Load: texels outside the scissor keep their values (§5.9).
+                                    ops: wgpu::Operations {
+                                        load: wgpu::LoadOp::Load,
+                                        store: wgpu::StoreOp::Store,
+                                    },
+                                })
+                        });
                     let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                         label: Some(step.label),
-                        color_attachments: &attachments,
+                        color_attachments: &attachments[..step.targets.len()],
                         depth_stencil_attachment: None,
                         timestamp_writes: query_set.map(|query_set| {
                             wgpu::RenderPassTimestampWrites {
