@@ -209,19 +209,15 @@ pub fn offsets(fields: &[Field]) -> Vec<u32> {
         .collect()
 }
 
-/// (size, alignment) of a struct of `fields`.
+/// (size, alignment) of a struct of `fields`. Allocation-free: the runtime calls it per frame.
 pub fn struct_size_align(fields: &[Field]) -> (u32, u32) {
-    let align = fields
-        .iter()
-        .map(|f| f.ty.size_align().1)
-        .max()
-        .unwrap_or(4);
-    let end = fields
-        .iter()
-        .zip(offsets(fields))
-        .map(|(f, o)| o + f.ty.size_align().0)
-        .max()
-        .unwrap_or(0);
+    let mut end = 0;
+    let mut align = 4;
+    for f in fields {
+        let (size, a) = f.ty.size_align();
+        end = round_up(end, a) + size;
+        align = align.max(a);
+    }
     (round_up(end, align), align)
 }
 

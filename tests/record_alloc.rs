@@ -1,0 +1,168 @@
+//! Recording a steady frame allocates nothing of the runtime's own: the heap allocations made
+//! while `Effect::record` runs equal those of the same wgpu calls made directly (the constants
+//! upload, one labelled compute pass per dispatch with a pipeline, a bind group and a debug
+//! group), which are wgpu's. Counted on this thread with a counting global allocator, so this
+//! file is its own test binary.
+
+mod common;
+
+use assao_reference::scene::{DepthConvention, Scene};
+use assao_runtime::{Effect, EffectDesc, Frame, NormalsInput, Preset};
+use common::gpu;
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+struct Counting;
+
+static ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
+thread_local! {
+    static COUNTING: Cell<bool> = const { Cell::new(false) };
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        if COUNTING.with(|c| c.get()) {
+            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        }
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        if COUNTING.with(|c| c.get()) {
+            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        }
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+/// Heap allocations made on this thread while `f` runs.
+fn allocations(f: impl FnOnce()) -> u64 {
+    let before = ALLOCATIONS.load(Ordering::Relaxed);
+    COUNTING.with(|c| c.set(true));
+    f();
+    COUNTING.with(|c| c.set(false));
+    ALLOCATIONS.load(Ordering::Relaxed) - before
+}
+
+const EMPTY: &str = "@group(0) @binding(0) var<uniform> u: vec4<f32>;
+@compute @workgroup_size(8, 8, 1) fn main() { _ = u; }";
+
+#[test]
+fn recording_a_steady_frame_allocates_only_what_wgpu_does() {
+    let g = gpu();
+    let scene = Scene::builtin_named("pillars").unwrap();
+    let size = [64, 48];
+    let r = scene.render(size, DepthConvention::default());
+    let depth = g.r32_texture(size, &r.device_depth);
+    let depth = depth.create_view(&Default::default());
+    let bytes: Vec<[u8; 3]> = r
+        .normals_view
+        .iter()
+        .map(|n| n.map(|c| ((c * 0.5 + 0.5).clamp(0.0, 1.0) * 255.0).round() as u8))
+        .collect();
+    let normals = g.rgba8_texture(size, &bytes);
+    let normals = normals.create_view(&Default::default());
+    let frame = Frame {
+        depth: &depth,
+        normals: Some(NormalsInput::new(&normals)),
+        projection: r.projection,
+        clip_depth: Default::default(),
+        viewport: size,
+        scissor: None,
+        composite: None,
+    };
+
+    // The same calls, made directly: a uniform upload and one pass per step.
+    let uniform = g.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("test_uniform"),
+        size: assao_model::constants::constants_size() as u64,
+        usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    let upload = vec![0u8; assao_model::constants::constants_size() as usize];
+    let module = g.device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("test_empty"),
+        source: wgpu::ShaderSource::Wgsl(EMPTY.into()),
+    });
+    let pipeline = g
+        .device
+        .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some("test_empty"),
+            layout: None,
+            module: &module,
+            entry_point: Some("main"),
+            compilation_options: Default::default(),
+            cache: None,
+        });
+    let bind_group = g.device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("test_empty"),
+        layout: &pipeline.get_bind_group_layout(0),
+        entries: &[wgpu::BindGroupEntry {
+            binding: 0,
+            resource: uniform.as_entire_binding(),
+        }],
+    });
+
+    for preset in Preset::builtin() {
+        let mut effect = Effect::new(&g.device, &g.queue, EffectDesc::default()).unwrap();
+        let record_effect = |effect: &mut Effect| {
+            let mut encoder = g.device.create_command_encoder(&Default::default());
+            let n = allocations(|| {
+                effect
+                    .record(&mut encoder, &preset, &preset.settings, &frame)
+                    .unwrap()
+            });
+            g.queue.submit([encoder.finish()]);
+            n
+        };
+        let steps = {
+            record_effect(&mut effect);
+            effect.steps().count()
+        };
+        let record_direct = || {
+            let mut encoder = g.device.create_command_encoder(&Default::default());
+            let n = allocations(|| {
+                g.queue.write_buffer(&uniform, 0, &upload);
+                encoder.push_debug_group("assao");
+                for _ in 0..steps {
+                    let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                        label: Some("assao_step"),
+                        timestamp_writes: None,
+                    });
+                    pass.push_debug_group("assao_step");
+                    pass.set_pipeline(&pipeline);
+                    pass.set_bind_group(0, &bind_group, &[]);
+                    pass.dispatch_workgroups(1, 1, 1);
+                    pass.pop_debug_group();
+                }
+                encoder.pop_debug_group();
+            });
+            g.queue.submit([encoder.finish()]);
+            n
+        };
+        // Warm both up (first frames create the plan and grow wgpu's internal vectors), then
+        // take the fewest allocations over several frames of each.
+        for _ in 0..5 {
+            record_effect(&mut effect);
+            record_direct();
+        }
+        let effect_min = (0..10).map(|_| record_effect(&mut effect)).min().unwrap();
+        let direct_min = (0..10).map(|_| record_direct()).min().unwrap();
+        eprintln!(
+            "{}: {steps} steps, {effect_min} allocations recording, {direct_min} for the same wgpu calls",
+            preset.name
+        );
+        assert!(
+            effect_min <= direct_min,
+            "{}: the effect allocates {effect_min} times per frame, the wgpu calls alone {direct_min}",
+            preset.name
+        );
+        g.device.poll(wgpu::PollType::wait_indefinitely()).unwrap();
+    }
+}
