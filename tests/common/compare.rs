@@ -35,6 +35,15 @@ pub const IMPORTANCE: Tolerance = Tolerance {
     fraction: 0.99,
     max: 3.0,
 };
+/// The adaptive chain (Highest): importance smoothing, the adaptive generate and the blurs of
+/// its output. The GPU's importance map comes from its own `pow` (approximate on real GPUs)
+/// and 8-bit storage, so a texel's importance may be a step or two off the oracle's, which
+/// moves the adaptive tap count and weight of that texel.
+pub const ADAPTIVE: Tolerance = Tolerance {
+    within: 1.0,
+    fraction: 0.94,
+    max: 8.0,
+};
 pub const NORMALS: Tolerance = Tolerance {
     within: 1.0,
     fraction: 0.99,
