@@ -12,6 +12,9 @@
 //! comparable (effective strength 1, power 1, clamp 1, no fade; ground-truth.md). References
 //! are cached on disk, keyed by scene, resolution, settings and ray or tap count.
 //!
+//! Before the configurations it measures the GPU's limits (`limits`: fetch rates, bandwidth)
+//! for the cost model (`model`), and runs `--settle-seconds` of untimed frames.
+//!
 //! Outputs `bench.md`, `bench.csv` and `bench.svg` (GPU time against error, Pareto front
 //! marked) in `--out`, each naming the adapter, driver and backend.
 
@@ -64,6 +67,10 @@ pub struct BenchArgs {
     /// Measure only the errors (no timing): for machines without a GPU worth timing.
     #[arg(long)]
     pub errors_only: bool,
+    /// Seconds of untimed frames before the first timed configuration, so that the GPU has
+    /// raised its clocks (on an H100 the first configuration otherwise measured 2x slow).
+    #[arg(long, default_value_t = 2.0)]
+    pub settle_seconds: f64,
     /// Timed runs of each limit microbenchmark (fetch rate per format, bandwidth); the median
     /// is kept.
     #[arg(long, default_value_t = 20)]
@@ -141,6 +148,17 @@ pub fn bench(args: BenchArgs) -> Result<()> {
     let mut model = model::Model::new()?;
     let mut rows = Vec::new();
     let mut timer = timing::Timer::new(&device, &queue)?;
+    if let (Some(limits), Some(&largest), Some(heaviest)) = (
+        &limits,
+        sizes.iter().max_by_key(|s| s[0] as u64 * s[1] as u64),
+        configs.last(),
+    ) {
+        // Untimed frames until the GPU has settled; the results are discarded.
+        let settle = Instant::now();
+        while settle.elapsed().as_secs_f64() < args.settle_seconds {
+            timer.time(heaviest, &scenes[..1], largest, 1, 50, &mut model, limits)?;
+        }
+    }
     let mut error_effect = assao_runtime::offline::effect(&device, &queue)?;
     for (c, config) in configs.iter().enumerate() {
         let errors = errors::measure(&device, &queue, &mut error_effect, config, &references)?;
