@@ -288,9 +288,10 @@ fn bench_writes_table_csv_and_plot_naming_the_adapter() {
         md.contains("Adapter: **") && csv.starts_with("# adapter: ") && svg.contains("on "),
         "adapter named"
     );
-    // 5 presets × 2 normal sources, one size: 10 data rows after the two comments (adapter,
-    // measured limits) and the header.
-    assert_eq!(csv.lines().count(), 13, "{csv}");
+    // 5 presets × 2 normal sources × f32 and f16 depth storage (lavapipe has r16float storage),
+    // one size: 20 data rows after the two comments (adapter, measured limits) and the header.
+    assert_eq!(csv.lines().count(), 23, "{csv}");
+    assert_eq!(csv.matches(",f16,").count(), 10, "{csv}");
     assert!(csv
         .lines()
         .nth(1)

@@ -1,6 +1,6 @@
 //! The configurations `assao bench` measures.
 
-use assao_runtime::{Preset, Settings};
+use assao_runtime::{DepthPrecision, Preset, Settings};
 
 /// One point of the speed/error plot.
 #[derive(Clone, Debug)]
@@ -8,6 +8,9 @@ pub struct Config {
     pub preset: Preset,
     pub settings: Settings,
     pub supplied_normals: bool,
+    /// Storage of the deinterleaved depths (the f16 axis: half the bytes; on an H100 r16float
+    /// fetches ran 1.7x faster than r32float).
+    pub depth: DepthPrecision,
 }
 
 impl Config {
@@ -28,6 +31,9 @@ impl Config {
                 self.settings.adaptive_quality_limit
             ));
         }
+        if self.depth == DepthPrecision::F16 {
+            name.push_str(" f16");
+        }
         name
     }
 
@@ -39,9 +45,10 @@ impl Config {
 }
 
 /// Every preset × blur passes 0..=6 × normals, plus Highest's adaptive limit 0.1..=1.0 at its
-/// default blur; `quick`: every preset at its defaults × normals. The defaults come first, so
-/// an interrupted run has measured them.
-pub fn all(quick: bool) -> Vec<Config> {
+/// default blur, with f32 depth storage; and, with `f16`, every preset's defaults with f16
+/// depth storage. `quick`: every preset at its defaults × normals (× f32, f16). The defaults
+/// come first, so an interrupted run has measured them.
+pub fn all(quick: bool, f16: bool) -> Vec<Config> {
     let mut defaults = Vec::new();
     let mut sweeps = Vec::new();
     for preset in Preset::builtin() {
@@ -50,8 +57,15 @@ pub fn all(quick: bool) -> Vec<Config> {
                 preset: preset.clone(),
                 settings,
                 supplied_normals,
+                depth: DepthPrecision::F32,
             };
             defaults.push(config(preset.settings));
+            if f16 {
+                defaults.push(Config {
+                    depth: DepthPrecision::F16,
+                    ..config(preset.settings)
+                });
+            }
             if quick {
                 continue;
             }

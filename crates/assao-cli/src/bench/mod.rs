@@ -1,7 +1,8 @@
 //! `assao bench`: speed against error for every preset, from one command.
 //!
 //! For each configuration (preset × blur passes 0–6 × normals supplied or reconstructed, plus an
-//! adaptive-limit sweep at Highest) it measures, on the GPU:
+//! adaptive-limit sweep at Highest, with f32 depth storage; and each preset's defaults with f16
+//! depth storage where the adapter has r16float storage) it measures, on the GPU:
 //! - GPU time per pass and in total from timestamp queries (median and spread over `--frames`
 //!   frames after `--warmup`), at each `--sizes` resolution, on every built-in scene;
 //! - CPU time to record a frame, and the texture memory the effect allocates;
@@ -108,7 +109,14 @@ pub fn bench(args: BenchArgs) -> Result<()> {
     if !args.errors_only && !device.features().contains(wgpu::Features::TIMESTAMP_QUERY) {
         anyhow::bail!("the adapter has no timestamp queries ({summary}); `assao bench` needs them");
     }
-    let configs = configs::all(args.quick);
+    // The f16 axis needs r16float storage textures.
+    let f16 = device
+        .features()
+        .contains(wgpu::Features::TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES);
+    if !f16 {
+        eprintln!("note: no r16float storage on this adapter: f16 depth configurations skipped");
+    }
+    let configs = configs::all(args.quick, f16);
     eprintln!(
         "{} configurations x {} scenes x {} sizes, {} timed frames each",
         configs.len(),
@@ -159,9 +167,20 @@ pub fn bench(args: BenchArgs) -> Result<()> {
             timer.time(heaviest, &scenes[..1], largest, 1, 50, &mut model, limits)?;
         }
     }
-    let mut error_effect = assao_runtime::offline::effect(&device, &queue)?;
+    let mut error_effects = std::collections::HashMap::new();
     for (c, config) in configs.iter().enumerate() {
-        let errors = errors::measure(&device, &queue, &mut error_effect, config, &references)?;
+        if !error_effects.contains_key(&config.depth) {
+            let desc = assao_runtime::EffectDesc {
+                depth_precision: config.depth,
+                ..Default::default()
+            };
+            error_effects.insert(
+                config.depth,
+                assao_runtime::Effect::new(&device, &queue, desc)?,
+            );
+        }
+        let error_effect = error_effects.get_mut(&config.depth).expect("inserted");
+        let errors = errors::measure(&device, &queue, error_effect, config, &references)?;
         let mut timings = Vec::new();
         if let Some(limits) = &limits {
             for &size in &sizes {

@@ -76,7 +76,7 @@ pub fn csv(meta: &Meta, rows: &[Row]) -> String {
     if let Some(l) = &meta.limits {
         let _ = writeln!(out, "# limits: {l}");
     }
-    out.push_str("preset,normals,blur_passes,blur_runs,adaptive_limit,width,height,gpu_ms_median,gpu_ms_p10,gpu_ms_p90,frames,record_us_median,memory_bytes,passes,bound_ms,ratio_to_bound,fetches_per_px,bytes_per_px,pass_bounds_ms,rmse_vs_converged,max_vs_converged,psnr_vs_converged,rmse_vs_truth,max_vs_truth,psnr_vs_truth,bias_vs_truth\n");
+    out.push_str("preset,normals,depth,blur_passes,blur_runs,adaptive_limit,width,height,gpu_ms_median,gpu_ms_p10,gpu_ms_p90,frames,record_us_median,memory_bytes,passes,bound_ms,ratio_to_bound,fetches_per_px,bytes_per_px,pass_bounds_ms,rmse_vs_converged,max_vs_converged,psnr_vs_converged,rmse_vs_truth,max_vs_truth,psnr_vs_truth,bias_vs_truth\n");
     for r in rows {
         let c = &r.config;
         for t in &r.timings {
@@ -104,9 +104,10 @@ pub fn csv(meta: &Meta, rows: &[Row]) -> String {
                     });
             let _ = writeln!(
                 out,
-                "{},{},{},{},{},{},{},{:.4},{:.4},{:.4},{},{:.1},{},{},{:.4},{:.2},{:.1},{:.1},{},{:.5},{:.5},{:.2},{:.5},{:.5},{:.2},{:.5}",
+                "{},{},{},{},{},{},{},{},{:.4},{:.4},{:.4},{},{:.1},{},{},{:.4},{:.2},{:.1},{:.1},{},{:.5},{:.5},{:.2},{:.5},{:.5},{:.2},{:.5}",
                 c.preset.name,
                 normals(c.supplied_normals),
+                c.depth,
                 c.settings.blur_pass_count,
                 blur_runs(c),
                 if c.adaptive() { format!("{:.2}", c.settings.adaptive_quality_limit) } else { String::new() },
@@ -222,8 +223,8 @@ pub fn markdown(meta: &Meta, rows: &[Row]) -> String {
         .map(|r| r.timings.iter().map(|t| t.size).collect())
         .unwrap_or_default();
     let _ = writeln!(out, "\n## Every configuration\n");
-    let mut header = String::from("| preset | normals | blur (runs) | limit |");
-    let mut rule = String::from("|---|---|---|---|");
+    let mut header = String::from("| preset | normals | depth | blur (runs) | limit |");
+    let mut rule = String::from("|---|---|---|---|---|");
     for s in &sizes {
         let _ = write!(header, " GPU ms {}x{} |", s[0], s[1]);
         rule.push_str("---|");
@@ -238,9 +239,10 @@ pub fn markdown(meta: &Meta, rows: &[Row]) -> String {
     for r in rows {
         let c = &r.config;
         let mut line = format!(
-            "| {} | {} | {} ({}) | {} |",
+            "| {} | {} | {} | {} ({}) | {} |",
             c.preset.name,
             normals(c.supplied_normals),
+            c.depth,
             c.settings.blur_pass_count,
             blur_runs(c),
             if c.adaptive() {
@@ -288,9 +290,10 @@ pub fn markdown(meta: &Meta, rows: &[Row]) -> String {
             let px = t.size[0] as f64 * t.size[1] as f64;
             let _ = writeln!(
                 out,
-                "### {} {} {}x{}: {:.3} ms\n",
+                "### {} {} {} {}x{}: {:.3} ms\n",
                 r.config.preset.name,
                 normals(r.config.supplied_normals),
+                r.config.depth,
                 t.size[0],
                 t.size[1],
                 t.total.median_ms

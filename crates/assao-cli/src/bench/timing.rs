@@ -58,7 +58,7 @@ struct SceneTextures {
 pub struct Timer {
     device: wgpu::Device,
     queue: wgpu::Queue,
-    effects: HashMap<[u32; 2], Effect>,
+    effects: HashMap<([u32; 2], assao_runtime::DepthPrecision), Effect>,
     inputs: HashMap<(String, [u32; 2]), SceneTextures>,
     query_set: wgpu::QuerySet,
     resolve: wgpu::Buffer,
@@ -175,11 +175,16 @@ impl Timer {
                 scissor: None,
                 composite: None,
             };
-            if !self.effects.contains_key(&size) {
-                let effect = Effect::new(&self.device, &self.queue, EffectDesc::default())?;
-                self.effects.insert(size, effect);
+            let key = (size, config.depth);
+            if !self.effects.contains_key(&key) {
+                let desc = EffectDesc {
+                    depth_precision: config.depth,
+                    ..Default::default()
+                };
+                let effect = Effect::new(&self.device, &self.queue, desc)?;
+                self.effects.insert(key, effect);
             }
-            let effect = self.effects.get_mut(&size).expect("inserted");
+            let effect = self.effects.get_mut(&key).expect("inserted");
             // Warm-up: pipelines, resources and the plan are created here.
             for _ in 0..warmup.max(1) {
                 let mut encoder = self.device.create_command_encoder(&Default::default());
@@ -188,7 +193,7 @@ impl Timer {
             }
             let infos: Vec<StepInfo> = effect.steps().collect();
             if frame_cost.is_none() {
-                frame_cost = Some(model.frame(&infos, size, Default::default(), limits)?);
+                frame_cost = Some(model.frame(&infos, size, config.depth, limits)?);
             }
             let steps: Vec<Pass> = infos.iter().map(|s| s.pass).collect();
             let per_frame = 2 * steps.len() as u32;
@@ -238,7 +243,7 @@ impl Timer {
                 done += count;
             }
         }
-        let memory_bytes = self.effects[&size].allocated_bytes();
+        let memory_bytes = self.effects[&(size, config.depth)].allocated_bytes();
         let frames_measured = totals.len();
         Ok(Timing {
             size,
