@@ -169,17 +169,16 @@ pub fn bench(args: BenchArgs) -> Result<()> {
     }
     let mut error_effects = std::collections::HashMap::new();
     for (c, config) in configs.iter().enumerate() {
-        if !error_effects.contains_key(&config.depth) {
-            let desc = assao_runtime::EffectDesc {
-                depth_precision: config.depth,
-                ..Default::default()
-            };
-            error_effects.insert(
-                config.depth,
-                assao_runtime::Effect::new(&device, &queue, desc)?,
-            );
-        }
-        let error_effect = error_effects.get_mut(&config.depth).expect("inserted");
+        let error_effect = match error_effects.entry(config.depth) {
+            std::collections::hash_map::Entry::Occupied(e) => e.into_mut(),
+            std::collections::hash_map::Entry::Vacant(e) => {
+                let desc = assao_runtime::EffectDesc {
+                    depth_precision: config.depth,
+                    ..Default::default()
+                };
+                e.insert(assao_runtime::Effect::new(&device, &queue, desc)?)
+            }
+        };
         let errors = errors::measure(&device, &queue, error_effect, config, &references)?;
         let mut timings = Vec::new();
         if let Some(limits) = &limits {
