@@ -269,9 +269,12 @@ pub fn markdown(meta: &Meta, rows: &[Row]) -> String {
         let last = r.timings.last();
         let _ = write!(
             line,
-            " {:.1} | {:.1} | {:.4} | {:.4} | {:.3} |",
-            last.map_or(0.0, |t| t.record_us),
-            last.map_or(0, |t| t.memory_bytes) as f64 / 1048576.0,
+            " {} | {} | {:.4} | {:.4} | {:.3} |",
+            last.map_or("–".into(), |t| format!("{:.1}", t.record_us)),
+            last.map_or("–".into(), |t| format!(
+                "{:.1}",
+                t.memory_bytes as f64 / 1048576.0
+            )),
             r.errors.vs_converged.rmse,
             r.errors.vs_truth.rmse,
             r.errors.vs_truth.max_abs
