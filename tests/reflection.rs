@@ -801,20 +801,12 @@ fn check_hlsl(r: &mut Report, m: &ModuleEntry, t: &TargetEntry, src: &str) {
     }
     if sm50 {
         // The pixel shader's output struct: `float4 <name> : SV_Target<n>;`.
-        let got: BTreeSet<(String, u32)> = src
-            .lines()
-            .filter_map(|l| {
-                let (head, tail) = l.trim().split_once(" : SV_Target")?;
-                let n = tail.strip_suffix(';')?.parse().ok()?;
-                Some((head.split_whitespace().last()?.to_owned(), n))
-            })
-            .collect();
-        let want: BTreeSet<(String, u32)> = m
-            .render_targets
-            .iter()
-            .map(|rt| (backend_name(t.target, rt.name), rt.location))
-            .collect();
-        r.expect_eq("SV_Target outputs (name, n)", got, want);
+        let got = named_outputs(src.lines(), " : SV_Target", ";");
+        r.expect_eq(
+            "SV_Target outputs (name, n)",
+            got,
+            wanted_outputs(m, t.target),
+        );
     }
 }
 
@@ -916,21 +908,16 @@ fn check_msl(r: &mut Report, m: &ModuleEntry, t: &TargetEntry, src: &str, usage:
                 r.fail(format!("no `{head}`"));
                 continue;
             };
-            let got: BTreeSet<(String, u32)> = lines[start + 1..]
+            let body = lines[start + 1..]
                 .iter()
-                .take_while(|l| !l.starts_with('}'))
-                .filter_map(|l| {
-                    let (decl, attr) = l.trim().split_once(" [[color(")?;
-                    let n = attr.strip_suffix(")]];")?.parse().ok()?;
-                    Some((decl.split_whitespace().last()?.to_owned(), n))
-                })
-                .collect();
-            let want: BTreeSet<(String, u32)> = m
-                .render_targets
-                .iter()
-                .map(|rt| (backend_name(t.target, rt.name), rt.location))
-                .collect();
-            r.expect_eq("[[color(n)]] outputs (name, n)", got, want);
+                .copied()
+                .take_while(|l| !l.starts_with('}'));
+            let got = named_outputs(body, " [[color(", ")]];");
+            r.expect_eq(
+                "[[color(n)]] outputs (name, n)",
+                got,
+                wanted_outputs(m, t.target),
+            );
         }
     }
 }
@@ -1312,4 +1299,77 @@ fn drift_in_any_field_is_reported() {
             );
         }
     }
+}
+
+/// `(name, n)` of declarations `... <name><marker><n><suffix>` (HLSL `: SV_Target<n>;`, MSL
+/// `[[color(<n>)]];`).
+fn named_outputs<'a>(
+    lines: impl Iterator<Item = &'a str>,
+    marker: &str,
+    suffix: &str,
+) -> BTreeSet<(String, u32)> {
+    lines
+        .filter_map(|l| {
+            let (decl, tail) = l.trim().split_once(marker)?;
+            let n = tail.strip_suffix(suffix)?.parse().ok()?;
+            Some((decl.split_whitespace().last()?.to_owned(), n))
+        })
+        .collect()
+}
+
+/// The module's render targets as (back-end name, location).
+fn wanted_outputs(m: &ModuleEntry, target: Target) -> BTreeSet<(String, u32)> {
+    m.render_targets
+        .iter()
+        .map(|rt| (backend_name(target, rt.name), rt.location))
+        .collect()
+}
+
+/// naga's GLSL names recorded per entry point (`gl_names`) are the names the GLSL files
+/// declare, each for a binding of the module (a combined texture-sampler naming its sampler).
+#[test]
+fn glsl_names_in_the_manifest_are_declared_in_the_files() {
+    let bundle = Bundle::build(&BundleInputs::builtin().unwrap(), &|| {}).unwrap();
+    let mut checked = 0;
+    for m in &bundle.manifest.modules {
+        for t in &m.targets {
+            let Some(file) = &t.file else { continue };
+            let names: Vec<_> = t.entry_points.iter().flat_map(|e| &e.gl_names).collect();
+            let glsl = matches!(
+                t.target,
+                Target::Glsl450
+                    | Target::GlslEs310
+                    | Target::GlslEs300Vertex
+                    | Target::GlslEs300Fragment
+            );
+            assert_eq!(
+                glsl,
+                !names.is_empty() || t.target == Target::GlslEs300Vertex,
+                "{} {:?}",
+                m.slug,
+                t.target
+            );
+            let text = String::from_utf8_lossy(&bundle.files[file]);
+            for n in names {
+                assert!(
+                    text.contains(&n.name),
+                    "{}: `{}` not in {file}",
+                    m.slug,
+                    n.name
+                );
+                let b = m
+                    .bindings
+                    .iter()
+                    .find(|b| b.binding == n.binding)
+                    .unwrap_or_else(|| panic!("{}: `{}` names no binding", m.slug, n.name));
+                if let Some(s) = n.sampler {
+                    let sampler = m.bindings.iter().find(|b| b.binding == s).unwrap();
+                    assert_eq!(sampler.class, BindingClass::Sampler, "{}", m.slug);
+                    assert_eq!(b.class, BindingClass::SampledTexture, "{}", m.slug);
+                }
+                checked += 1;
+            }
+        }
+    }
+    assert!(checked > 250, "{checked}");
 }
