@@ -44,10 +44,15 @@ fn expected(key: &PassKey) -> Cost {
     let reconstructed = key.normals == Some(NormalSource::Reconstructed);
     match key.pass {
         Pass::PrepareDepths => {
-            // One depth per slice; the compute pass also reconstructs each slice pixel's normal
-            // from its own and four neighbours' depths (§7.1).
-            let per_slice = 1 + if compute && reconstructed { 5 } else { 0 };
-            loads.push(("source_depth".into(), slices * per_slice));
+            // One depth per slice; when the compute pass also reconstructs normals (§7.1) its
+            // workgroup loads its 16x16 pixels and a one-pixel border once (18 x 18 = 324
+            // depths over 64 invocations: at most 6 each) and shares them.
+            let n = if compute && reconstructed {
+                (18 * 18u32).div_ceil(64)
+            } else {
+                slices
+            };
+            loads.push(("source_depth".into(), n));
             out("depths_out", slices, &mut stores);
             if compute && reconstructed {
                 stores.push(("normals_out", slices));

@@ -857,6 +857,11 @@ fn check_msl(r: &mut Report, m: &ModuleEntry, t: &TargetEntry, src: &str, usage:
                 break;
             }
             let p = line.trim_start_matches([' ', ',']);
+            // Workgroup memory (the prepare pass's tile) is passed as a `threadgroup` reference
+            // without an attribute: not a binding.
+            if p.starts_with("threadgroup ") {
+                continue;
+            }
             let Some((decl, attr)) = p.split_once(" [[") else {
                 r.fail(format!(
                     "`{}`: parameter without attribute `{line}`",

@@ -38,6 +38,38 @@ pub struct Context {
     pub bindings: String,
     /// Kernel constants (crate assao_model::kernel), pre-formatted as WGSL literals.
     pub k: KernelConstants,
+    /// The compute prepare pass's shared tile of full-resolution positions.
+    pub tile: Tile,
+}
+
+/// A workgroup's full-resolution tile: 2 × the workgroup's half-resolution texels, plus a
+/// one-pixel border; loaded `size / stride` (rounded up) entries per invocation.
+#[derive(Serialize)]
+pub struct Tile {
+    pub pixels: u32,
+    pub width: u32,
+    pub size: u32,
+    pub stride: u32,
+    /// The offsets of an invocation's loads: 0, stride, 2 × stride, ...
+    pub loads: Vec<u32>,
+}
+
+impl Tile {
+    fn new(wg: [u32; 3]) -> Tile {
+        // Square workgroups (the table's 8×8): one tile width serves both axes.
+        assert_eq!(wg[0], wg[1], "the prepare tile assumes square workgroups");
+        let pixels = 2 * wg[0];
+        let width = pixels + 2;
+        let size = width * width;
+        let stride = wg[0] * wg[1];
+        Tile {
+            pixels,
+            width,
+            size,
+            stride,
+            loads: (0..size.div_ceil(stride)).map(|k| k * stride).collect(),
+        }
+    }
 }
 
 #[derive(Serialize)]
@@ -136,6 +168,7 @@ impl Context {
                 Vec::new()
             },
             wg: dispatch.workgroup_size,
+            tile: Tile::new(dispatch.workgroup_size),
             structs: constants::wgsl_structs(),
             bindings: bindings::wgsl_bindings(key),
             k: KernelConstants {
