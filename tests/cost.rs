@@ -76,7 +76,15 @@ fn expected(key: &PassKey) -> Cost {
             let neighbours = key.pass == Pass::Generate
                 && f.intersects(Features::DEPTH_EDGES | Features::DETAIL_AO);
             // Centre, the four neighbours for edges or detail (§4.5, §4.7), two sides a tap.
-            loads.push(("depths".into(), 1 + 4 * flag(neighbours) + 2 * taps));
+            // With neighbours the compute pass loads its workgroup's 8x8 texels and a one-texel
+            // border once (10 x 10 = 100 depths over 64 invocations: at most 2 each) and shares
+            // them, centre included.
+            let own = if compute && neighbours {
+                (10 * 10u32).div_ceil(64)
+            } else {
+                1 + 4 * flag(neighbours)
+            };
+            loads.push(("depths".into(), own + 2 * taps));
             let normal_edges = key.pass == Pass::Generate && f.contains(Features::NORMAL_EDGES);
             loads.push(("normals".into(), 1 + 4 * flag(normal_edges)));
             if key.pass == Pass::Generate && adaptive {

@@ -40,6 +40,10 @@ pub struct Context {
     pub k: KernelConstants,
     /// The compute prepare pass's shared tile of full-resolution positions.
     pub tile: Tile,
+    /// The compute generate pass's shared tile of one slice's half-resolution depths.
+    pub half_tile: Tile,
+    /// Generate (compute) shares its centre and neighbour depths through `half_tile`.
+    pub shared_neighbours: bool,
 }
 
 /// A workgroup's full-resolution tile: 2 × the workgroup's half-resolution texels, plus a
@@ -55,10 +59,11 @@ pub struct Tile {
 }
 
 impl Tile {
-    fn new(wg: [u32; 3]) -> Tile {
+    /// The tile of `scale` × the workgroup's texels and a one-texel border.
+    fn new(wg: [u32; 3], scale: u32) -> Tile {
         // Square workgroups (the table's 8×8): one tile width serves both axes.
-        assert_eq!(wg[0], wg[1], "the prepare tile assumes square workgroups");
-        let pixels = 2 * wg[0];
+        assert_eq!(wg[0], wg[1], "the tiles assume square workgroups");
+        let pixels = scale * wg[0];
         let width = pixels + 2;
         let size = width * width;
         let stride = wg[0] * wg[1];
@@ -168,7 +173,13 @@ impl Context {
                 Vec::new()
             },
             wg: dispatch.workgroup_size,
-            tile: Tile::new(dispatch.workgroup_size),
+            tile: Tile::new(dispatch.workgroup_size, 2),
+            half_tile: Tile::new(dispatch.workgroup_size, 1),
+            shared_neighbours: key.stage == Stage::Compute
+                && key.pass == Pass::Generate
+                && key
+                    .features
+                    .intersects(Features::DEPTH_EDGES | Features::DETAIL_AO),
             structs: constants::wgsl_structs(),
             bindings: bindings::wgsl_bindings(key),
             k: KernelConstants {
