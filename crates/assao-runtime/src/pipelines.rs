@@ -158,29 +158,14 @@ fn create(
                     })
                 })
                 .collect();
-            Pipeline::Render(
-                device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                    label: Some(&label),
-                    layout: Some(&pipeline_layout),
-                    vertex: wgpu::VertexState {
-                        module: &module,
-                        entry_point: Some(VERTEX_ENTRY),
-                        compilation_options: Default::default(),
-                        buffers: &[],
-                    },
-                    primitive: wgpu::PrimitiveState::default(),
-                    depth_stencil: None,
-                    multisample: wgpu::MultisampleState::default(),
-                    fragment: Some(wgpu::FragmentState {
-                        module: &module,
-                        entry_point: Some(FRAGMENT_ENTRY),
-                        compilation_options: Default::default(),
-                        targets: &targets,
-                    }),
-                    multiview_mask: None,
-                    cache: None,
-                }),
-            )
+            Pipeline::Render(fullscreen_pipeline(
+                device,
+                &label,
+                &pipeline_layout,
+                &module,
+                (VERTEX_ENTRY, FRAGMENT_ENTRY),
+                &targets,
+            ))
         }
     };
     Ok(PassPipeline {
@@ -188,5 +173,38 @@ fn create(
         pipeline,
         bindings,
         render_targets,
+    })
+}
+
+/// A render pipeline drawing one full-screen triangle (3 vertices from `vertex_index`, no
+/// vertex buffers, no depth, no multisampling): the fragment passes and the composite.
+pub(crate) fn fullscreen_pipeline(
+    device: &wgpu::Device,
+    label: &str,
+    layout: &wgpu::PipelineLayout,
+    module: &wgpu::ShaderModule,
+    (vertex, fragment): (&str, &str),
+    targets: &[Option<wgpu::ColorTargetState>],
+) -> wgpu::RenderPipeline {
+    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some(label),
+        layout: Some(layout),
+        vertex: wgpu::VertexState {
+            module,
+            entry_point: Some(vertex),
+            compilation_options: Default::default(),
+            buffers: &[],
+        },
+        primitive: wgpu::PrimitiveState::default(),
+        depth_stencil: None,
+        multisample: wgpu::MultisampleState::default(),
+        fragment: Some(wgpu::FragmentState {
+            module,
+            entry_point: Some(fragment),
+            compilation_options: Default::default(),
+            targets,
+        }),
+        multiview_mask: None,
+        cache: None,
     })
 }
