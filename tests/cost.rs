@@ -106,6 +106,12 @@ fn expected(key: &PassKey) -> Cost {
             loads.push(("ao_in".into(), 5));
             out("ao_out", 1, &mut stores);
         }
+        // The compute-only pair loads its 16 x 16 texels and a two-texel border once
+        // (20 x 20 = 400 over 256 invocations: at most 2 each); both iterations read the tile.
+        Pass::BlurSmartPair => {
+            loads.push(("ao_in".into(), (20 * 20u32).div_ceil(256)));
+            out("ao_out", 1, &mut stores);
+        }
         Pass::BlurNonSmart => {
             loads.push(("ao_in".into(), 1));
             bilinear("ao_in", 4, &mut loads, &mut samples);

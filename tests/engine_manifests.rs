@@ -58,8 +58,8 @@ const EXAMPLES: &[Expected] = &[
     Expected {
         file: "deferred.ron",
         permutations: 4, // High, Highest × supplied × f16, f32
-        modules: 13,
-        files: 54,
+        modules: 14,
+        files: 58,
         targets: &[
             Target::Wgsl,
             Target::Spirv,
@@ -77,10 +77,10 @@ const EXAMPLES: &[Expected] = &[
     Expected {
         file: "forward.ron",
         permutations: 1, // Medium × reconstructed × f32
-        // 5 compute modules (Metal, Vulkan) + 6 fragment modules (D3D11: prepare-normals is
-        // its own pass there).
-        modules: 11,
-        files: 34,
+        // 6 compute modules (Metal, Vulkan; blur-smart-pair is compute-only) + 6 fragment
+        // modules (D3D11: prepare-normals is its own pass there).
+        modules: 12,
+        files: 38,
         targets: &[
             Target::Wgsl,
             Target::Spirv,
@@ -121,8 +121,8 @@ fn example_manifests_need_far_fewer_permutations_than_the_full_matrix() {
     let full_modules = all_keys.len();
     let full_files = full_matrix_files(&all_keys);
     let full_permutations = Permutation::all().len();
-    assert_eq!(PassKey::all().len(), 734, "compute modules");
-    assert_eq!(full_modules, 734 + PassKey::all_in(Stage::Fragment).len());
+    assert_eq!(PassKey::all().len(), 736, "compute modules");
+    assert_eq!(full_modules, 736 + PassKey::all_in(Stage::Fragment).len());
     let default = Bundle::build(&BundleInputs::builtin().unwrap(), &|| {}).unwrap();
     assert!(default.manifest.engine.is_none());
     println!(

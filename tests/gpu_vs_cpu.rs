@@ -328,6 +328,14 @@ fn compare_frame(effect: &Effect, cpu: &Intermediates, stage: Stage) -> Vec<Stri
         .filter(|s| matches!(s.writes, Written::Ping | Written::Pong | Written::Final))
         .filter(|s| s.pass != Pass::AdaptiveBase)
         .collect();
+    // The oracle's blur iteration each step ends with (a paired blur performs two).
+    let iteration: Vec<usize> = ao_steps
+        .iter()
+        .scan(0, |done, s| {
+            *done += s.pass.blur_iterations() as usize;
+            Some(done.saturating_sub(1))
+        })
+        .collect();
     for (k, step) in ao_steps.iter().enumerate() {
         if ao_steps[k + 1..]
             .iter()
@@ -338,7 +346,7 @@ fn compare_frame(effect: &Effect, cpu: &Intermediates, stage: Stage) -> Vec<Stri
         let want: &[Option<oracle::Plane<[u8; 2]>>; 4] = if k == 0 {
             &cpu.generated
         } else {
-            &cpu.blurred[k - 1]
+            &cpu.blurred[iteration[k]]
         };
         let got = read_ao(texture_of(&i, step.writes));
         let tol = if adaptive {

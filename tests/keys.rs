@@ -129,7 +129,52 @@ fn pass_lists_follow_the_features() {
             "generate",
             "blur-wide",
             "blur-smart",
+            "blur-smart-pair",
             "apply-smart"
         ]
     );
+}
+
+#[test]
+fn compute_pairs_the_last_two_smart_blurs() {
+    use assao_model::{Pass::*, Stage};
+    let high = Permutation::new(
+        Quality::High,
+        Features::SMART_BLUR | Features::SMART_APPLY,
+        NormalSource::Supplied,
+        DepthPrecision::F32,
+    )
+    .unwrap();
+    for (n, compute, fragment) in [
+        (0, vec![], vec![]),
+        (1, vec![BlurSmart], vec![BlurSmart]),
+        (2, vec![BlurSmartPair], vec![BlurSmart, BlurSmart]),
+        (
+            3,
+            vec![BlurWide, BlurSmartPair],
+            vec![BlurWide, BlurSmart, BlurSmart],
+        ),
+        (
+            9,
+            vec![BlurWide, BlurWide, BlurWide, BlurWide, BlurSmartPair],
+            vec![BlurWide, BlurWide, BlurWide, BlurWide, BlurSmart, BlurSmart],
+        ),
+    ] {
+        assert_eq!(high.blur_steps(Stage::Compute, n), compute, "{n} passes");
+        assert_eq!(high.blur_steps(Stage::Fragment, n), fragment, "{n} passes");
+        // Either way, the spec's iterations.
+        let iterations: u32 = compute.iter().map(|p| p.blur_iterations()).sum();
+        assert_eq!(iterations as usize, high.blur_schedule(n).count());
+    }
+    let low = Permutation::new(
+        Quality::Low,
+        Features::empty(),
+        NormalSource::Supplied,
+        DepthPrecision::F32,
+    )
+    .unwrap();
+    assert_eq!(low.blur_steps(Stage::Compute, 2), vec![BlurNonSmart]);
+    assert!(!BlurSmartPair.runs_in(Stage::Fragment));
+    assert!(assao_model::PassKey::from_slug("blur-smart-pair.any.none.any.any.fragment").is_err());
+    assert!(assao_model::PassKey::from_slug("blur-smart-pair.any.none.any.any").is_ok());
 }

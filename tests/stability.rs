@@ -649,6 +649,14 @@ fn check_gpu_frame(
         .filter(|s| matches!(s.writes, Written::Ping | Written::Pong | Written::Final))
         .filter(|s| s.pass != Pass::AdaptiveBase)
         .collect();
+    // The oracle's blur iteration each step ends with (a paired blur performs two).
+    let iteration: Vec<usize> = ao_steps
+        .iter()
+        .scan(0, |done, s| {
+            *done += s.pass.blur_iterations() as usize;
+            Some(done.saturating_sub(1))
+        })
+        .collect();
     let dark = darkest_byte(&input.settings);
     for (k, step) in ao_steps.iter().enumerate().skip(1) {
         if ao_steps[k + 1..]
@@ -666,7 +674,7 @@ fn check_gpu_frame(
             },
             &input.settings,
         );
-        for (s, plane) in cpu.blurred[k - 1].iter().enumerate() {
+        for (s, plane) in cpu.blurred[iteration[k]].iter().enumerate() {
             let Some(plane) = plane else { continue };
             if let Some(t) = got[s].iter().position(|v| v[0] < dark) {
                 failures.push(format!(

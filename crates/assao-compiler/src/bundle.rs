@@ -620,7 +620,7 @@ fn module_entry(m: &CompiledModule) -> ModuleEntry {
             },
         });
     }
-    let dispatch = m.key.pass.dispatch();
+    let dispatch = m.key.dispatch();
     let (reads, writes) = accesses(m);
     ModuleEntry {
         slug,

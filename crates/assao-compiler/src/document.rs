@@ -87,13 +87,15 @@ fn frame_section(o: &mut String) {
          per MIP level k = 1 .. levels - 1, reading level k - 1 and writing level k. The blur \
          runs `blur_pass_count` iterations (0..6; at most 1 without smart blur; at least 1 with \
          adaptive sampling): with smart blur the first n - 2 are `blur-wide`, the rest \
-         `blur-smart`; iterations alternate ao_ping -> ao_pong -> ao_ping ..., generate writes \
-         ao_ping (ao_final when n = 0) and the last iteration writes ao_final. With adaptive \
+         `blur-smart`, where the compute stage runs the last two `blur-smart` iterations as one \
+         `blur-smart-pair` dispatch; dispatches alternate ao_ping -> ao_pong -> ao_ping ..., \
+         generate writes ao_ping (ao_final when n = 0) and the last one writes ao_final. With adaptive \
          sampling, `adaptive-base` writes ao_final, then importance-generate -> importance, \
          post A -> importance_pong, post B -> importance, then generate reads ao_final as its \
          base and the blur chain runs as above.\n\
          4. Compute modules: dispatch the given workgroup counts (z = slices: 4, or 2 for \
-         slices 0 and 3 on the checkerboard). Fragment modules: one full-screen triangle \
+         slices 0 and 3 on the checkerboard; 5 x that where the formula says so: each workgroup \
+         then covers one rotation index). Fragment modules: one full-screen triangle \
          (3 vertices, no vertex buffers, no depth, no blending) into the listed render \
          targets, with the viewport the whole target and the scissor rectangle given; passes \
          marked per slice are drawn once per computed slice, into that slice's layer, with \

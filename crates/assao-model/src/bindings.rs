@@ -177,6 +177,7 @@ pub fn render_targets(key: &PassKey) -> Vec<RenderTarget> {
         Pass::AdaptiveBase
         | Pass::Generate
         | Pass::BlurSmart
+        | Pass::BlurSmartPair
         | Pass::BlurWide
         | Pass::BlurNonSmart => vec![target(
             0,
@@ -382,7 +383,7 @@ fn compute_bindings(key: &PassKey) -> Vec<(&'static str, Resource, BindingKind)>
                 K::LoadCounter { read_write: true },
             ));
         }
-        Pass::BlurSmart | Pass::BlurWide => {
+        Pass::BlurSmart | Pass::BlurSmartPair | Pass::BlurWide => {
             list.push(("ao_in", R::AoIn, load(TextureDim::D2Array)));
             list.push(ao_out);
         }

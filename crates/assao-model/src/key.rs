@@ -9,7 +9,7 @@
 //! sixth part, `fragment` (compute slugs predate the fragment path and stay as they were):
 //! `generate.high.mips-halo-dedge-nedge-detail.supplied.any.fragment`.
 
-use crate::{DepthPrecision, Features, NormalSource, Pass, Quality, Stage};
+use crate::{DepthPrecision, Dispatch, Features, NormalSource, Pass, Quality, Stage};
 use serde::{Deserialize, Serialize};
 use std::fmt;
 
@@ -113,6 +113,9 @@ impl Permutation {
         out.push(Pass::Generate);
         if f.contains(Features::SMART_BLUR) {
             out.extend([Pass::BlurWide, Pass::BlurSmart]);
+            if Pass::BlurSmartPair.runs_in(stage) {
+                out.push(Pass::BlurSmartPair);
+            }
         } else {
             out.push(Pass::BlurNonSmart);
         }
@@ -146,6 +149,22 @@ impl Permutation {
             (true, true) => Pass::BlurWide,
             (true, false) => Pass::BlurSmart,
         })
+    }
+
+    /// The blur passes a blur-pass setting dispatches in `stage`, in order: the iterations of
+    /// [`Self::blur_schedule`], where the compute stage runs the last two smart iterations as
+    /// one [`Pass::BlurSmartPair`].
+    pub fn blur_steps(&self, stage: Stage, blur_pass_count: u32) -> Vec<Pass> {
+        let mut steps: Vec<Pass> = self.blur_schedule(blur_pass_count).collect();
+        let n = steps.len();
+        if Pass::BlurSmartPair.runs_in(stage)
+            && n >= 2
+            && steps[n - 2..] == [Pass::BlurSmart, Pass::BlurSmart]
+        {
+            steps.truncate(n - 2);
+            steps.push(Pass::BlurSmartPair);
+        }
+        steps
     }
 
     /// The module of one of this permutation's passes in `stage`, or `None` if it does not run
@@ -360,6 +379,27 @@ pub struct PassKey {
 const ANY: &str = "any";
 
 impl PassKey {
+    /// The compute generate pass with depth edges or detail AO loads its workgroup's centre
+    /// and neighbour depths once into workgroup memory and shares them (§4.5, §4.7).
+    pub fn shares_neighbour_depths(&self) -> bool {
+        self.stage == Stage::Compute
+            && self.pass == Pass::Generate
+            && self
+                .features
+                .intersects(Features::DEPTH_EDGES | Features::DETAIL_AO)
+    }
+
+    /// How this module is dispatched: [`Pass::dispatch`], with rotation classes
+    /// ([`Dispatch::rotation_classes`]) for the compute generate and adaptive base passes that
+    /// do not share a depth tile (a tile needs dense workgroups).
+    pub fn dispatch(&self) -> Dispatch {
+        let mut d = self.pass.dispatch();
+        d.rotation_classes = self.stage == Stage::Compute
+            && matches!(self.pass, Pass::Generate | Pass::AdaptiveBase)
+            && !self.shares_neighbour_depths();
+        d
+    }
+
     /// Canonical slug: `pass.quality.features.normals.depth` with `any` for unread axes.
     pub fn slug(&self) -> String {
         fn opt<T: fmt::Display>(v: Option<T>) -> String {
@@ -395,10 +435,10 @@ impl PassKey {
             )
         })?;
         let pass = parse_axis(slug, p, Pass::from_name, "pass")?;
-        if pass == Pass::PrepareNormals && stage == Stage::Compute {
+        if !pass.runs_in(stage) {
             return Err(slug_error(
                 slug,
-                "`prepare-normals` exists only in the fragment stage",
+                format!("`{pass}` does not exist in the {stage} stage"),
             ));
         }
         let reads = pass.reads_in(stage);

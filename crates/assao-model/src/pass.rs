@@ -30,6 +30,9 @@ pub enum Pass {
     Generate,
     /// P6: 3×3 plus edge-aware blur (§5.1).
     BlurSmart,
+    /// P6, compute stage only: two [`Pass::BlurSmart`] iterations in one dispatch, the first
+    /// kept in workgroup memory (the same arithmetic and 8-bit rounding between them).
+    BlurSmartPair,
     /// P6: wide (±2 texel) edge-aware blur (§5.2).
     BlurWide,
     /// P6: 5-tap bilinear pinwheel blur (§5.3).
@@ -52,6 +55,7 @@ named_enum!(Pass {
     ImportancePostB => "importance-post-b",
     Generate => "generate",
     BlurSmart => "blur-smart",
+    BlurSmartPair => "blur-smart-pair",
     BlurWide => "blur-wide",
     BlurNonSmart => "blur-non-smart",
     ApplySmart => "apply-smart",
@@ -102,7 +106,15 @@ pub struct Dispatch {
     pub workgroup_size: [u32; 3],
     pub extent: Extent,
     pub layers: Layers,
+    /// Compute generate passes without a shared depth tile: each workgroup covers the texels of
+    /// one rotation index s = (2y + x) mod 5 (spec §3.4), every 5th texel of a row, so all its
+    /// invocations use one matrix and their taps share offsets. The dispatch then has
+    /// ⌈extent width / 5⌉ invocations per row and 5 × the layers (z = 5 × layer + s).
+    pub rotation_classes: bool,
 }
+
+/// The rotation indices (2y + x) mod 5 of spec §3.4.
+pub const ROTATION_CLASSES: u32 = 5;
 
 impl Dispatch {
     /// Workgroup counts for a given extent size and slice count.
@@ -111,10 +123,15 @@ impl Dispatch {
             Layers::One => 1,
             Layers::Slices => slices,
         };
+        let (columns, classes) = if self.rotation_classes {
+            (extent[0].div_ceil(ROTATION_CLASSES), ROTATION_CLASSES)
+        } else {
+            (extent[0], 1)
+        };
         [
-            extent[0].div_ceil(self.workgroup_size[0]),
+            columns.div_ceil(self.workgroup_size[0]),
             extent[1].div_ceil(self.workgroup_size[1]),
-            z,
+            z * classes,
         ]
     }
 
@@ -133,7 +150,11 @@ impl Dispatch {
             Layers::Slices => "slices",
         };
         let [x, y, _] = self.workgroup_size;
-        format!("ceil({w}/{x}) x ceil({h}/{y}) x {z}")
+        if self.rotation_classes {
+            format!("ceil(ceil({w}/5)/{x}) x ceil({h}/{y}) x 5*{z}")
+        } else {
+            format!("ceil({w}/{x}) x ceil({h}/{y}) x {z}")
+        }
     }
 
     /// The fragment-stage equivalent: what one draw covers, e.g. `draw(3) into Hw x Hh, one
@@ -157,6 +178,7 @@ impl Dispatch {
 }
 
 const WG: [u32; 3] = [8, 8, 1];
+const PAIR_WG: [u32; 3] = [16, 16, 1];
 
 /// The entry point of a compute-stage module (the templates declare it; the compiler checks).
 pub const COMPUTE_ENTRY: &str = "main";
@@ -209,7 +231,7 @@ impl Pass {
                 normals: true,
                 ..none
             },
-            Pass::BlurSmart | Pass::BlurWide | Pass::BlurNonSmart => Reads {
+            Pass::BlurSmart | Pass::BlurSmartPair | Pass::BlurWide | Pass::BlurNonSmart => Reads {
                 features: Features::HALF_SLICES,
                 ..none
             },
@@ -232,6 +254,7 @@ impl Pass {
             Pass::AdaptiveBase
             | Pass::Generate
             | Pass::BlurSmart
+            | Pass::BlurSmartPair
             | Pass::BlurWide
             | Pass::BlurNonSmart => (Extent::HalfScissor, Layers::Slices),
             Pass::ImportanceGenerate | Pass::ImportancePostA | Pass::ImportancePostB => {
@@ -242,9 +265,33 @@ impl Pass {
             }
         };
         Dispatch {
-            workgroup_size: WG,
+            workgroup_size: match self {
+                // 256 texels per group: the two-texel border is 56 % of the loads, not 125 %.
+                Pass::BlurSmartPair => PAIR_WG,
+                _ => WG,
+            },
             extent,
             layers,
+            rotation_classes: false,
+        }
+    }
+
+    /// Whether a stage has this pass: [`Pass::PrepareNormals`] is fragment-only,
+    /// [`Pass::BlurSmartPair`] compute-only (it needs workgroup memory).
+    pub const fn runs_in(self, stage: Stage) -> bool {
+        match self {
+            Pass::PrepareNormals => matches!(stage, Stage::Fragment),
+            Pass::BlurSmartPair => matches!(stage, Stage::Compute),
+            _ => true,
+        }
+    }
+
+    /// Blur iterations (spec §5.4) one dispatch or draw of this pass performs.
+    pub const fn blur_iterations(self) -> u32 {
+        match self {
+            Pass::BlurSmart | Pass::BlurWide | Pass::BlurNonSmart => 1,
+            Pass::BlurSmartPair => 2,
+            _ => 0,
         }
     }
 
@@ -257,7 +304,9 @@ impl Pass {
             Pass::ImportanceGenerate | Pass::ImportancePostA | Pass::ImportancePostB => {
                 "importance.wgsl.hbs"
             }
-            Pass::BlurSmart | Pass::BlurWide | Pass::BlurNonSmart => "blur.wgsl.hbs",
+            Pass::BlurSmart | Pass::BlurSmartPair | Pass::BlurWide | Pass::BlurNonSmart => {
+                "blur.wgsl.hbs"
+            }
             Pass::ApplySmart | Pass::ApplyNonSmart | Pass::ApplyNonSmartHalf => "apply.wgsl.hbs",
         }
     }

@@ -509,7 +509,7 @@ impl Effect {
             order.push((Pass::ImportancePostA, Io::importance(0, 1)));
             order.push((Pass::ImportancePostB, Io::importance(1, 0)));
         }
-        let blurs: Vec<Pass> = perm.blur_schedule(key.blur_passes).collect();
+        let blurs = perm.blur_steps(self.desc.stage, key.blur_passes);
         let mut current = if blurs.is_empty() { FINAL } else { PING };
         order.push((
             Pass::Generate,
@@ -544,7 +544,7 @@ impl Effect {
         for (pass, io) in order {
             let pass_key = perm.pass_key(pass, stage).expect("the permutation runs it");
             let pipeline = self.pipelines.get(&pass_key);
-            let dispatch = pass.dispatch();
+            let dispatch = pass_key.dispatch();
             let extent = extent_of(dispatch.extent, io.mip);
             let writes = match pass {
                 Pass::PrepareDepths => Written::Depths(0),
@@ -806,6 +806,7 @@ fn label(pass: Pass) -> &'static str {
         Pass::ImportancePostB => "assao_importance_post_b",
         Pass::Generate => "assao_generate",
         Pass::BlurSmart => "assao_blur_smart",
+        Pass::BlurSmartPair => "assao_blur_smart_pair",
         Pass::BlurWide => "assao_blur_wide",
         Pass::BlurNonSmart => "assao_blur_non_smart",
         Pass::ApplySmart => "assao_apply_smart",

@@ -44,10 +44,15 @@ pub struct Context {
     pub half_tile: Tile,
     /// Generate (compute) shares its centre and neighbour depths through `half_tile`.
     pub shared_neighbours: bool,
+    /// Each workgroup covers one rotation index (`Dispatch::rotation_classes`).
+    pub rotation_classes: bool,
+    /// The paired smart blur's tile: the workgroup's texels and a two-texel border (its first
+    /// iteration covers `half_tile`, the texels and a one-texel border).
+    pub pair_tile: Tile,
 }
 
-/// A workgroup's full-resolution tile: 2 × the workgroup's half-resolution texels, plus a
-/// one-pixel border; loaded `size / stride` (rounded up) entries per invocation.
+/// A workgroup's tile: `scale` × the workgroup's texels per axis plus a border on every side;
+/// loaded `size / stride` (rounded up) entries per invocation.
 #[derive(Serialize)]
 pub struct Tile {
     pub pixels: u32,
@@ -59,12 +64,12 @@ pub struct Tile {
 }
 
 impl Tile {
-    /// The tile of `scale` × the workgroup's texels and a one-texel border.
-    fn new(wg: [u32; 3], scale: u32) -> Tile {
-        // Square workgroups (the table's 8×8): one tile width serves both axes.
+    /// The tile of `scale` × the workgroup's texels and a `border`-texel border.
+    fn new(wg: [u32; 3], scale: u32, border: u32) -> Tile {
+        // Square workgroups (the table's 8×8 and 16×16): one tile width serves both axes.
         assert_eq!(wg[0], wg[1], "the tiles assume square workgroups");
         let pixels = scale * wg[0];
-        let width = pixels + 2;
+        let width = pixels + 2 * border;
         let size = width * width;
         let stride = wg[0] * wg[1];
         Tile {
@@ -141,7 +146,7 @@ impl Context {
             .iter()
             .map(tap_literal)
             .collect();
-        let dispatch = key.pass.dispatch();
+        let dispatch = key.dispatch();
         Context {
             slug: key.slug(),
             compute: key.stage == Stage::Compute,
@@ -173,13 +178,11 @@ impl Context {
                 Vec::new()
             },
             wg: dispatch.workgroup_size,
-            tile: Tile::new(dispatch.workgroup_size, 2),
-            half_tile: Tile::new(dispatch.workgroup_size, 1),
-            shared_neighbours: key.stage == Stage::Compute
-                && key.pass == Pass::Generate
-                && key
-                    .features
-                    .intersects(Features::DEPTH_EDGES | Features::DETAIL_AO),
+            tile: Tile::new(dispatch.workgroup_size, 2, 1),
+            half_tile: Tile::new(dispatch.workgroup_size, 1, 1),
+            pair_tile: Tile::new(dispatch.workgroup_size, 1, 2),
+            shared_neighbours: key.shares_neighbour_depths(),
+            rotation_classes: dispatch.rotation_classes,
             structs: constants::wgsl_structs(),
             bindings: bindings::wgsl_bindings(key),
             k: KernelConstants {
