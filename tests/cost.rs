@@ -112,22 +112,33 @@ fn expected(key: &PassKey) -> Cost {
             loads.push(("ao_in".into(), (20 * 20u32).div_ceil(256)));
             out("ao_out", 1, &mut stores);
         }
+        // The compute blur loads its 16 x 16 texels and a two-texel border once (400 over 256
+        // invocations: at most 2 each) and filters its four taps by hand from there; the
+        // fragment blur filters each tap from four loads.
         Pass::BlurNonSmart => {
-            loads.push(("ao_in".into(), 1));
-            bilinear("ao_in", 4, &mut loads, &mut samples);
+            let taps = if compute {
+                (20 * 20u32).div_ceil(256)
+            } else {
+                4 * 4
+            };
+            loads.push(("ao_in".into(), 1 + taps));
             out("ao_out", 1, &mut stores);
         }
-        Pass::ApplySmart => {
-            loads.push(("final_ao".into(), 1));
-            bilinear("final_ao", 3, &mut loads, &mut samples);
-            out("output", 1, &mut stores);
-        }
-        Pass::ApplyNonSmart => {
-            bilinear("final_ao", 4, &mut loads, &mut samples);
-            out("output", 1, &mut stores);
-        }
-        Pass::ApplyNonSmartHalf => {
-            bilinear("final_ao", 2, &mut loads, &mut samples);
+        // The compute apply loads, for its 16 x 16 pixels, 11 x 11 texels of each slice it
+        // reads once (at most 2 each over 256 invocations with 4 slices, 1 with 2) and filters
+        // by hand from there; the fragment apply filters each tap from four loads.
+        Pass::ApplySmart | Pass::ApplyNonSmart | Pass::ApplyNonSmartHalf => {
+            let (layers, taps, centre) = match key.pass {
+                Pass::ApplySmart => (4, 3, 1),
+                Pass::ApplyNonSmart => (4, 4, 0),
+                _ => (2, 2, 0),
+            };
+            let n = if compute {
+                (11 * 11 * layers as u32).div_ceil(256)
+            } else {
+                centre + 4 * taps
+            };
+            loads.push(("final_ao".into(), n));
             out("output", 1, &mut stores);
         }
     }

@@ -178,7 +178,9 @@ impl Dispatch {
 }
 
 const WG: [u32; 3] = [8, 8, 1];
-const PAIR_WG: [u32; 3] = [16, 16, 1];
+/// Passes that load a tile with a border into workgroup memory: 256 texels a group, so the
+/// border is a smaller share of the loads.
+const TILE_WG: [u32; 3] = [16, 16, 1];
 
 /// The entry point of a compute-stage module (the templates declare it; the compiler checks).
 pub const COMPUTE_ENTRY: &str = "main";
@@ -266,8 +268,12 @@ impl Pass {
         };
         Dispatch {
             workgroup_size: match self {
-                // 256 texels per group: the two-texel border is 56 % of the loads, not 125 %.
-                Pass::BlurSmartPair => PAIR_WG,
+                // 256 texels per group: a two-texel border is 56 % of the loads, not 125 %.
+                Pass::BlurSmartPair
+                | Pass::BlurNonSmart
+                | Pass::ApplySmart
+                | Pass::ApplyNonSmart
+                | Pass::ApplyNonSmartHalf => TILE_WG,
                 _ => WG,
             },
             extent,

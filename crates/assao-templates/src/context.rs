@@ -49,6 +49,42 @@ pub struct Context {
     /// The paired smart blur's tile: the workgroup's texels and a two-texel border (its first
     /// iteration covers `half_tile`, the texels and a one-texel border).
     pub pair_tile: Tile,
+    /// The compute apply's tile of the half-resolution slices it reads.
+    pub apply_tile: ApplyTile,
+}
+
+/// The half-resolution texels of every slice the apply reads for a workgroup of full-resolution
+/// pixels: half the workgroup's pixels per axis, one texel before them, and two after (an odd
+/// scissor origin shifts the pixels by half a texel; a bilinear tap may touch one more texel
+/// with weight 0).
+#[derive(Serialize)]
+pub struct ApplyTile {
+    pub width: u32,
+    /// Entries per slice.
+    pub size: u32,
+    /// Slices held, and all entries.
+    pub layers: u32,
+    pub total: u32,
+    pub stride: u32,
+    pub loads: Vec<u32>,
+}
+
+impl ApplyTile {
+    fn new(wg: [u32; 3], layers: u32) -> ApplyTile {
+        assert_eq!(wg[0], wg[1], "the tiles assume square workgroups");
+        let width = wg[0] / 2 + 3;
+        let size = width * width;
+        let total = size * layers;
+        let stride = wg[0] * wg[1];
+        ApplyTile {
+            width,
+            size,
+            layers,
+            total,
+            stride,
+            loads: (0..total.div_ceil(stride)).map(|k| k * stride).collect(),
+        }
+    }
 }
 
 /// A workgroup's tile: `scale` × the workgroup's texels per axis plus a border on every side;
@@ -181,6 +217,14 @@ impl Context {
             tile: Tile::new(dispatch.workgroup_size, 2, 1),
             half_tile: Tile::new(dispatch.workgroup_size, 1, 1),
             pair_tile: Tile::new(dispatch.workgroup_size, 1, 2),
+            apply_tile: ApplyTile::new(
+                dispatch.workgroup_size,
+                if key.pass == Pass::ApplyNonSmartHalf {
+                    2
+                } else {
+                    4
+                },
+            ),
             shared_neighbours: key.shares_neighbour_depths(),
             rotation_classes: dispatch.rotation_classes,
             structs: constants::wgsl_structs(),
