@@ -65,6 +65,9 @@ enum Command {
     /// Speed against error: GPU time (timestamp queries) and error against the converged
     /// estimator and ray-traced visibility, for every preset and configuration.
     Bench(bench::BenchArgs),
+    /// Two bench.csv files side by side (e.g. before and after a change, same GPU): GPU time,
+    /// speed-up and errors per configuration, and per pass at each preset's first configuration.
+    BenchCompare(bench::CompareArgs),
     /// Compare two bundles: a unified diff per changed module file, then the AO of every preset
     /// both hold on every built-in scene. Exit 0 if identical, 1 if anything differs, 2 on errors.
     Diff(diff::DiffArgs),
@@ -90,6 +93,7 @@ fn dispatch(cli: Cli) -> Result<()> {
         Command::Sheet(args) => render::sheet(args),
         Command::Run(args) => run::run(args),
         Command::Bench(args) => bench::bench(args),
+        Command::BenchCompare(args) => bench::compare(args),
         Command::Diff(args) => diff::diff(args),
     }
 }

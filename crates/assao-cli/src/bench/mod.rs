@@ -19,6 +19,7 @@
 //! Outputs `bench.md`, `bench.csv` and `bench.svg` (GPU time against error, Pareto front
 //! marked) in `--out`, each naming the adapter, driver and backend.
 
+mod compare;
 mod configs;
 mod errors;
 mod limits;
@@ -33,6 +34,7 @@ use assao_runtime::gpu;
 use std::path::PathBuf;
 use std::time::Instant;
 
+pub use compare::{compare, CompareArgs};
 pub use configs::Config;
 
 #[derive(clap::Args, Debug)]

@@ -1,0 +1,101 @@
+//! `assao bench-compare`: two bench.csv files matched by configuration, speed-ups and errors
+//! side by side; older files without a `depth` column read as f32; bad files are errors that
+//! name the file and line.
+
+mod common;
+
+use common::{assao, fails, ok};
+
+const HEADER: &str = "preset,normals,depth,blur_passes,blur_runs,adaptive_limit,width,height,gpu_ms_median,ratio_to_bound,passes,rmse_vs_truth,rmse_vs_converged";
+
+#[test]
+fn matches_rows_and_reports_speed_up_and_errors() {
+    let tmp = tempfile::tempdir().unwrap();
+    let before = tmp.path().join("before.csv");
+    let after = tmp.path().join("after.csv");
+    // The older format: no depth column.
+    std::fs::write(
+        &before,
+        "# adapter: A\npreset,normals,blur_passes,blur_runs,adaptive_limit,width,height,gpu_ms_median,passes,rmse_vs_truth,rmse_vs_converged\n\
+         high,supplied,2,2,,3840,2160,0.9000,generate=0.6000 blur-smart=0.2000,0.12000,0.01000\n\
+         low,supplied,2,1,,3840,2160,0.4000,generate=0.2000,0.13000,0.02000\n",
+    )
+    .unwrap();
+    std::fs::write(
+        &after,
+        format!(
+            "# adapter: B\n{HEADER}\n\
+             high,supplied,f32,2,2,,3840,2160,0.4500,1.50,generate=0.3500 blur-smart-pair=0.0500,0.12000,0.01000\n\
+             high,supplied,f16,2,2,,3840,2160,0.3000,1.20,generate=0.2000,0.12100,0.01100\n"
+        ),
+    )
+    .unwrap();
+    let out = tmp.path().join("compare.md");
+    ok(&assao(&[
+        "bench-compare",
+        "--before",
+        before.to_str().unwrap(),
+        "--after",
+        after.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]));
+    let md = std::fs::read_to_string(&out).unwrap();
+    assert!(
+        md.contains("- adapter: A") && md.contains("- adapter: B"),
+        "{md}"
+    );
+    assert!(
+        md.contains("| high | supplied | f32 | 2 (2) | — | 3840x2160 | 0.9000 | 0.4500 | 2.00× | 1.50 | 0.12000 → 0.12000 |"),
+        "{md}"
+    );
+    // Only in one file: shown with a dash on the other side.
+    assert!(
+        md.contains("| high | supplied | f16 | 2 (2) | — | 3840x2160 | — | 0.3000 | — |"),
+        "{md}"
+    );
+    assert!(
+        md.contains("| low | supplied | f32 | 2 (1) | — | 3840x2160 | 0.4000 | — | — |"),
+        "{md}"
+    );
+    // Per pass: both files' passes, a dash where one lacks it.
+    assert!(md.contains("| generate | 0.6000 | 0.3500 |"), "{md}");
+    assert!(md.contains("| blur-smart | 0.2000 | — |"), "{md}");
+    assert!(md.contains("| blur-smart-pair | — | 0.0500 |"), "{md}");
+    assert!(!tmp.path().join(".compare.md.partial").exists());
+}
+
+#[test]
+fn bad_files_name_the_file_and_line() {
+    let tmp = tempfile::tempdir().unwrap();
+    let good = tmp.path().join("good.csv");
+    std::fs::write(
+        &good,
+        format!("{HEADER}\nhigh,supplied,f32,2,2,,64,64,0.1,1.0,,0.1,0.1\n"),
+    )
+    .unwrap();
+    let short = tmp.path().join("short.csv");
+    std::fs::write(&short, format!("{HEADER}\nhigh,supplied,f32\n")).unwrap();
+    let nan = tmp.path().join("nan.csv");
+    std::fs::write(
+        &nan,
+        format!("{HEADER}\nhigh,supplied,f32,2,2,,64,64,fast,1.0,,0.1,0.1\n"),
+    )
+    .unwrap();
+    let out = tmp.path().join("out.md");
+    let run = |before: &std::path::Path| {
+        assao(&[
+            "bench-compare",
+            "--before",
+            before.to_str().unwrap(),
+            "--after",
+            good.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+    };
+    fails(&run(&short), "short.csv:2: 3 fields, the header has 13");
+    fails(&run(&nan), "field `gpu_ms_median`: `fast` is not a number");
+    fails(&run(&tmp.path().join("missing.csv")), "missing.csv");
+    assert!(!out.exists(), "no output after an error");
+}
