@@ -151,7 +151,8 @@ impl Dispatch {
         };
         let [x, y, _] = self.workgroup_size;
         if self.rotation_classes {
-            format!("ceil(ceil({w}/5)/{x}) x ceil({h}/{y}) x 5*{z}")
+            let n = ROTATION_CLASSES;
+            format!("ceil(ceil({w}/{n})/{x}) x ceil({h}/{y}) x {n}*{z}")
         } else {
             format!("ceil({w}/{x}) x ceil({h}/{y}) x {z}")
         }

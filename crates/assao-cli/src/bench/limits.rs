@@ -58,6 +58,10 @@ pub struct Limits {
     pub fetch_radius: f32,
     /// Point-sampled fetches per second by format (median of the runs).
     pub fetch_rate: Vec<(FetchFormat, f64)>,
+    /// The same taps with one rotation per workgroup instead of per pixel (what the generate
+    /// pass's rotation classes give its taps), by format. Informative: the bound uses
+    /// `fetch_rate`, the footprint of every pass.
+    pub uniform_rotation_rate: Vec<(FetchFormat, f64)>,
     /// Bytes per second read plus written by a buffer copy of `copy_bytes` (median).
     pub bandwidth: f64,
     pub copy_bytes: u64,
@@ -69,6 +73,14 @@ impl std::fmt::Display for Limits {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         for (format, rate) in &self.fetch_rate {
             write!(f, "{} {:.3} Gfetch/s, ", format.name(), rate * 1e-9)?;
+        }
+        for (format, rate) in &self.uniform_rotation_rate {
+            write!(
+                f,
+                "{} uniform rotation {:.3} Gfetch/s, ",
+                format.name(),
+                rate * 1e-9
+            )?;
         }
         write!(f, "bandwidth {:.1} GB/s", self.bandwidth * 1e-9)
     }
@@ -88,8 +100,14 @@ const WORKGROUP: u32 = 8;
 
 /// A compute shader fetching `TAPS` texels per invocation from one slice of a 2D array, at the
 /// sample disk's offsets (the effect's own, spec §4.3) scaled to `radius` and rotated per 4x4
-/// pixel pattern and slice, as the generate pass does; it writes the sum so nothing is elided.
-fn fetch_shader() -> String {
+/// pixel pattern and slice, as the generate pass does (or, `uniform_rotation`, per workgroup);
+/// it writes the sum so nothing is elided.
+fn fetch_shader(uniform_rotation: bool) -> String {
+    let pattern = if uniform_rotation {
+        "(wg.x & 3u) + 4u * (wg.y & 3u)"
+    } else {
+        "(gid.x & 3u) + 4u * (gid.y & 3u)"
+    };
     let mut disk = String::new();
     for t in &kernel::SAMPLE_DISK[..TAPS] {
         let _ = write!(disk, "vec2<f32>({:?}, {:?}), ", t[0], t[1]);
@@ -101,9 +119,9 @@ fn fetch_shader() -> String {
 @group(0) @binding(2) var dst: texture_storage_2d_array<r32float, write>;
 const DISK = array<vec2<f32>, {TAPS}>({disk});
 @compute @workgroup_size({WORKGROUP}, {WORKGROUP}, 1)
-fn main(@builtin(global_invocation_id) gid: vec3<u32>) {{
+fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(workgroup_id) wg: vec3<u32>) {{
     if (any(gid.xy >= params.size)) {{ return; }}
-    let k = f32((gid.x & 3u) + 4u * (gid.y & 3u)) + f32(gid.z) * 0.25;
+    let k = f32({pattern}) + f32(gid.z) * 0.25;
     let a = k * 0.3926991;
     let c = cos(a) * params.radius;
     let s = sin(a) * params.radius;
@@ -241,7 +259,8 @@ pub fn measure(
     // Fetch rate per format.
     let [w, h] = fetch_size;
     let radius = 24.0f32.min(w.min(h) as f32 / 4.0).max(1.0);
-    let fetch = pipeline(device, "assao_bench_fetch", &fetch_shader());
+    let fetch = pipeline(device, "assao_bench_fetch", &fetch_shader(false));
+    let fetch_uniform = pipeline(device, "assao_bench_fetch_uniform", &fetch_shader(true));
     let extent = wgpu::Extent3d {
         width: w,
         height: h,
@@ -272,6 +291,7 @@ pub fn measure(
     let dst_view = dst.create_view(&Default::default());
     let invocations = w as u64 * h as u64 * 4;
     let mut fetch_rate = Vec::new();
+    let mut uniform_rotation_rate = Vec::new();
     for format in FetchFormat::ALL {
         let src = device.create_texture(&wgpu::TextureDescriptor {
             label: Some("assao_bench_fetch_src"),
@@ -302,27 +322,32 @@ pub fn measure(
             dimension: Some(wgpu::TextureViewDimension::D2Array),
             ..Default::default()
         });
-        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("assao_bench_fetch"),
-            layout: &fetch.get_bind_group_layout(0),
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: uniform.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: wgpu::BindingResource::TextureView(&src_view),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 2,
-                    resource: wgpu::BindingResource::TextureView(&dst_view),
-                },
-            ],
-        });
+        let bind_group = |pipeline: &wgpu::ComputePipeline| {
+            device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("assao_bench_fetch"),
+                layout: &pipeline.get_bind_group_layout(0),
+                entries: &[
+                    wgpu::BindGroupEntry {
+                        binding: 0,
+                        resource: uniform.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 1,
+                        resource: wgpu::BindingResource::TextureView(&src_view),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 2,
+                        resource: wgpu::BindingResource::TextureView(&dst_view),
+                    },
+                ],
+            })
+        };
         let groups = [w.div_ceil(WORKGROUP), h.div_ceil(WORKGROUP), 4];
-        let seconds = gpu.time(&fetch, &bind_group, groups, runs)?;
-        fetch_rate.push((format, invocations as f64 * TAPS as f64 / seconds));
+        let fetches = invocations as f64 * TAPS as f64;
+        let seconds = gpu.time(&fetch, &bind_group(&fetch), groups, runs)?;
+        fetch_rate.push((format, fetches / seconds));
+        let seconds = gpu.time(&fetch_uniform, &bind_group(&fetch_uniform), groups, runs)?;
+        uniform_rotation_rate.push((format, fetches / seconds));
     }
 
     // Bandwidth: a copy between two buffers larger than any cache.
@@ -366,6 +391,7 @@ pub fn measure(
         fetch_size,
         fetch_radius: radius,
         fetch_rate,
+        uniform_rotation_rate,
         bandwidth: 2.0 * copy_bytes as f64 / seconds,
         copy_bytes,
         runs,

@@ -178,7 +178,7 @@ pub fn markdown(meta: &Meta, rows: &[Row]) -> String {
         let _ = writeln!(out, "## Limits of this GPU (measured in this run)\n");
         let _ = writeln!(
             out,
-            "Point-sampled fetches from a {}x{}x4 2D array, 32 per invocation at the effect's sample-disk offsets scaled to {:.0} texels and rotated per 4x4 pattern and slice (median of {} runs); bandwidth from a copy of {} MiB between two storage buffers (read + write, median of {} runs).\n",
+            "Point-sampled fetches from a {}x{}x4 2D array, 32 per invocation at the effect's sample-disk offsets scaled to {:.0} texels and rotated per 4x4 pattern and slice (last column: rotated per workgroup instead, the footprint the generate pass's rotation classes give; median of {} runs); bandwidth from a copy of {} MiB between two storage buffers (read + write, median of {} runs).\n",
             l.fetch_size[0],
             l.fetch_size[1],
             l.fetch_radius,
@@ -186,13 +186,26 @@ pub fn markdown(meta: &Meta, rows: &[Row]) -> String {
             l.copy_bytes >> 20,
             l.runs
         );
-        let _ = writeln!(out, "| limit | measured |\n|---|---|");
+        let _ = writeln!(
+            out,
+            "| limit | measured | with one rotation per workgroup |\n|---|---|---|"
+        );
         for (f, r) in &l.fetch_rate {
-            let _ = writeln!(out, "| {} fetches | {:.3} G/s |", f.name(), r * 1e-9);
+            let uniform = l
+                .uniform_rotation_rate
+                .iter()
+                .find(|(g, _)| g == f)
+                .map_or("—".to_owned(), |(_, u)| format!("{:.3} G/s", u * 1e-9));
+            let _ = writeln!(
+                out,
+                "| {} fetches | {:.3} G/s | {uniform} |",
+                f.name(),
+                r * 1e-9
+            );
         }
         let _ = writeln!(
             out,
-            "| memory bandwidth | {:.0} GB/s |\n",
+            "| memory bandwidth | {:.0} GB/s | |\n",
             l.bandwidth * 1e-9
         );
         let _ = writeln!(
