@@ -178,3 +178,61 @@ fn compute_pairs_the_last_two_smart_blurs() {
     assert!(assao_model::PassKey::from_slug("blur-smart-pair.any.none.any.any.fragment").is_err());
     assert!(assao_model::PassKey::from_slug("blur-smart-pair.any.none.any.any").is_ok());
 }
+
+/// The rotation-class dispatch (generate without a shared tile) covers every texel of the half
+/// scissor exactly once, each in the workgroup layer of its rotation index: the mapping of
+/// `templates/generate.wgsl.hbs` (`first = (s + 10 - (2y + x0) mod 5) mod 5`), replayed here.
+#[test]
+fn rotation_classes_cover_each_texel_once() {
+    use assao_model::{Pass, Stage, ROTATION_CLASSES};
+    let low = Permutation::new(
+        Quality::Low,
+        Features::empty(),
+        NormalSource::Supplied,
+        DepthPrecision::F32,
+    )
+    .unwrap();
+    let key = low.pass_key(Pass::Generate, Stage::Compute).unwrap();
+    let d = key.dispatch();
+    assert!(d.rotation_classes, "{d:?}");
+    assert!(d.formula().contains("x 5*slices"), "{}", d.formula());
+    let wg = d.workgroup_size;
+    for (min, size) in [
+        ([0u32, 0u32], [1u32, 1u32]),
+        ([0, 0], [37, 23]),
+        ([3, 7], [64, 9]),
+        ([11, 2], [5, 5]),
+    ] {
+        let groups = d.workgroups(size, 1);
+        let mut hits = vec![0u32; (size[0] * size[1]) as usize];
+        for gz in 0..groups[2] {
+            for gy in 0..groups[1] * wg[1] {
+                for gx in 0..groups[0] * wg[0] {
+                    let s = gz % ROTATION_CLASSES;
+                    let y = gy + min[1];
+                    let first = (s + 10 - (2 * y + min[0]) % 5) % 5;
+                    let x = min[0] + 5 * gx + first;
+                    if x >= min[0] + size[0] || y >= min[1] + size[1] {
+                        continue;
+                    }
+                    assert_eq!((2 * y + x) % 5, s, "texel ({x}, {y}) in class {s}");
+                    hits[((y - min[1]) * size[0] + (x - min[0])) as usize] += 1;
+                }
+            }
+        }
+        assert!(hits.iter().all(|&h| h == 1), "{min:?} {size:?}: {hits:?}");
+    }
+    // With a shared depth tile the dispatch stays dense.
+    let medium = Permutation::new(
+        Quality::Medium,
+        Features::DEPTH_EDGES,
+        NormalSource::Supplied,
+        DepthPrecision::F32,
+    )
+    .unwrap();
+    let key = medium.pass_key(Pass::Generate, Stage::Compute).unwrap();
+    assert!(key.shares_neighbour_depths() && !key.dispatch().rotation_classes);
+    // The fragment stage draws per slice as before.
+    let key = low.pass_key(Pass::Generate, Stage::Fragment).unwrap();
+    assert!(!key.dispatch().rotation_classes);
+}
