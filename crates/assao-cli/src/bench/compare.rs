@@ -204,15 +204,18 @@ fn markdown(before: &Table, after: &Table) -> Result<String> {
         let a = after.number(key, "gpu_ms_median")?;
         let _ = writeln!(
             out,
-            "| {} | {} | {} | {} ({}) | {} | {}x{} | {} | {} | {} | {} | {} → {} | {} → {} |",
+            "| {} | {} | {} | {} ({}) | {} | {} | {} | {} | {} | {} | {} → {} | {} → {} |",
             key[0],
             key[1],
             key[2],
             key[3],
             key[4],
             if key[5].is_empty() { "—" } else { &key[5] },
-            key[6],
-            key[7],
+            if key[6].is_empty() {
+                "—".to_owned()
+            } else {
+                format!("{}x{}", key[6], key[7])
+            },
             fmt(b, 4),
             fmt(a, 4),
             ratio(b, a),

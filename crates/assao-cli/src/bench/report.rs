@@ -79,6 +79,32 @@ pub fn csv(meta: &Meta, rows: &[Row]) -> String {
     out.push_str("preset,normals,depth,blur_passes,blur_runs,adaptive_limit,width,height,gpu_ms_median,gpu_ms_p10,gpu_ms_p90,frames,record_us_median,memory_bytes,passes,bound_ms,ratio_to_bound,fetches_per_px,bytes_per_px,pass_bounds_ms,rmse_vs_converged,max_vs_converged,psnr_vs_converged,rmse_vs_truth,max_vs_truth,psnr_vs_truth,bias_vs_truth\n");
     for r in rows {
         let c = &r.config;
+        if r.timings.is_empty() {
+            // Errors only: the configuration and its errors, the timing columns empty.
+            let e = &r.errors;
+            let _ = writeln!(
+                out,
+                "{},{},{},{},{},{},{}{:.5},{:.5},{:.2},{:.5},{:.5},{:.2},{:.5}",
+                c.preset.name,
+                normals(c.supplied_normals),
+                c.depth,
+                c.settings.blur_pass_count,
+                blur_runs(c),
+                if c.adaptive() {
+                    format!("{:.2}", c.settings.adaptive_quality_limit)
+                } else {
+                    String::new()
+                },
+                ",".repeat(14),
+                e.vs_converged.rmse,
+                e.vs_converged.max_abs,
+                e.vs_converged.psnr_db,
+                e.vs_truth.rmse,
+                e.vs_truth.max_abs,
+                e.vs_truth.psnr_db,
+                e.vs_truth.mean_signed,
+            );
+        }
         for t in &r.timings {
             let passes: Vec<String> = t
                 .passes
