@@ -46,7 +46,7 @@ fn matches_rows_and_reports_speed_up_and_errors() {
         "{md}"
     );
     assert!(
-        md.contains("| high | supplied | f32 | 2 (2) | — | 3840x2160 | 0.9000 | 0.4500 | 2.00× | 1.50 | 0.12000 → 0.12000 |"),
+        md.contains("| high | supplied | f32 | 2 (2) | — | 3840x2160 | 0.9000 | 0.4500 | 2.00× | 1.50 | — → — | 0.12000 → 0.12000 |"),
         "{md}"
     );
     // Only in one file: shown with a dash on the other side.

@@ -187,15 +187,17 @@ fn markdown(before: &Table, after: &Table) -> Result<String> {
     }
     let _ = writeln!(
         out,
-        "Speed-up = before / after GPU time (median). Errors are RMSE of the AO against the \
-         ray-traced visibility and the converged estimator (lower is better).\n"
+        "Speed-up = before / after GPU time (median). Fetches per pixel: the cost model's texture \
+         fetches of the whole frame per full-resolution pixel (each module's static count). \
+         Errors are RMSE of the AO against the ray-traced visibility and the converged estimator \
+         (lower is better).\n"
     );
     let _ = writeln!(out, "## Every configuration\n");
     let _ = writeln!(
         out,
-        "| preset | normals | depth | blur (runs) | limit | size | before ms | after ms | speed-up | after × bound | RMSE vs truth before → after | RMSE vs converged before → after |"
+        "| preset | normals | depth | blur (runs) | limit | size | before ms | after ms | speed-up | after × bound | fetches / px before → after | RMSE vs truth before → after | RMSE vs converged before → after |"
     );
-    let _ = writeln!(out, "|---|---|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(out, "|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     // After's order, then configurations only the earlier file has.
     let mut keys: Vec<&Vec<String>> = after.order.iter().collect();
     keys.extend(before.order.iter().filter(|k| !after.rows.contains_key(*k)));
@@ -204,7 +206,7 @@ fn markdown(before: &Table, after: &Table) -> Result<String> {
         let a = after.number(key, "gpu_ms_median")?;
         let _ = writeln!(
             out,
-            "| {} | {} | {} | {} ({}) | {} | {} | {} | {} | {} | {} | {} → {} | {} → {} |",
+            "| {} | {} | {} | {} ({}) | {} | {} | {} | {} | {} | {} | {} → {} | {} → {} | {} → {} |",
             key[0],
             key[1],
             key[2],
@@ -220,6 +222,8 @@ fn markdown(before: &Table, after: &Table) -> Result<String> {
             fmt(a, 4),
             ratio(b, a),
             fmt(after.number(key, "ratio_to_bound")?, 2),
+            fmt(before.number(key, "fetches_per_px")?, 1),
+            fmt(after.number(key, "fetches_per_px")?, 1),
             fmt(before.number(key, "rmse_vs_truth")?, 5),
             fmt(after.number(key, "rmse_vs_truth")?, 5),
             fmt(before.number(key, "rmse_vs_converged")?, 5),
