@@ -79,89 +79,86 @@ pub fn csv(meta: &Meta, rows: &[Row]) -> String {
     out.push_str("preset,normals,depth,blur_passes,blur_runs,adaptive_limit,width,height,gpu_ms_median,gpu_ms_p10,gpu_ms_p90,frames,record_us_median,memory_bytes,passes,bound_ms,ratio_to_bound,fetches_per_px,bytes_per_px,pass_bounds_ms,rmse_vs_converged,max_vs_converged,psnr_vs_converged,rmse_vs_truth,max_vs_truth,psnr_vs_truth,bias_vs_truth\n");
     for r in rows {
         let c = &r.config;
-        if r.timings.is_empty() {
-            // Errors only: the configuration and its errors, the timing columns empty.
-            let e = &r.errors;
-            let _ = writeln!(
-                out,
-                "{},{},{},{},{},{},{}{:.5},{:.5},{:.2},{:.5},{:.5},{:.2},{:.5}",
-                c.preset.name,
-                normals(c.supplied_normals),
-                c.depth,
-                c.settings.blur_pass_count,
-                blur_runs(c),
-                if c.adaptive() {
-                    format!("{:.2}", c.settings.adaptive_quality_limit)
-                } else {
-                    String::new()
-                },
-                ",".repeat(14),
-                e.vs_converged.rmse,
-                e.vs_converged.max_abs,
-                e.vs_converged.psnr_db,
-                e.vs_truth.rmse,
-                e.vs_truth.max_abs,
-                e.vs_truth.psnr_db,
-                e.vs_truth.mean_signed,
-            );
-        }
-        for t in &r.timings {
-            let passes: Vec<String> = t
-                .passes
-                .iter()
-                .map(|(p, s)| format!("{}={:.4}", p.name(), s.median_ms))
-                .collect();
-            let e = &r.errors;
-            let px = t.size[0] as f64 * t.size[1] as f64;
-            let (bound_ms, ratio) = bound(t).unwrap_or((f64::NAN, f64::NAN));
-            let (fetches, bytes, pass_bounds) =
-                t.model
-                    .as_ref()
-                    .map_or((f64::NAN, f64::NAN, String::new()), |m| {
-                        (
-                            m.fetches / px,
-                            m.bytes / px,
-                            m.passes
-                                .iter()
-                                .map(|(p, c)| format!("{}={:.4}", p.name(), c.bound_s * 1e3))
-                                .collect::<Vec<_>>()
-                                .join(" "),
-                        )
-                    });
-            let _ = writeln!(
-                out,
-                "{},{},{},{},{},{},{},{},{:.4},{:.4},{:.4},{},{:.1},{},{},{:.4},{:.2},{:.1},{:.1},{},{:.5},{:.5},{:.2},{:.5},{:.5},{:.2},{:.5}",
-                c.preset.name,
-                normals(c.supplied_normals),
-                c.depth,
-                c.settings.blur_pass_count,
-                blur_runs(c),
-                if c.adaptive() { format!("{:.2}", c.settings.adaptive_quality_limit) } else { String::new() },
-                t.size[0],
-                t.size[1],
-                t.total.median_ms,
-                t.total.p10_ms,
-                t.total.p90_ms,
-                t.frames,
-                t.record_us,
-                t.memory_bytes,
-                passes.join(" "),
-                bound_ms,
-                ratio,
-                fetches,
-                bytes,
-                pass_bounds,
-                e.vs_converged.rmse,
-                e.vs_converged.max_abs,
-                e.vs_converged.psnr_db,
-                e.vs_truth.rmse,
-                e.vs_truth.max_abs,
-                e.vs_truth.psnr_db,
-                e.vs_truth.mean_signed,
-            );
+        let config = format!(
+            "{},{},{},{},{},{}",
+            c.preset.name,
+            normals(c.supplied_normals),
+            c.depth,
+            c.settings.blur_pass_count,
+            blur_runs(c),
+            if c.adaptive() {
+                format!("{:.2}", c.settings.adaptive_quality_limit)
+            } else {
+                String::new()
+            },
+        );
+        let e = &r.errors;
+        let errors = format!(
+            "{:.5},{:.5},{:.2},{:.5},{:.5},{:.2},{:.5}",
+            e.vs_converged.rmse,
+            e.vs_converged.max_abs,
+            e.vs_converged.psnr_db,
+            e.vs_truth.rmse,
+            e.vs_truth.max_abs,
+            e.vs_truth.psnr_db,
+            e.vs_truth.mean_signed,
+        );
+        // Errors only: the timing columns empty.
+        let timings: Vec<String> = if r.timings.is_empty() {
+            vec![",".repeat(TIMING_COLUMNS - 1)]
+        } else {
+            r.timings.iter().map(timing_columns).collect()
+        };
+        for t in timings {
+            let _ = writeln!(out, "{config},{t},{errors}");
         }
     }
     out
+}
+
+/// The CSV columns from `width` to `pass_bounds_ms`.
+const TIMING_COLUMNS: usize = 14;
+
+/// One timing's CSV columns, `width` to `pass_bounds_ms`.
+fn timing_columns(t: &Timing) -> String {
+    let passes: Vec<String> = t
+        .passes
+        .iter()
+        .map(|(p, s)| format!("{}={:.4}", p.name(), s.median_ms))
+        .collect();
+    let px = t.size[0] as f64 * t.size[1] as f64;
+    let (bound_ms, ratio) = bound(t).unwrap_or((f64::NAN, f64::NAN));
+    let (fetches, bytes, pass_bounds) =
+        t.model
+            .as_ref()
+            .map_or((f64::NAN, f64::NAN, String::new()), |m| {
+                (
+                    m.fetches / px,
+                    m.bytes / px,
+                    m.passes
+                        .iter()
+                        .map(|(p, c)| format!("{}={:.4}", p.name(), c.bound_s * 1e3))
+                        .collect::<Vec<_>>()
+                        .join(" "),
+                )
+            });
+    format!(
+        "{},{},{:.4},{:.4},{:.4},{},{:.1},{},{},{:.4},{:.2},{:.1},{:.1},{}",
+        t.size[0],
+        t.size[1],
+        t.total.median_ms,
+        t.total.p10_ms,
+        t.total.p90_ms,
+        t.frames,
+        t.record_us,
+        t.memory_bytes,
+        passes.join(" "),
+        bound_ms,
+        ratio,
+        fetches,
+        bytes,
+        pass_bounds,
+    )
 }
 
 pub fn markdown(meta: &Meta, rows: &[Row]) -> String {
