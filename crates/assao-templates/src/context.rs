@@ -53,6 +53,12 @@ pub struct Context {
     pub apply_tile: ApplyTile,
 }
 
+/// The first entry of each of an invocation's loads when `stride` invocations load `entries`
+/// tile entries: 0, stride, 2 × stride, ...
+fn load_offsets(entries: u32, stride: u32) -> Vec<u32> {
+    (0..entries.div_ceil(stride)).map(|k| k * stride).collect()
+}
+
 /// The half-resolution texels of every slice the apply reads for a workgroup of full-resolution
 /// pixels: half the workgroup's pixels per axis, one texel before them, and two after (an odd
 /// scissor origin shifts the pixels by half a texel; a bilinear tap may touch one more texel
@@ -82,7 +88,7 @@ impl ApplyTile {
             layers,
             total,
             stride,
-            loads: (0..total.div_ceil(stride)).map(|k| k * stride).collect(),
+            loads: load_offsets(total, stride),
         }
     }
 }
@@ -113,7 +119,7 @@ impl Tile {
             width,
             size,
             stride,
-            loads: (0..size.div_ceil(stride)).map(|k| k * stride).collect(),
+            loads: load_offsets(size, stride),
         }
     }
 }
