@@ -4,6 +4,11 @@ use assao_model::{
     DepthPrecision, Features, Key, KeyError, NormalSource, PassKey, Permutation, Quality,
 };
 
+/// A permutation with supplied normals and f32 depths.
+fn perm(q: Quality, f: Features) -> Result<Permutation, KeyError> {
+    Permutation::new(q, f, NormalSource::Supplied, DepthPrecision::F32)
+}
+
 #[test]
 fn every_slug_round_trips() {
     let all = Permutation::all();
@@ -78,7 +83,6 @@ fn slugs_reject_values_for_unread_axes_and_noncanonical_order() {
 
 #[test]
 fn impossible_combinations_are_rejected_with_reasons() {
-    let perm = |q, f| Permutation::new(q, f, NormalSource::Supplied, DepthPrecision::F32);
     let adaptive = Features::ADAPTIVE | Features::IMPORTANCE_MAP;
     assert_eq!(
         perm(Quality::Highest, Features::ADAPTIVE),
@@ -138,13 +142,7 @@ fn pass_lists_follow_the_features() {
 #[test]
 fn compute_pairs_the_last_two_smart_blurs() {
     use assao_model::{Pass::*, Stage};
-    let high = Permutation::new(
-        Quality::High,
-        Features::SMART_BLUR | Features::SMART_APPLY,
-        NormalSource::Supplied,
-        DepthPrecision::F32,
-    )
-    .unwrap();
+    let high = perm(Quality::High, Features::SMART_BLUR | Features::SMART_APPLY).unwrap();
     for (n, compute, fragment) in [
         (0, vec![], vec![]),
         (1, vec![BlurSmart], vec![BlurSmart]),
@@ -166,13 +164,7 @@ fn compute_pairs_the_last_two_smart_blurs() {
         let iterations: u32 = compute.iter().map(|p| p.blur_iterations()).sum();
         assert_eq!(iterations as usize, high.blur_schedule(n).count());
     }
-    let low = Permutation::new(
-        Quality::Low,
-        Features::empty(),
-        NormalSource::Supplied,
-        DepthPrecision::F32,
-    )
-    .unwrap();
+    let low = perm(Quality::Low, Features::empty()).unwrap();
     assert_eq!(low.blur_steps(Stage::Compute, 2), vec![BlurNonSmart]);
     assert!(!BlurSmartPair.runs_in(Stage::Fragment));
     assert!(assao_model::PassKey::from_slug("blur-smart-pair.any.none.any.any.fragment").is_err());
@@ -185,13 +177,7 @@ fn compute_pairs_the_last_two_smart_blurs() {
 #[test]
 fn rotation_classes_cover_each_texel_once() {
     use assao_model::{Pass, Stage, ROTATION_CLASSES};
-    let low = Permutation::new(
-        Quality::Low,
-        Features::empty(),
-        NormalSource::Supplied,
-        DepthPrecision::F32,
-    )
-    .unwrap();
+    let low = perm(Quality::Low, Features::empty()).unwrap();
     let key = low.pass_key(Pass::Generate, Stage::Compute).unwrap();
     let d = key.dispatch();
     assert!(d.rotation_classes, "{d:?}");
@@ -223,13 +209,7 @@ fn rotation_classes_cover_each_texel_once() {
         assert!(hits.iter().all(|&h| h == 1), "{min:?} {size:?}: {hits:?}");
     }
     // With a shared depth tile the dispatch stays dense.
-    let medium = Permutation::new(
-        Quality::Medium,
-        Features::DEPTH_EDGES,
-        NormalSource::Supplied,
-        DepthPrecision::F32,
-    )
-    .unwrap();
+    let medium = perm(Quality::Medium, Features::DEPTH_EDGES).unwrap();
     let key = medium.pass_key(Pass::Generate, Stage::Compute).unwrap();
     assert!(key.shares_neighbour_depths() && !key.dispatch().rotation_classes);
     // The fragment stage draws per slice as before.
