@@ -5,6 +5,20 @@
 mod common;
 
 use common::{assao, fails, ok};
+use std::path::Path;
+use std::process::Output;
+
+fn compare(before: &Path, after: &Path, out: &Path) -> Output {
+    assao(&[
+        "bench-compare",
+        "--before",
+        before.to_str().unwrap(),
+        "--after",
+        after.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ])
+}
 
 const HEADER: &str = "preset,normals,depth,blur_passes,blur_runs,adaptive_limit,width,height,gpu_ms_median,ratio_to_bound,passes,rmse_vs_truth,rmse_vs_converged";
 
@@ -31,15 +45,7 @@ fn matches_rows_and_reports_speed_up_and_errors() {
     )
     .unwrap();
     let out = tmp.path().join("compare.md");
-    ok(&assao(&[
-        "bench-compare",
-        "--before",
-        before.to_str().unwrap(),
-        "--after",
-        after.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]));
+    ok(&compare(&before, &after, &out));
     let md = std::fs::read_to_string(&out).unwrap();
     assert!(
         md.contains("- adapter: A") && md.contains("- adapter: B"),
@@ -83,17 +89,7 @@ fn bad_files_name_the_file_and_line() {
     )
     .unwrap();
     let out = tmp.path().join("out.md");
-    let run = |before: &std::path::Path| {
-        assao(&[
-            "bench-compare",
-            "--before",
-            before.to_str().unwrap(),
-            "--after",
-            good.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ])
-    };
+    let run = |before: &Path| compare(before, &good, &out);
     fails(&run(&short), "short.csv:2: 3 fields, the header has 13");
     fails(&run(&nan), "field `gpu_ms_median`: `fast` is not a number");
     fails(&run(&tmp.path().join("missing.csv")), "missing.csv");
