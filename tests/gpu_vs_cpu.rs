@@ -47,11 +47,11 @@ mod common;
 use assao_model::Stage;
 use assao_reference::oracle::{self, Intermediates};
 use assao_reference::scene::{DepthConvention, FarPlane, Handedness, Scene, ZRange};
-use assao_runtime::{Effect, EffectDesc, Frame, NormalsInput, Pass, Preset, Written};
+use assao_runtime::{Effect, EffectDesc, Frame, NormalsInput, Pass, Preset};
 use common::compare::{
     compare, f16_rounding, Tolerance, ADAPTIVE, AO, IMPORTANCE, NORMALS, OUTPUT,
 };
-use common::gpu;
+use common::{gpu, texture_of};
 
 struct Case {
     preset: Preset,
@@ -94,15 +94,6 @@ fn read_ao(t: &wgpu::Texture) -> Vec<Vec<[u8; 2]>> {
                 .collect()
         })
         .collect()
-}
-
-fn texture_of<'a>(i: &assao_runtime::Intermediates<'a>, w: Written) -> &'a wgpu::Texture {
-    match w {
-        Written::Ping => i.ping,
-        Written::Pong => i.pong,
-        Written::Final => i.final_ao,
-        other => panic!("not an AO array: {other:?}"),
-    }
 }
 
 fn run_case(case: &Case) -> Vec<String> {
@@ -323,19 +314,7 @@ fn compare_frame(effect: &Effect, cpu: &Intermediates) -> Vec<String> {
         }
     }
     // Generate output and every blur iteration that was not overwritten later.
-    let ao_steps: Vec<_> = steps
-        .iter()
-        .filter(|s| matches!(s.writes, Written::Ping | Written::Pong | Written::Final))
-        .filter(|s| s.pass != Pass::AdaptiveBase)
-        .collect();
-    // The oracle's blur iteration each step ends with (a paired blur performs two).
-    let iteration: Vec<usize> = ao_steps
-        .iter()
-        .scan(0, |done, s| {
-            *done += s.pass.blur_iterations() as usize;
-            Some(done.saturating_sub(1))
-        })
-        .collect();
+    let (ao_steps, iteration) = common::ao_steps(&steps);
     for (k, step) in ao_steps.iter().enumerate() {
         if ao_steps[k + 1..]
             .iter()

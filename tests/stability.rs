@@ -40,13 +40,11 @@ mod common;
 use assao_model::{Features, Settings};
 use assao_reference::oracle::{self, Intermediates};
 use assao_reference::scene::{DepthConvention, FarPlane, Handedness, Render, Scene, ZRange};
-use assao_runtime::{
-    DepthPrecision, Effect, EffectDesc, Frame, NormalsInput, Pass, Preset, Written,
-};
+use assao_runtime::{DepthPrecision, Effect, EffectDesc, Frame, NormalsInput, Pass, Preset};
 use common::compare::{
     compare, f16_rounding, Tolerance, AO, BILINEAR, IMPORTANCE, NORMALS, OUTPUT,
 };
-use common::gpu;
+use common::{gpu, texture_of};
 
 // ---------------------------------------------------------------------------------------------
 // Tolerances and comparison (the logic of tests/gpu_vs_cpu.rs, which justifies each number).
@@ -336,15 +334,6 @@ fn read_ao(t: &wgpu::Texture) -> Vec<Vec<[u8; 2]>> {
                 .collect()
         })
         .collect()
-}
-
-fn texture_of<'a>(i: &assao_runtime::Intermediates<'a>, w: Written) -> &'a wgpu::Texture {
-    match w {
-        Written::Ping => i.ping,
-        Written::Pong => i.pong,
-        Written::Final => i.final_ao,
-        other => panic!("not an AO array: {other:?}"),
-    }
 }
 
 fn read_u32(buffer: &wgpu::Buffer) -> u32 {
@@ -644,19 +633,7 @@ fn check_gpu_frame(
     }
     // Every blur iteration that was not overwritten later (the generate output is captured
     // separately by a prefix run).
-    let ao_steps: Vec<_> = steps
-        .iter()
-        .filter(|s| matches!(s.writes, Written::Ping | Written::Pong | Written::Final))
-        .filter(|s| s.pass != Pass::AdaptiveBase)
-        .collect();
-    // The oracle's blur iteration each step ends with (a paired blur performs two).
-    let iteration: Vec<usize> = ao_steps
-        .iter()
-        .scan(0, |done, s| {
-            *done += s.pass.blur_iterations() as usize;
-            Some(done.saturating_sub(1))
-        })
-        .collect();
+    let (ao_steps, iteration) = common::ao_steps(steps);
     let dark = darkest_byte(&input.settings);
     for (k, step) in ao_steps.iter().enumerate().skip(1) {
         if ao_steps[k + 1..]

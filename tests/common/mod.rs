@@ -3,7 +3,7 @@
 
 pub mod compare;
 
-use assao_runtime::gpu;
+use assao_runtime::{gpu, Intermediates, Pass, StepInfo, Written};
 use std::sync::OnceLock;
 
 pub struct Gpu {
@@ -252,4 +252,34 @@ impl Gpu {
         self.queue.submit([enc.finish()]);
         self.read_f32(&texture, 0, 0)[0]
     }
+}
+
+/// The AO array a step wrote.
+pub fn texture_of<'a>(i: &Intermediates<'a>, w: Written) -> &'a wgpu::Texture {
+    match w {
+        Written::Ping => i.ping,
+        Written::Pong => i.pong,
+        Written::Final => i.final_ao,
+        other => panic!("not an AO array: {other:?}"),
+    }
+}
+
+/// The steps that write an AO array (generate, then every blur dispatch; not the adaptive
+/// base), and for each the index of the oracle's blur iteration it ends with (`blurred[i]`; a
+/// paired blur performs two iterations; generate's entry is 0 and unused).
+pub fn ao_steps(steps: &[StepInfo]) -> (Vec<StepInfo>, Vec<usize>) {
+    let ao: Vec<StepInfo> = steps
+        .iter()
+        .filter(|s| matches!(s.writes, Written::Ping | Written::Pong | Written::Final))
+        .filter(|s| s.pass != Pass::AdaptiveBase)
+        .copied()
+        .collect();
+    let iteration = ao
+        .iter()
+        .scan(0, |done, s| {
+            *done += s.pass.blur_iterations() as usize;
+            Some(done.saturating_sub(1))
+        })
+        .collect();
+    (ao, iteration)
 }
