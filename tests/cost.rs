@@ -60,8 +60,14 @@ fn expected(key: &PassKey) -> Cost {
         }
         Pass::PrepareNormals => loads.push(("source_depth".into(), 5)),
         Pass::DepthMip => {
+            // 2x2 texels of the level above for each of the four slices' texels. The compute
+            // chain's deeper levels read workgroup memory: one texel of one slice of each
+            // level per invocation (level 3: a quarter of them).
             loads.push(("mip_source".into(), 16));
             out("mip_target", 4, &mut stores);
+            if compute {
+                stores.extend([("mip_target_2", 1), ("mip_target_3", 1)]);
+            }
         }
         Pass::AdaptiveBase | Pass::Generate => {
             let adaptive = f.contains(Features::ADAPTIVE);

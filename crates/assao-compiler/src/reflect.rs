@@ -269,7 +269,7 @@ impl Layout {
             )));
         }
         if key.stage == Stage::Compute {
-            let wg = key.pass.dispatch().workgroup_size;
+            let wg = key.dispatch().workgroup_size;
             let got = module.entry_points[0].workgroup_size;
             if got != wg {
                 return Err(Error::Internal(format!(

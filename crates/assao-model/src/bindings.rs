@@ -70,6 +70,11 @@ pub enum Resource {
     DepthMipSource,
     /// Deinterleaved depths, the level being written.
     DepthMipTarget,
+    /// Compute stage: the level below [`Resource::DepthMipTarget`] (k + 1), written by the
+    /// same dispatch; the 1×1 spare when the chain ends earlier (a tiny viewport).
+    DepthMipTarget2,
+    /// Compute stage: level k + 2, or the spare, as [`Resource::DepthMipTarget2`].
+    DepthMipTarget3,
     /// AO + packed edges, 4 layers, Hw×Hh: the input of a blur pass (ping, pong).
     AoIn,
     /// AO + packed edges, 4 layers, Hw×Hh: the output of generate or a blur pass.
@@ -345,6 +350,16 @@ fn compute_bindings(key: &PassKey) -> Vec<(&'static str, Resource, BindingKind)>
                 R::DepthMipTarget,
                 store(TextureDim::D2Array, depth_format),
             ));
+            // The compute stage writes every level in one dispatch (workgroup memory carries
+            // each level to the next).
+            if key.stage == Stage::Compute {
+                for (name, role) in [
+                    ("mip_target_2", R::DepthMipTarget2),
+                    ("mip_target_3", R::DepthMipTarget3),
+                ] {
+                    list.push((name, role, store(TextureDim::D2Array, depth_format)));
+                }
+            }
         }
         Pass::AdaptiveBase | Pass::Generate => {
             list.push(("depths", R::Depths, load(TextureDim::D2Array)));
@@ -539,7 +554,17 @@ pub const OBJECTS: &[ObjectInfo] = &[
         layers: 4,
         mips: "min(4, levels until 1x1) (see depth_mip_max_level)",
         format: "r16float (f16 permutations) or r32float (f32)",
-        notes: "deinterleaved view depths, layer = slice; MIP levels by depth-mip (DepthMips feature)",
+        notes: "deinterleaved view depths, layer = slice; MIP levels by depth-mip (DepthMips feature: one dispatch for levels 1..3 in compute, one draw per level in fragment)",
+    },
+    ObjectInfo {
+        name: "depths_spare",
+        owner: "effect",
+        kind: "texture 2D array",
+        size: "1 x 1",
+        layers: 4,
+        mips: "1",
+        format: "as depths",
+        notes: "compute DepthMips only, when depths has fewer than 4 levels (half size below 8 texels): bound for the missing levels of depth-mip, never written (depth_mip_max_level)",
     },
     ObjectInfo {
         name: "ao_ping, ao_pong, ao_final",
@@ -608,6 +633,8 @@ impl Resource {
             Resource::DepthsLevel0 => ("depths", "level 0, all layers"),
             Resource::DepthMipSource => ("depths", "level k - 1, all layers"),
             Resource::DepthMipTarget => ("depths", "level k, all layers"),
+            Resource::DepthMipTarget2 => ("depths or depths_spare", "level k + 1, all layers"),
+            Resource::DepthMipTarget3 => ("depths or depths_spare", "level k + 2, all layers"),
             Resource::AoIn => ("ao_ping, ao_pong, ao_final", "the blur's input array"),
             Resource::AoOut => ("ao_ping, ao_pong, ao_final", "the pass's output array"),
             Resource::FinalAo => ("ao_final", "all layers"),

@@ -391,9 +391,14 @@ impl PassKey {
 
     /// How this module is dispatched: [`Pass::dispatch`], with rotation classes
     /// ([`Dispatch::rotation_classes`]) for the compute generate and adaptive base passes that
-    /// do not share a depth tile (a tile needs dense workgroups).
+    /// do not share a depth tile (a tile needs dense workgroups), and 16×16 workgroups for the
+    /// compute depth MIP chain (one level-1 texel per invocation and slice: 2×2 of level 3 a
+    /// group).
     pub fn dispatch(&self) -> Dispatch {
         let mut d = self.pass.dispatch();
+        if self.stage == Stage::Compute && self.pass == Pass::DepthMip {
+            d.workgroup_size = crate::pass::TILE_WG;
+        }
         d.rotation_classes = self.stage == Stage::Compute
             && matches!(self.pass, Pass::Generate | Pass::AdaptiveBase)
             && !self.shares_neighbour_depths();

@@ -16,7 +16,9 @@ pub enum Pass {
     /// compute stage does this inside [`Pass::PrepareDepths`]; a render pass cannot, because the
     /// normals are full resolution and the depth slices half.
     PrepareNormals,
-    /// P2: one MIP level of the 4 depth slices from the level above ("smart average", §4.8).
+    /// P2: the depth MIPs of the 4 slices ("smart average", §4.8). Compute stage: levels
+    /// 1..3 in one dispatch, each workgroup carrying its 32×32 texels of level 0 down to 2×2
+    /// of level 3 in workgroup memory; fragment stage: one draw per level from the level above.
     DepthMip,
     /// P3: the 5-tap adaptive base pass (§1.3, §4.9).
     AdaptiveBase,
@@ -82,7 +84,8 @@ pub enum Extent {
     Half,
     /// Qw×Qh.
     Quarter,
-    /// The size of the depth MIP level being written (level k: ⌈level k−1 / 2⌉, min 1).
+    /// The size of the depth MIP level being written (level k: max(1, ⌊Hw / 2^k⌋) ×
+    /// max(1, ⌊Hh / 2^k⌋), the texture MIP chain rule); the compute chain covers level 1.
     MipLevel,
     /// The half-resolution scissor: the user scissor halved, grown by 10 texels, clamped (§5.9).
     HalfScissor,
@@ -181,7 +184,7 @@ impl Dispatch {
 const WG: [u32; 3] = [8, 8, 1];
 /// Passes that load a tile with a border into workgroup memory: 256 texels a group, so the
 /// border is a smaller share of the loads.
-const TILE_WG: [u32; 3] = [16, 16, 1];
+pub(crate) const TILE_WG: [u32; 3] = [16, 16, 1];
 
 /// The entry point of a compute-stage module (the templates declare it; the compiler checks).
 pub const COMPUTE_ENTRY: &str = "main";

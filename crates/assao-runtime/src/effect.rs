@@ -96,7 +96,7 @@ pub struct Timestamps<'a> {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Written {
     /// Deinterleaved depths, this MIP level (and, at level 0 in the compute stage,
-    /// reconstructed normals).
+    /// reconstructed normals); the compute MIP chain, `Depths(1)`, writes every level from 1.
     Depths(u32),
     /// Reconstructed normals (fragment stage).
     Normals,
@@ -487,7 +487,14 @@ impl Effect {
         }
         let f = perm.features();
         if f.contains(Features::DEPTH_MIPS) {
-            for mip in 1..uniforms::depth_mip_levels(r.shape.viewport) {
+            // Compute: one dispatch writes every level from level 1 on; fragment: one draw
+            // per level.
+            let levels = uniforms::depth_mip_levels(r.shape.viewport);
+            let last = match self.desc.stage {
+                Stage::Compute => levels.min(2),
+                Stage::Fragment => levels,
+            };
+            for mip in 1..last {
                 order.push((
                     Pass::DepthMip,
                     Io {
@@ -699,6 +706,15 @@ impl Effect {
             Resource::DepthsLevel0 => B::TextureView(&r.depths_level[0]),
             Resource::DepthMipSource => B::TextureView(&r.depths_level[io.mip as usize - 1]),
             Resource::DepthMipTarget => B::TextureView(&r.depths_level[io.mip as usize]),
+            Resource::DepthMipTarget2 | Resource::DepthMipTarget3 => {
+                let level = io.mip as usize + usize::from(resource == Resource::DepthMipTarget3);
+                B::TextureView(r.depths_level.get(level + 1).unwrap_or_else(|| {
+                    &r.depths_spare
+                        .as_ref()
+                        .expect("a spare exists when the depths have fewer than 4 levels")
+                        .1
+                }))
+            }
             Resource::AoIn => B::TextureView(&r.ao_views[io.ao_in]),
             Resource::AoOut => B::TextureView(&r.ao_views[io.ao_out]),
             Resource::FinalAo => B::TextureView(&r.ao_views[FINAL]),

@@ -30,6 +30,9 @@ pub(crate) struct Resources {
     pub depths_level: Vec<wgpu::TextureView>,
     /// Fragment stage: `[level][slice]` single-layer views, the render targets.
     pub depth_targets: Vec<[wgpu::TextureView; 4]>,
+    /// Compute stage with fewer than 4 depth levels: the 1×1 array the MIP chain binds for
+    /// the levels it lacks (and never writes).
+    pub depths_spare: Option<(wgpu::Texture, wgpu::TextureView)>,
     pub ao: [wgpu::Texture; 3],
     pub ao_views: [wgpu::TextureView; 3],
     /// Single-layer views of the AO arrays (`array * 4 + slice`): the one-time clear and the
@@ -151,6 +154,17 @@ impl Resources {
                 })
                 .collect(),
         };
+        let depths_spare = (shape.stage == Stage::Compute
+            && mips < assao_model::kernel::DEPTH_MIP_LEVELS)
+            .then(|| {
+                let t = texture(
+                    device,
+                    spec("assao_depths_spare", [1, 1], 4, 1, depth_format, false),
+                    &mut bytes,
+                );
+                let v = view(&t, "assao_depths_spare", D2Array, None, None);
+                (t, v)
+            });
         let rgba8 = wgpu::TextureFormat::Rgba8Unorm;
         let ao =
             AO_NAMES.map(|name| texture(device, spec(name, half, 4, 1, rgba8, true), &mut bytes));
@@ -187,6 +201,7 @@ impl Resources {
             depths_all,
             depths_level,
             depth_targets,
+            depths_spare,
             ao,
             ao_views,
             ao_layer_views,

@@ -1,7 +1,8 @@
 //! The template context of one pass key: the only place a key becomes template values.
 
 use assao_model::{
-    bindings, constants, kernel, Features, Layers, NormalSource, Pass, PassKey, Stage,
+    bindings, constants, kernel, DepthPrecision, Features, Layers, NormalSource, Pass, PassKey,
+    Stage,
 };
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -51,6 +52,11 @@ pub struct Context {
     pub pair_tile: Tile,
     /// The compute apply's tile of the half-resolution slices it reads.
     pub apply_tile: ApplyTile,
+    /// The compute depth MIP chain: level 1, 2, 3 texels per workgroup and axis, and the
+    /// workgroup-memory entries of levels 1 and 2 (4 slices each).
+    pub mip_chain: [u32; 5],
+    /// Depths are stored as r16float.
+    pub f16: bool,
 }
 
 /// The first entry of each of an invocation's loads when `stride` invocations load `entries`
@@ -165,6 +171,19 @@ fn tap_literal(t: &[f32; 4]) -> String {
     )
 }
 
+/// Level 1, 2, 3 texels per axis of one workgroup of the compute MIP chain, and the entries of
+/// the level-1 and level-2 arrays. Level 2 takes one invocation per texel and slice: 4 slices ×
+/// (side / 2)² = side² invocations of a square workgroup.
+fn mip_chain(wg: [u32; 3]) -> [u32; 5] {
+    let side = wg[0];
+    let l2 = side / 2;
+    assert!(
+        wg[1] == side && 4 * l2 * l2 == side * side,
+        "the MIP chain takes square workgroups of an even side"
+    );
+    [side, l2, side / 4, 4 * side * side, 4 * l2 * l2]
+}
+
 impl Context {
     pub fn new(key: &PassKey) -> Context {
         let is = Pass::ALL
@@ -231,6 +250,8 @@ impl Context {
                     4
                 },
             ),
+            mip_chain: mip_chain(dispatch.workgroup_size),
+            f16: key.depth == Some(DepthPrecision::F16),
             shared_neighbours: key.shares_neighbour_depths(),
             rotation_classes: dispatch.rotation_classes,
             structs: constants::wgsl_structs(),

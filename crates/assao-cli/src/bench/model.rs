@@ -130,8 +130,25 @@ impl Model {
                         bytes += footprint;
                     }
                     BindingKind::StorageTexture { format, .. } => {
-                        let stores = cost.stores.get(b.name).copied().unwrap_or(0) as f64;
-                        bytes += stores * texels * storage(format).bytes() as f64;
+                        // A MIP level is written once whole (the compute chain's deeper levels
+                        // by fewer invocations than it has); any other target once a texel
+                        // per store.
+                        let level = match b.resource {
+                            Resource::DepthMipTarget => Some(mip),
+                            Resource::DepthMipTarget2 => Some(mip + 1),
+                            Resource::DepthMipTarget3 => Some(mip + 2),
+                            _ => None,
+                        };
+                        bytes += match level {
+                            Some(k) if k < levels => {
+                                4.0 * level_area(k) * storage(format).bytes() as f64
+                            }
+                            Some(_) => 0.0,
+                            None => {
+                                let stores = cost.stores.get(b.name).copied().unwrap_or(0) as f64;
+                                stores * texels * storage(format).bytes() as f64
+                            }
+                        };
                     }
                     _ => {}
                 }
