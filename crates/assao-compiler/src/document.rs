@@ -83,8 +83,12 @@ fn frame_section(o: &mut String) {
          unoccluded (spec §5.9).\n\
          2. Each frame, fill `constants` (layout below; the field notes give each value, \
          spec §2-§6) and upload it before the first pass.\n\
-         3. Run the passes of the permutation (section Presets) in order. `depth-mip` runs once \
-         per MIP level k = 1 .. levels - 1, reading level k - 1 and writing level k. The blur \
+         3. Run the passes of the permutation (section Presets) in order. `depth-mip` (when the \
+         depths have more than one level): in the compute stage one dispatch over level 1 \
+         (k = 1), reading level 0 and writing levels 1, 2 and 3 (`mip_target`, `mip_target_2`, \
+         `mip_target_3`; bind `depths_spare` for a level the texture lacks); in the fragment \
+         stage one draw per MIP level k = 1 .. levels - 1, reading level k - 1 and writing \
+         level k. The blur \
          runs `blur_pass_count` iterations (0..6; at most 1 without smart blur; at least 1 with \
          adaptive sampling): with smart blur the first n - 2 are `blur-wide`, the rest \
          `blur-smart`, where the compute stage runs the last two `blur-smart` iterations as one \
