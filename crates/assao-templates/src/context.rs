@@ -172,14 +172,14 @@ fn tap_literal(t: &[f32; 4]) -> String {
 }
 
 /// Level 1, 2, 3 texels per axis of one workgroup of the compute MIP chain, and the entries of
-/// the level-1 and level-2 arrays. Level 2 takes one invocation per texel and slice: 4 slices ×
-/// (side / 2)² = side² invocations of a square workgroup.
+/// the level-1 and level-2 arrays. Level 2 takes one invocation per texel and slice (4 slices ×
+/// (side / 2)² = side²), level 3 a quarter of them: a square workgroup whose side 4 divides.
 fn mip_chain(wg: [u32; 3]) -> [u32; 5] {
     let side = wg[0];
     let l2 = side / 2;
     assert!(
-        wg[1] == side && 4 * l2 * l2 == side * side,
-        "the MIP chain takes square workgroups of an even side"
+        wg[1] == side && side % 4 == 0,
+        "the MIP chain takes square workgroups whose side is a multiple of 4"
     );
     [side, l2, side / 4, 4 * side * side, 4 * l2 * l2]
 }
