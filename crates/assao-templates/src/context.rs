@@ -178,7 +178,7 @@ fn mip_chain(wg: [u32; 3]) -> [u32; 5] {
     let side = wg[0];
     let l2 = side / 2;
     assert!(
-        wg[1] == side && side % 4 == 0,
+        wg[1] == side && side.is_multiple_of(4),
         "the MIP chain takes square workgroups whose side is a multiple of 4"
     );
     [side, l2, side / 4, 4 * side * side, 4 * l2 * l2]
