@@ -19,17 +19,10 @@ impl Config {
             "{} blur {} {}",
             self.preset.name,
             self.settings.blur_pass_count,
-            if self.supplied_normals {
-                "supplied"
-            } else {
-                "reconstructed"
-            }
+            normals_name(self.supplied_normals)
         );
-        if self.adaptive() {
-            name.push_str(&format!(
-                " limit {:.2}",
-                self.settings.adaptive_quality_limit
-            ));
+        if let Some(limit) = self.adaptive_limit() {
+            name.push_str(&format!(" limit {limit}"));
         }
         if self.depth == DepthPrecision::F16 {
             name.push_str(" f16");
@@ -41,6 +34,22 @@ impl Config {
         self.preset
             .features
             .contains(assao_model::Features::ADAPTIVE)
+    }
+
+    /// The adaptive quality limit as every report prints it (two decimals), on the adaptive
+    /// path only.
+    pub fn adaptive_limit(&self) -> Option<String> {
+        self.adaptive()
+            .then(|| format!("{:.2}", self.settings.adaptive_quality_limit))
+    }
+}
+
+/// The normal source as the reports name it.
+pub fn normals_name(supplied: bool) -> &'static str {
+    if supplied {
+        "supplied"
+    } else {
+        "reconstructed"
     }
 }
 

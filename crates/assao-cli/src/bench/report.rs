@@ -1,5 +1,6 @@
 //! bench.md, bench.csv and bench.svg.
 
+use super::configs::normals_name;
 use super::errors::Errors;
 use super::limits::Limits;
 use super::model::FrameCost;
@@ -39,14 +40,6 @@ fn bound(t: &Timing) -> Option<(f64, f64)> {
     Some((ms, t.total.median_ms / ms))
 }
 
-fn normals(supplied: bool) -> &'static str {
-    if supplied {
-        "supplied"
-    } else {
-        "reconstructed"
-    }
-}
-
 /// The effective blur iterations (spec §5.4 caps and floors the setting).
 fn blur_runs(c: &Config) -> usize {
     c.preset
@@ -82,15 +75,11 @@ pub fn csv(meta: &Meta, rows: &[Row]) -> String {
         let config = format!(
             "{},{},{},{},{},{}",
             c.preset.name,
-            normals(c.supplied_normals),
+            normals_name(c.supplied_normals),
             c.depth,
             c.settings.blur_pass_count,
             blur_runs(c),
-            if c.adaptive() {
-                format!("{:.2}", c.settings.adaptive_quality_limit)
-            } else {
-                String::new()
-            },
+            c.adaptive_limit().unwrap_or_default(),
         );
         let e = &r.errors;
         let errors = format!(
@@ -248,7 +237,7 @@ pub fn markdown(meta: &Meta, rows: &[Row]) -> String {
         let _ = writeln!(
             out,
             "| {name} | {} | {:.4} | {:.3} | {:+.4} |",
-            normals(*supplied),
+            normals_name(*supplied),
             s.rmse,
             s.max_abs,
             s.mean_signed
@@ -277,15 +266,11 @@ pub fn markdown(meta: &Meta, rows: &[Row]) -> String {
         let mut line = format!(
             "| {} | {} | {} | {} ({}) | {} |",
             c.preset.name,
-            normals(c.supplied_normals),
+            normals_name(c.supplied_normals),
             c.depth,
             c.settings.blur_pass_count,
             blur_runs(c),
-            if c.adaptive() {
-                format!("{:.2}", c.settings.adaptive_quality_limit)
-            } else {
-                "–".into()
-            }
+            c.adaptive_limit().as_deref().unwrap_or("–")
         );
         for t in &r.timings {
             let _ = write!(
@@ -331,7 +316,7 @@ pub fn markdown(meta: &Meta, rows: &[Row]) -> String {
                 out,
                 "### {} {} {} {}x{}: {:.3} ms\n",
                 r.config.preset.name,
-                normals(r.config.supplied_normals),
+                normals_name(r.config.supplied_normals),
                 r.config.depth,
                 t.size[0],
                 t.size[1],
