@@ -49,6 +49,17 @@ impl FetchFormat {
     }
 }
 
+/// The fetch rates of one texel format (fetches per second, median of the runs).
+#[derive(Clone, Copy, Debug)]
+pub struct FetchRate {
+    pub format: FetchFormat,
+    /// Taps rotated per pixel, as every pass's footprint: the rate the bound uses.
+    pub per_pixel: f64,
+    /// The same taps with one rotation per workgroup (what the generate pass's rotation
+    /// classes give its taps). Informative.
+    pub uniform_rotation: f64,
+}
+
 /// What was measured.
 #[derive(Clone, Debug)]
 pub struct Limits {
@@ -56,12 +67,8 @@ pub struct Limits {
     pub fetch_size: [u32; 2],
     /// Radius of the scattered footprint, in texels.
     pub fetch_radius: f32,
-    /// Point-sampled fetches per second by format (median of the runs).
-    pub fetch_rate: Vec<(FetchFormat, f64)>,
-    /// The same taps with one rotation per workgroup instead of per pixel (what the generate
-    /// pass's rotation classes give its taps), by format. Informative: the bound uses
-    /// `fetch_rate`, the footprint of every pass.
-    pub uniform_rotation_rate: Vec<(FetchFormat, f64)>,
+    /// Point-sampled fetch rates, one entry per format.
+    pub fetch_rates: Vec<FetchRate>,
     /// Bytes per second read plus written by a buffer copy of `copy_bytes` (median).
     pub bandwidth: f64,
     pub copy_bytes: u64,
@@ -71,15 +78,20 @@ pub struct Limits {
 impl std::fmt::Display for Limits {
     /// One line: every fetch rate and the bandwidth.
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        for (format, rate) in &self.fetch_rate {
-            write!(f, "{} {:.3} Gfetch/s, ", format.name(), rate * 1e-9)?;
+        for r in &self.fetch_rates {
+            write!(
+                f,
+                "{} {:.3} Gfetch/s, ",
+                r.format.name(),
+                r.per_pixel * 1e-9
+            )?;
         }
-        for (format, rate) in &self.uniform_rotation_rate {
+        for r in &self.fetch_rates {
             write!(
                 f,
                 "{} uniform rotation {:.3} Gfetch/s, ",
-                format.name(),
-                rate * 1e-9
+                r.format.name(),
+                r.uniform_rotation * 1e-9
             )?;
         }
         write!(f, "bandwidth {:.1} GB/s", self.bandwidth * 1e-9)
@@ -88,10 +100,10 @@ impl std::fmt::Display for Limits {
 
 impl Limits {
     pub fn rate(&self, format: FetchFormat) -> f64 {
-        self.fetch_rate
+        self.fetch_rates
             .iter()
-            .find(|(f, _)| *f == format)
-            .map_or(f64::NAN, |(_, r)| *r)
+            .find(|r| r.format == format)
+            .map_or(f64::NAN, |r| r.per_pixel)
     }
 }
 
@@ -290,8 +302,7 @@ pub fn measure(
     queue.write_buffer(&uniform, 0, &params);
     let dst_view = dst.create_view(&Default::default());
     let invocations = w as u64 * h as u64 * 4;
-    let mut fetch_rate = Vec::new();
-    let mut uniform_rotation_rate = Vec::new();
+    let mut fetch_rates = Vec::new();
     for format in FetchFormat::ALL {
         let src = device.create_texture(&wgpu::TextureDescriptor {
             label: Some("assao_bench_fetch_src"),
@@ -344,10 +355,13 @@ pub fn measure(
         };
         let groups = [w.div_ceil(WORKGROUP), h.div_ceil(WORKGROUP), 4];
         let fetches = invocations as f64 * TAPS as f64;
-        let seconds = gpu.time(&fetch, &bind_group(&fetch), groups, runs)?;
-        fetch_rate.push((format, fetches / seconds));
-        let seconds = gpu.time(&fetch_uniform, &bind_group(&fetch_uniform), groups, runs)?;
-        uniform_rotation_rate.push((format, fetches / seconds));
+        let per_pixel = gpu.time(&fetch, &bind_group(&fetch), groups, runs)?;
+        let uniform = gpu.time(&fetch_uniform, &bind_group(&fetch_uniform), groups, runs)?;
+        fetch_rates.push(FetchRate {
+            format,
+            per_pixel: fetches / per_pixel,
+            uniform_rotation: fetches / uniform,
+        });
     }
 
     // Bandwidth: a copy between two buffers larger than any cache.
@@ -390,8 +404,7 @@ pub fn measure(
     Ok(Limits {
         fetch_size,
         fetch_radius: radius,
-        fetch_rate,
-        uniform_rotation_rate,
+        fetch_rates,
         bandwidth: 2.0 * copy_bytes as f64 / seconds,
         copy_bytes,
         runs,

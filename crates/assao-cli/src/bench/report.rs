@@ -202,17 +202,13 @@ pub fn markdown(meta: &Meta, rows: &[Row]) -> String {
             out,
             "| limit | measured | with one rotation per workgroup |\n|---|---|---|"
         );
-        for (f, r) in &l.fetch_rate {
-            let uniform = l
-                .uniform_rotation_rate
-                .iter()
-                .find(|(g, _)| g == f)
-                .map_or("—".to_owned(), |(_, u)| format!("{:.3} G/s", u * 1e-9));
+        for r in &l.fetch_rates {
             let _ = writeln!(
                 out,
-                "| {} fetches | {:.3} G/s | {uniform} |",
-                f.name(),
-                r * 1e-9
+                "| {} fetches | {:.3} G/s | {:.3} G/s |",
+                r.format.name(),
+                r.per_pixel * 1e-9,
+                r.uniform_rotation * 1e-9
             );
         }
         let _ = writeln!(
