@@ -69,7 +69,7 @@ pub fn csv(meta: &Meta, rows: &[Row]) -> String {
     if let Some(l) = &meta.limits {
         let _ = writeln!(out, "# limits: {l}");
     }
-    out.push_str("preset,normals,depth,blur_passes,blur_runs,adaptive_limit,width,height,gpu_ms_median,gpu_ms_p10,gpu_ms_p90,frames,record_us_median,memory_bytes,passes,bound_ms,ratio_to_bound,fetches_per_px,bytes_per_px,pass_bounds_ms,rmse_vs_converged,max_vs_converged,psnr_vs_converged,rmse_vs_truth,max_vs_truth,psnr_vs_truth,bias_vs_truth\n");
+    let _ = writeln!(out, "{CONFIG_HEADER},{TIMING_HEADER},{ERROR_HEADER}");
     for r in rows {
         let c = &r.config;
         let config = format!(
@@ -94,7 +94,7 @@ pub fn csv(meta: &Meta, rows: &[Row]) -> String {
         );
         // Errors only: the timing columns empty.
         let timings: Vec<String> = if r.timings.is_empty() {
-            vec![",".repeat(TIMING_COLUMNS - 1)]
+            vec![",".repeat(TIMING_HEADER.matches(',').count())]
         } else {
             r.timings.iter().map(timing_columns).collect()
         };
@@ -105,8 +105,10 @@ pub fn csv(meta: &Meta, rows: &[Row]) -> String {
     out
 }
 
-/// The CSV columns from `width` to `pass_bounds_ms`.
-const TIMING_COLUMNS: usize = 14;
+/// bench.csv's columns: the configuration, one timing (`timing_columns`), the errors.
+const CONFIG_HEADER: &str = "preset,normals,depth,blur_passes,blur_runs,adaptive_limit";
+const TIMING_HEADER: &str = "width,height,gpu_ms_median,gpu_ms_p10,gpu_ms_p90,frames,record_us_median,memory_bytes,passes,bound_ms,ratio_to_bound,fetches_per_px,bytes_per_px,pass_bounds_ms";
+const ERROR_HEADER: &str = "rmse_vs_converged,max_vs_converged,psnr_vs_converged,rmse_vs_truth,max_vs_truth,psnr_vs_truth,bias_vs_truth";
 
 /// One timing's CSV columns, `width` to `pass_bounds_ms`.
 fn timing_columns(t: &Timing) -> String {
@@ -373,4 +375,31 @@ pub fn write(dir: &Path, meta: &Meta, rows: &[Row]) -> Result<()> {
         std::fs::rename(&temp, &path).with_context(|| format!("writing {}", path.display()))?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::timing::Spread;
+    use super::*;
+    use assao_runtime::Pass;
+
+    #[test]
+    fn a_timing_fills_exactly_the_timing_header_columns() {
+        let timing = Timing {
+            size: [64, 32],
+            total: Spread::default(),
+            passes: vec![
+                (Pass::Generate, Spread::default()),
+                (Pass::ApplySmart, Spread::default()),
+            ],
+            record_us: 1.0,
+            memory_bytes: 2,
+            frames: 3,
+            model: None,
+        };
+        assert_eq!(
+            timing_columns(&timing).matches(',').count(),
+            TIMING_HEADER.matches(',').count()
+        );
+    }
 }
