@@ -23,6 +23,7 @@ mod engine;
 mod features;
 pub mod kernel;
 mod key;
+pub mod locate;
 mod pass;
 mod preset;
 pub mod settings;

@@ -1,7 +1,7 @@
 //! Scene files: RON parsing, validation, located errors and the built-in scenes.
 
-use super::locate::{Pos, SpanIndex};
 use super::{Camera, Primitive, Scene};
+use assao_model::locate::SpanIndex;
 use glam::DVec3;
 use std::path::Path;
 
@@ -250,66 +250,19 @@ fn check_primitive(p: &Primitive) -> Result<(), Problem> {
 /// A ron error, given the field it happened in.
 fn from_ron(file: &str, source: &str, e: &ron::error::SpannedError) -> SceneError {
     use ron::error::Error;
-    let index = SpanIndex::scan(source);
-    let at: Pos = index.snap((e.span.start.line, e.span.start.col));
-    let inner = index.innermost(at);
-    let inner_path = inner.map(|e| e.path.clone());
-    let join = |parent: Option<&str>, name: &str| match parent {
-        Some(p) if !p.is_empty() => format!("{p}.{name}"),
-        _ => name.to_owned(),
-    };
-    let list = |names: &[&str]| {
-        names
-            .iter()
-            .map(|n| format!("`{n}`"))
-            .collect::<Vec<_>>()
-            .join(", ")
-    };
-    let ((line, column), field, message) = match &e.code {
-        Error::MissingStructField { field, .. } => {
-            // ron points at the closing bracket; point at the struct instead.
-            let start = inner.map_or(index.root, |e| e.start);
-            (
-                start,
-                Some(join(inner_path.as_deref(), field)),
-                "missing".to_owned(),
-            )
-        }
-        Error::NoSuchStructField {
-            expected, found, ..
-        } => (
-            at,
-            inner_path,
-            format!(
-                "unknown field `{found}`; expected one of {}",
-                list(expected)
-            ),
-        ),
-        Error::DuplicateStructField { .. } => (at, inner_path, "given twice".to_owned()),
-        Error::NoSuchEnumVariant {
-            expected, found, ..
-        } => (
-            at,
-            inner_path,
-            format!(
-                "unknown variant `{found}`; expected one of {}",
-                list(expected)
-            ),
-        ),
-        Error::ExpectedStructLike | Error::ExpectedArray
-            if inner_path
-                .as_deref()
-                .is_some_and(|p| VECTOR_FIELDS.contains(&p.rsplit('.').next().unwrap_or(p))) =>
-        {
-            (at, inner_path, "expected a vector `(x, y, z)`".to_owned())
-        }
-        code => (at, inner_path, code.to_string()),
-    };
+    let mut located = SpanIndex::scan(source).ron_error(e);
+    let in_vector = located
+        .field
+        .as_deref()
+        .is_some_and(|p| VECTOR_FIELDS.contains(&p.rsplit('.').next().unwrap_or(p)));
+    if in_vector && matches!(e.code, Error::ExpectedStructLike | Error::ExpectedArray) {
+        located.message = "expected a vector `(x, y, z)`".to_owned();
+    }
     SceneError {
         file: file.to_owned(),
-        line,
-        column,
-        field: field.filter(|f| !f.is_empty()),
-        message,
+        line: located.at.0,
+        column: located.at.1,
+        field: located.field.filter(|f| !f.is_empty()),
+        message: located.message,
     }
 }

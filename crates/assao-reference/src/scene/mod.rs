@@ -50,7 +50,6 @@ mod camera;
 mod convention;
 mod file;
 mod geometry;
-mod locate;
 mod render;
 
 pub use convention::{DepthConvention, FarPlane, Handedness, ZRange};

@@ -1,25 +1,33 @@
 //! Where each field of a RON document is: a small tolerant scanner that records, for every
-//! `name: value` of a struct and every element of a list, its path (`camera.near`,
-//! `primitives[2].radius`) and the span from the name (or the element's first character)
-//! to the value's last character. It reads any text without failing, so that errors of
-//! malformed files can be given a field too.
+//! `name: value` of a struct, every `"key": value` of a map and every element of a list, its
+//! path (`camera.near`, `primitives[2].radius`, `inline_presets.soft`) and the span from the
+//! name (or the element's first character) to the value's last character. It reads any text
+//! without failing, so that errors of malformed files can be given a field too. Every RON
+//! input of the toolkit (engine manifests here, scene files in `assao-reference`) locates its
+//! errors with it.
 //!
 //! Lines and columns are 1-based and count characters, as ron's error positions do.
 
+use ron::error::{Error, SpannedError};
+
 /// (line, column).
-pub(super) type Pos = (usize, usize);
+pub type Pos = (usize, usize);
 
 #[derive(Clone, Debug, PartialEq, Eq)]
-pub(super) struct Entry {
+pub struct Entry {
     pub path: String,
     pub depth: usize,
     pub start: Pos,
     /// Inclusive.
     pub end: Pos,
+    /// Where the value starts (after `name:`).
+    pub value_start: Pos,
+    /// Byte range of the value in the source.
+    pub value_bytes: (usize, usize),
 }
 
 #[derive(Debug, Default)]
-pub(super) struct SpanIndex {
+pub struct SpanIndex {
     pub entries: Vec<Entry>,
     /// Where the top-level value starts, (1, 1) for an empty document.
     pub root: Pos,
@@ -37,6 +45,7 @@ impl SpanIndex {
             tokens: &tokens,
             at: 0,
             last_end: (1, 1),
+            last_end_byte: 0,
             nesting: 0,
             entries: Vec::new(),
         };
@@ -86,13 +95,73 @@ impl SpanIndex {
             .filter(|e| e.start <= at && at <= e.end)
             .max_by_key(|e| e.depth)
     }
+
+    /// Where a ron error is and which field it is about: a missing field at the struct that
+    /// lacks it (ron points at the closing bracket), anything else at ron's position (or the
+    /// next token, when that falls between tokens) in the innermost field around it.
+    pub fn ron_error(&self, e: &SpannedError) -> LocatedRonError {
+        let at = self.snap((e.span.start.line, e.span.start.col));
+        let inner = self.innermost(at);
+        let inner_path = inner.map(|e| e.path.clone());
+        let list = |names: &[&str]| {
+            names
+                .iter()
+                .map(|n| format!("`{n}`"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        let (at, field, message) = match &e.code {
+            Error::MissingStructField { field, .. } => (
+                inner.map_or(self.root, |e| e.start),
+                Some(match &inner_path {
+                    Some(p) => child_path(p, field),
+                    None => field.to_string(),
+                }),
+                "missing".to_owned(),
+            ),
+            Error::NoSuchStructField {
+                expected, found, ..
+            } => (
+                at,
+                inner_path,
+                format!(
+                    "unknown field `{found}`; expected one of {}",
+                    list(expected)
+                ),
+            ),
+            Error::DuplicateStructField { .. } => (at, inner_path, "given twice".to_owned()),
+            Error::NoSuchEnumVariant {
+                expected, found, ..
+            } => (
+                at,
+                inner_path,
+                format!(
+                    "unknown variant `{found}`; expected one of {}",
+                    list(expected)
+                ),
+            ),
+            code => (at, inner_path, code.to_string()),
+        };
+        LocatedRonError { at, field, message }
+    }
+}
+
+/// A ron error as the toolkit reports it (see [`SpanIndex::ron_error`]).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct LocatedRonError {
+    pub at: Pos,
+    /// The field's path, `None` outside every field.
+    pub field: Option<String>,
+    pub message: String,
 }
 
 #[derive(Clone, Debug, PartialEq)]
 enum Kind {
     Ident(String),
+    /// A plain `"..."` string, its text between the quotes (a map key).
+    Str(String),
     Punct(char),
-    /// Numbers, strings, characters and anything unexpected.
+    /// Numbers, other strings, characters and anything unexpected.
     Atom,
 }
 
@@ -101,12 +170,15 @@ struct Token {
     kind: Kind,
     start: Pos,
     end: Pos,
+    /// Byte range in the source.
+    bytes: (usize, usize),
 }
 
 struct Scanner<'t> {
     tokens: &'t [Token],
     at: usize,
     last_end: Pos,
+    last_end_byte: usize,
     /// Open brackets around the current token.
     nesting: usize,
     entries: Vec<Entry>,
@@ -124,6 +196,7 @@ impl Scanner<'_> {
     fn bump(&mut self) {
         if let Some(t) = self.tokens.get(self.at) {
             self.last_end = t.end;
+            self.last_end_byte = t.bytes.1;
             self.at += 1;
         }
     }
@@ -176,8 +249,8 @@ impl Scanner<'_> {
             }
             Some(Kind::Punct('(')) => self.parens(path, depth),
             Some(Kind::Punct('[')) => self.list(path, depth),
-            Some(Kind::Punct('{')) => self.skip_group('{', '}'),
-            Some(Kind::Ident(_) | Kind::Atom) => self.bump(),
+            Some(Kind::Punct('{')) => self.map(path, depth),
+            Some(Kind::Ident(_) | Kind::Str(_) | Kind::Atom) => self.bump(),
             _ => {}
         }
         self.nesting -= 1;
@@ -196,11 +269,29 @@ impl Scanner<'_> {
                 }
                 Kind::Punct(',') => self.bump(),
                 Kind::Ident(name) if self.is_punct(1, ':') => {
-                    let child = if path.is_empty() {
-                        name.clone()
-                    } else {
-                        format!("{path}.{name}")
-                    };
+                    let child = child_path(path, name);
+                    self.bump();
+                    self.bump();
+                    self.recorded(child, start, depth + 1);
+                }
+                _ => self.element(path, depth),
+            }
+        }
+    }
+
+    /// `{ ... }`: each `key: value` recorded as `path.key` (a string key without its quotes).
+    fn map(&mut self, path: &str, depth: usize) {
+        self.bump();
+        while let Some(t) = self.peek() {
+            let start = t.start;
+            match &t.kind {
+                Kind::Punct('}') => {
+                    self.bump();
+                    return;
+                }
+                Kind::Punct(',') => self.bump(),
+                Kind::Ident(key) | Kind::Str(key) if self.is_punct(1, ':') => {
+                    let child = child_path(path, key);
                     self.bump();
                     self.bump();
                     self.recorded(child, start, depth + 1);
@@ -232,14 +323,23 @@ impl Scanner<'_> {
 
     fn recorded(&mut self, path: String, start: Pos, depth: usize) {
         let slot = self.entries.len();
+        let (value_start, value_byte) = self
+            .peek()
+            .map_or((self.last_end, self.last_end_byte), |t| {
+                (t.start, t.bytes.0)
+            });
         self.entries.push(Entry {
             path: path.clone(),
             depth,
             start,
             end: start,
+            value_start,
+            value_bytes: (value_byte, value_byte),
         });
         self.element(&path, depth);
-        self.entries[slot].end = self.last_end.max(start);
+        let entry = &mut self.entries[slot];
+        entry.end = self.last_end.max(start);
+        entry.value_bytes.1 = self.last_end_byte.max(value_byte);
     }
 
     /// A value, making progress even on a token that cannot start one.
@@ -252,8 +352,17 @@ impl Scanner<'_> {
     }
 }
 
+fn child_path(parent: &str, name: &str) -> String {
+    if parent.is_empty() {
+        name.to_owned()
+    } else {
+        format!("{parent}.{name}")
+    }
+}
+
 fn tokenize(source: &str) -> Vec<Token> {
-    let chars: Vec<char> = source.chars().collect();
+    let (byte_of, chars): (Vec<usize>, Vec<char>) = source.char_indices().unzip();
+    let byte = |i: usize| byte_of.get(i).copied().unwrap_or(source.len());
     let mut positions = Vec::with_capacity(chars.len() + 1);
     let (mut line, mut col) = (1, 1);
     for &c in &chars {
@@ -285,7 +394,11 @@ fn tokenize(source: &str) -> Vec<Token> {
             continue;
         } else if let Some(end) = string_end(&chars, i) {
             i = end;
-            Kind::Atom
+            if c == '"' && end >= start + 2 && chars[end - 1] == '"' {
+                Kind::Str(chars[start + 1..end - 1].iter().collect())
+            } else {
+                Kind::Atom
+            }
         } else if c.is_alphabetic() || c == '_' {
             i += 1;
             if c == 'r' && chars.get(i) == Some(&'#') {
@@ -318,6 +431,7 @@ fn tokenize(source: &str) -> Vec<Token> {
             kind,
             start: positions[start],
             end: positions[i - 1],
+            bytes: (byte(start), byte(i)),
         });
     }
     tokens
@@ -428,6 +542,31 @@ mod tests {
     }
 
     #[test]
+    fn records_map_keys_and_value_spans() {
+        let source = "(\n    inline: {\n        \"soft\": (quality: Low),\n        plain: [1, 2],\n    },\n    n: 4,\n)";
+        let index = SpanIndex::scan(source);
+        let soft = index.find("inline.soft").expect("string key recorded");
+        assert_eq!(soft.start, (3, 9));
+        assert_eq!(soft.value_start, (3, 17));
+        assert_eq!(
+            &source[soft.value_bytes.0..soft.value_bytes.1],
+            "(quality: Low)"
+        );
+        assert_eq!(index.find("inline.soft.quality").unwrap().start, (3, 18));
+        let plain = index.find("inline.plain").expect("identifier key recorded");
+        assert_eq!(&source[plain.value_bytes.0..plain.value_bytes.1], "[1, 2]");
+        assert_eq!(index.find("inline.plain[1]").unwrap().start, (4, 20));
+        let n = index.find("n").unwrap();
+        assert_eq!(&source[n.value_bytes.0..n.value_bytes.1], "4");
+        // Multi-byte characters: columns count characters, byte ranges bytes.
+        let source = "(name: \"é\", next: (a: 1))";
+        let next = SpanIndex::scan(source);
+        let next = next.find("next").unwrap();
+        assert_eq!(next.start, (1, 13));
+        assert_eq!(&source[next.value_bytes.0..next.value_bytes.1], "(a: 1)");
+    }
+
+    #[test]
     fn survives_malformed_text() {
         for source in [
             "",
@@ -441,6 +580,8 @@ mod tests {
             "[".repeat(100_000).as_str(),
             "(".repeat(100_000).as_str(),
             "S(".repeat(100_000).as_str(),
+            "{".repeat(100_000).as_str(),
+            "{\"a\": {\"b\": ",
         ] {
             let _ = SpanIndex::scan(source);
         }
