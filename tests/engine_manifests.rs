@@ -415,7 +415,7 @@ fn malformed_manifests_name_file_line_and_field() {
             "    inline_presets: {\"sharp\": (\n        base: \"high\",\n        settings: (sharpness: 1.5),\n    )},\n    normals:",
         ),
         "6:20",
-        "inline_presets.sharp.sharpness",
+        "inline_presets.sharp.settings.sharpness",
         &["[0, 1]"],
     );
     check_error(

@@ -161,53 +161,58 @@ fn custom_presets_toggle_features_from_a_base() {
 #[test]
 fn bad_presets_name_file_line_and_field() {
     let cases: &[(&str, usize, Option<&str>, &str)] = &[
-        ("(base: \"high\",\n  colour: 3)", 2, None, "colour"),
+        (
+            "(base: \"high\",\n  colour: 3)",
+            2,
+            Some("colour"),
+            "colour",
+        ),
         (
             "(base: \"high\",\n features: (depth_mipz: true))",
             2,
-            None,
+            Some("features.depth_mipz"),
             "depth_mipz",
         ),
         (
             "(base: \"high\",\n  settings: (\n    radius: -1.0))",
             3,
-            Some("radius"),
+            Some("settings.radius"),
             "[0, 100000]",
         ),
         (
             "(base: \"high\",\n  settings: (blur_pass_count: 7))",
             2,
-            Some("blur_pass_count"),
+            Some("settings.blur_pass_count"),
             "[0, 6]",
         ),
         (
             "(base: \"high\",\n  settings: (blur_pass_count: 2.5))",
             2,
-            Some("blur_pass_count"),
+            Some("settings.blur_pass_count"),
             "whole",
         ),
         (
             "(base: \"high\",\n  settings: (fade_out_from: 10.0,\n  fade_out_to: 5.0))",
             3,
-            Some("fade_out_to"),
+            Some("settings.fade_out_to"),
             "fade_out_from",
         ),
         (
             "(base: \"highest\",\n  features: (importance_map: false))",
-            1,
-            Some("adaptive"),
+            2,
+            Some("features.adaptive"),
             "importance map",
         ),
         (
             "(base: \"high\",\n  features: (\n    adaptive: true, importance_map: true))",
             3,
-            Some("adaptive"),
+            Some("features.adaptive"),
             "highest",
         ),
         (
             "(base: \"lowest\",\n  features: (smart_apply: true))",
             2,
-            Some("smart_apply"),
+            Some("features.smart_apply"),
             "four slices",
         ),
         ("(base: \"ultra\")", 1, Some("base"), "unknown base"),
@@ -223,12 +228,17 @@ fn bad_presets_name_file_line_and_field() {
             Some("radius_multiplier"),
             "(0, 10]",
         ),
-        ("(base: \"high\", quality: Ultra)", 1, None, "Ultra"),
+        (
+            "(base: \"high\", quality: Ultra)",
+            1,
+            Some("quality"),
+            "Ultra",
+        ),
         (
             "(base: \"high\",\n  settings: (radius: 1.0, radius: 2.0))",
             2,
-            None,
-            "radius",
+            Some("settings.radius"),
+            "given twice",
         ),
     ];
     for (source, line, field, word) in cases {

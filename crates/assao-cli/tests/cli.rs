@@ -127,7 +127,7 @@ fn a_bad_preset_fails_with_file_line_and_field_and_writes_nothing() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("bad.ron:4:"), "{err}");
     assert!(
-        err.contains("field `sharpness`") && err.contains("[0, 1]"),
+        err.contains("bad.ron:4:16: field `settings.sharpness`") && err.contains("[0, 1]"),
         "{err}"
     );
     assert!(!out_dir.exists());

@@ -10,6 +10,7 @@
 //!
 //! Every error names the file, line, column and field.
 
+use crate::locate::SpanIndex;
 use crate::settings::{check_value, Settings};
 use crate::{DepthPrecision, Features, KeyError, NormalSource, Permutation, Quality};
 use serde::de::{self, Deserializer, MapAccess, Visitor};
@@ -84,8 +85,9 @@ impl Preset {
             field: field.map(str::to_owned),
             message,
         };
+        let index = SpanIndex::scan(source);
         let located = |field: &str, message: String| {
-            let (line, column) = locate(source, field);
+            let (line, column) = index.position_of(field);
             at(line, column, Some(field), message)
         };
         if name.is_empty()
@@ -104,12 +106,8 @@ impl Preset {
             .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
             .from_str(source)
             .map_err(|e| {
-                at(
-                    e.span.start.line,
-                    e.span.start.col,
-                    None,
-                    e.code.to_string(),
-                )
+                let e = index.ron_error(&e);
+                at(e.at.0, e.at.1, e.field.as_deref(), e.message)
             })?;
 
         let base = match &raw.base {
@@ -148,10 +146,8 @@ impl Preset {
             match patch.get(field) {
                 Some(on) => features.set(*flag, on),
                 None if base.is_none() => {
-                    return Err(at(
-                        1,
-                        1,
-                        Some(&format!("features.{field}")),
+                    return Err(located(
+                        &format!("features.{field}"),
                         "missing (list every feature, or start from `base`)".into(),
                     ))
                 }
@@ -162,12 +158,13 @@ impl Preset {
         let mut settings = base.as_ref().map_or_else(Settings::default, |b| b.settings);
         for (field, value) in raw.settings.unwrap_or_default().0 {
             let spec = Settings::spec(&field).expect("field names were checked while parsing");
-            check_value(spec, value).map_err(|e| located(&field, format!("{e}")))?;
+            check_value(spec, value)
+                .map_err(|e| located(&format!("settings.{field}"), format!("{e}")))?;
             settings.set(&field, value);
         }
         settings
             .validate()
-            .map_err(|e| located(e.name, e.to_string()))?;
+            .map_err(|e| located(&format!("settings.{}", e.name), e.to_string()))?;
 
         let multiplier = |field: &str, value: Option<f32>, base: Option<f32>| {
             let v = value.or(base).unwrap_or(1.0);
@@ -201,9 +198,9 @@ impl Preset {
             let field = match e {
                 KeyError::AdaptiveWithoutImportanceMap
                 | KeyError::AdaptiveNeedsHighest(_)
-                | KeyError::AdaptiveWithHalfSlices => "adaptive",
-                KeyError::ImportanceMapWithoutAdaptive => "importance_map",
-                KeyError::SmartApplyWithHalfSlices => "smart_apply",
+                | KeyError::AdaptiveWithHalfSlices => "features.adaptive",
+                KeyError::ImportanceMapWithoutAdaptive => "features.importance_map",
+                KeyError::SmartApplyWithHalfSlices => "features.smart_apply",
                 KeyError::Slug { .. } => "features",
             };
             located(field, e.to_string())
@@ -218,29 +215,6 @@ impl Preset {
             settings,
         })
     }
-}
-
-/// Line and column (1-based) of the first `field:` in `source`, skipping comments;
-/// (1, 1) when absent (a missing field).
-fn locate(source: &str, field: &str) -> (usize, usize) {
-    for (i, line) in source.lines().enumerate() {
-        let code = line.split("//").next().unwrap_or("");
-        let mut from = 0;
-        while let Some(pos) = code[from..].find(field) {
-            let start = from + pos;
-            let before_ok = start == 0
-                || !code[..start]
-                    .chars()
-                    .last()
-                    .is_some_and(|c| c.is_alphanumeric() || c == '_');
-            let rest = code[start + field.len()..].trim_start();
-            if before_ok && rest.starts_with(':') {
-                return (i + 1, start + 1);
-            }
-            from = start + field.len();
-        }
-    }
-    (1, 1)
 }
 
 #[derive(Deserialize)]
