@@ -44,15 +44,10 @@ fn expected(key: &PassKey) -> Cost {
     let reconstructed = key.normals == Some(NormalSource::Reconstructed);
     match key.pass {
         Pass::PrepareDepths => {
-            // One depth per slice; when the compute pass also reconstructs normals (§7.1) its
-            // workgroup loads its 16x16 pixels and a one-pixel border once (18 x 18 = 324
-            // depths over 64 invocations: at most 6 each) and shares them.
-            let n = if compute && reconstructed {
-                (18 * 18u32).div_ceil(64)
-            } else {
-                slices
-            };
-            loads.push(("source_depth".into(), n));
+            // One depth per slice; the compute pass also reconstructs each slice pixel's normal
+            // from its own and four neighbours' depths (§7.1).
+            let per_slice = 1 + if compute && reconstructed { 5 } else { 0 };
+            loads.push(("source_depth".into(), slices * per_slice));
             out("depths_out", slices, &mut stores);
             if compute && reconstructed {
                 stores.push(("normals_out", slices));
@@ -82,15 +77,7 @@ fn expected(key: &PassKey) -> Cost {
             let neighbours = key.pass == Pass::Generate
                 && f.intersects(Features::DEPTH_EDGES | Features::DETAIL_AO);
             // Centre, the four neighbours for edges or detail (§4.5, §4.7), two sides a tap.
-            // With neighbours the compute pass loads its workgroup's 8x8 texels and a one-texel
-            // border once (10 x 10 = 100 depths over 64 invocations: at most 2 each) and shares
-            // them, centre included.
-            let own = if compute && neighbours {
-                (10 * 10u32).div_ceil(64)
-            } else {
-                1 + 4 * flag(neighbours)
-            };
-            loads.push(("depths".into(), own + 2 * taps));
+            loads.push(("depths".into(), 1 + 4 * flag(neighbours) + 2 * taps));
             let normal_edges = key.pass == Pass::Generate && f.contains(Features::NORMAL_EDGES);
             loads.push(("normals".into(), 1 + 4 * flag(normal_edges)));
             if key.pass == Pass::Generate && adaptive {
@@ -118,31 +105,28 @@ fn expected(key: &PassKey) -> Cost {
             loads.push(("ao_in".into(), (20 * 20u32).div_ceil(256)));
             out("ao_out", 1, &mut stores);
         }
-        // The compute blur loads its 16 x 16 texels and a two-texel border once (400 over 256
-        // invocations: at most 2 each) and filters its four taps by hand from there; the
-        // fragment blur filters each tap from four loads.
         Pass::BlurNonSmart => {
-            let taps = if compute {
-                (20 * 20u32).div_ceil(256)
-            } else {
-                4 * 4
-            };
-            loads.push(("ao_in".into(), 1 + taps));
+            loads.push(("ao_in".into(), 1));
+            bilinear("ao_in", 4, &mut loads, &mut samples);
             out("ao_out", 1, &mut stores);
         }
-        // The compute apply loads, for its 16 x 16 pixels, 11 x 11 texels of each slice it
-        // reads once (at most 2 each over 256 invocations with 4 slices, 1 with 2) and filters
-        // by hand from there; the fragment apply filters each tap from four loads.
-        Pass::ApplySmart | Pass::ApplyNonSmart | Pass::ApplyNonSmartHalf => {
-            let (layers, taps, centre) = match key.pass {
-                Pass::ApplySmart => (4, 3, 1),
-                Pass::ApplyNonSmart => (4, 4, 0),
-                _ => (2, 2, 0),
-            };
+        Pass::ApplySmart => {
+            loads.push(("final_ao".into(), 1));
+            bilinear("final_ao", 3, &mut loads, &mut samples);
+            out("output", 1, &mut stores);
+        }
+        Pass::ApplyNonSmart => {
+            bilinear("final_ao", 4, &mut loads, &mut samples);
+            out("output", 1, &mut stores);
+        }
+        // The compute half apply loads, for its 16 x 16 pixels, 11 x 11 texels of slices 0
+        // and 3 once (242 over 256 invocations: at most 1 each) and filters by hand from
+        // there; the fragment apply filters each tap from four loads.
+        Pass::ApplyNonSmartHalf => {
             let n = if compute {
-                (11 * 11 * layers as u32).div_ceil(256)
+                (11 * 11 * 2u32).div_ceil(256)
             } else {
-                centre + 4 * taps
+                4 * 2
             };
             loads.push(("final_ao".into(), n));
             out("output", 1, &mut stores);

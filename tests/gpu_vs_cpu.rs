@@ -18,17 +18,14 @@
 //!   neighbouring texel and moves one texel's AO by up to a few steps; a 2-bit edge at its
 //!   rounding boundary changes a blur weight by 1/3.
 //! - Final output: within 1/255 on 99.9 % of pixels, never beyond 3/255.
-//! - The non-smart blur and the applies filter by hand in f32 in both stages, as the oracle
-//!   does, and are held to the AO and output tolerances above. Only the compute importance
-//!   smoothing reads through the bilinear sampler (held to `ADAPTIVE` and `IMPORTANCE`, below;
-//!   `stability` holds sampler reads to `BILINEAR`: within 1/255 on 97 %, never beyond 3/255).
-//!   Vulkan lets an implementation
+//! - Passes that read through the bilinear sampler (non-smart blur, non-smart apply, importance
+//!   smoothing; the compute half apply filters by hand from workgroup memory and is held to
+//!   the same): within 1/255 on 97 %, never beyond 3/255. Vulkan lets an implementation
 //!   quantise filter weights (`subTexelPrecisionBits`, as few as 4 bits) and filter at low
 //!   precision; the oracle filters exactly. lavapipe filters rgba8unorm in 8-bit integer
 //!   arithmetic and rounds each lerp half up, so its results come out a fraction of a step
-//!   higher (measured with ASSAO_TEST_VERBOSE=1 while the compute non-smart blur and applies
-//!   still sampled: mean +0.03 to +0.13 steps per non-smart blur or apply, +0.23 to +0.36 per
-//!   importance smoothing, whose taps all sit at fraction 1/2).
+//!   higher (measured with ASSAO_TEST_VERBOSE=1: mean +0.03 to +0.13 steps per non-smart blur
+//!   or apply, +0.23 to +0.36 per importance smoothing, whose taps all sit at fraction 1/2).
 //! - The importance map after both smoothings: within 2 steps on 99 %, never beyond 3 (two
 //!   chained smoothings of the above).
 //! - Measured on an NVIDIA H100 (`docs/bench/h100/tests.log`): real GPUs evaluate `pow`,
@@ -38,8 +35,10 @@
 //!   smoothing, the adaptive generate and its blurs) is held to `ADAPTIVE`: within 1/255 on
 //!   94 %, never beyond 8/255, because a texel's importance may be a step or two off the
 //!   oracle's and that changes its tap count (measured: 94.3 % to 99.5 % within 1, at most 5).
-//! - The fragment path's output against the compute path's: the output tolerance (both filter
-//!   by hand in f32).
+//! - The fragment path filters by hand in f32 from four loads, as the oracle does, so its
+//!   filtered passes are held to the unfiltered AO tolerance; against the compute path's
+//!   output (which went through the sampler) the output tolerance plus the filtering
+//!   difference: within 1/255 on 97 %, never beyond 3/255 (`BILINEAR`).
 // Channel and slice indices address the GPU and the CPU arrays alike.
 #![allow(clippy::needless_range_loop)]
 mod common;
@@ -49,7 +48,7 @@ use assao_reference::oracle::{self, Intermediates};
 use assao_reference::scene::{DepthConvention, FarPlane, Handedness, Scene, ZRange};
 use assao_runtime::{Effect, EffectDesc, Frame, NormalsInput, Pass, Preset};
 use common::compare::{
-    compare, f16_rounding, Tolerance, ADAPTIVE, AO, IMPORTANCE, NORMALS, OUTPUT,
+    compare, f16_rounding, Tolerance, ADAPTIVE, AO, BILINEAR, IMPORTANCE, NORMALS, OUTPUT,
 };
 use common::{gpu, texture_of};
 
@@ -201,7 +200,7 @@ fn run_case(case: &Case) -> Vec<String> {
         }
     }
     record(&mut effect, usize::MAX);
-    failures.extend(compare_frame(&effect, &cpu));
+    failures.extend(compare_frame(&effect, &cpu, case.stage));
     if case.stage == Stage::Fragment {
         // The same frame through the compute path: the outputs agree.
         let mut compute = Effect::new(
@@ -222,7 +221,7 @@ fn run_case(case: &Case) -> Vec<String> {
             cpu.full_scissor,
             |k| a[4 * k] as f32,
             |k| b[4 * k] as f32,
-            OUTPUT,
+            BILINEAR,
         );
         failures.extend(r.err());
     }
@@ -239,7 +238,7 @@ fn run_case(case: &Case) -> Vec<String> {
         .collect()
 }
 
-fn compare_frame(effect: &Effect, cpu: &Intermediates) -> Vec<String> {
+fn compare_frame(effect: &Effect, cpu: &Intermediates, stage: Stage) -> Vec<String> {
     let g = gpu();
     let i = effect.intermediates().unwrap();
     let mut steps: Vec<_> = effect.steps().collect();
@@ -247,9 +246,11 @@ fn compare_frame(effect: &Effect, cpu: &Intermediates) -> Vec<String> {
     // The fragment path draws a per-slice pass once per slice: one logical pass. Consecutive
     // blur iterations never write the same array (ping-pong), so this merges only slices.
     steps.dedup_by(|a, b| a.pass == b.pass && a.writes == b.writes);
-    // The non-smart blur and the applies filter by hand in f32 in both stages, as the oracle
-    // does (only the compute importance smoothing goes through the sampler).
-    let bilinear = AO;
+    // Hand filtering (fragment) is exact, as the oracle's; the sampler (compute) is not.
+    let bilinear = match stage {
+        Stage::Compute => BILINEAR,
+        Stage::Fragment => AO,
+    };
     let mut failures = Vec::new();
     let hs = cpu.half_scissor;
 

@@ -98,8 +98,7 @@ fn frame_section(o: &mut String) {
          post A -> importance_pong, post B -> importance, then generate reads ao_final as its \
          base and the blur chain runs as above.\n\
          4. Compute modules: dispatch the given workgroup counts (z = slices: 4, or 2 for \
-         slices 0 and 3 on the checkerboard; 5 x that where the formula says so: each workgroup \
-         then covers one rotation index). Fragment modules: one full-screen triangle \
+         slices 0 and 3 on the checkerboard). Fragment modules: one full-screen triangle \
          (3 vertices, no vertex buffers, no depth, no blending) into the listed render \
          targets, with the viewport the whole target and the scissor rectangle given; passes \
          marked per slice are drawn once per computed slice, into that slice's layer, with \

@@ -402,13 +402,22 @@ fn compute_bindings(key: &PassKey) -> Vec<(&'static str, Resource, BindingKind)>
             list.push(("ao_in", R::AoIn, load(TextureDim::D2Array)));
             list.push(ao_out);
         }
-        // Filtered by hand from a workgroup tile (compute) or four loads (fragment).
         Pass::BlurNonSmart => {
-            list.push(("ao_in", R::AoIn, load(TextureDim::D2Array)));
+            list.push(("ao_in", R::AoIn, filtered(TextureDim::D2Array)));
+            list.push(("linear_clamp", R::LinearClampSampler, K::Sampler));
             list.push(ao_out);
         }
+        Pass::ApplySmart | Pass::ApplyNonSmart => {
+            list.push(("final_ao", R::FinalAo, filtered(TextureDim::D2Array)));
+            list.push(("linear_clamp", R::LinearClampSampler, K::Sampler));
+            list.push((
+                "output",
+                R::Output,
+                store(TextureDim::D2, StorageFormat::Rgba8Unorm),
+            ));
+        }
         // Filtered by hand from a workgroup tile (compute) or four loads (fragment).
-        Pass::ApplySmart | Pass::ApplyNonSmart | Pass::ApplyNonSmartHalf => {
+        Pass::ApplyNonSmartHalf => {
             list.push(("final_ao", R::FinalAo, load(TextureDim::D2Array)));
             list.push((
                 "output",

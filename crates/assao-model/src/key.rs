@@ -379,19 +379,7 @@ pub struct PassKey {
 const ANY: &str = "any";
 
 impl PassKey {
-    /// The compute generate pass with depth edges or detail AO loads its workgroup's centre
-    /// and neighbour depths once into workgroup memory and shares them (§4.5, §4.7).
-    pub fn shares_neighbour_depths(&self) -> bool {
-        self.stage == Stage::Compute
-            && self.pass == Pass::Generate
-            && self
-                .features
-                .intersects(Features::DEPTH_EDGES | Features::DETAIL_AO)
-    }
-
-    /// How this module is dispatched: [`Pass::dispatch`], with rotation classes
-    /// ([`Dispatch::rotation_classes`]) for the compute generate and adaptive base passes that
-    /// do not share a depth tile (a tile needs dense workgroups), and 16×16 workgroups for the
+    /// How this module is dispatched: [`Pass::dispatch`], with 16×16 workgroups for the
     /// compute depth MIP chain (one level-1 texel per invocation and slice: 2×2 of level 3 a
     /// group).
     pub fn dispatch(&self) -> Dispatch {
@@ -399,9 +387,6 @@ impl PassKey {
         if self.stage == Stage::Compute && self.pass == Pass::DepthMip {
             d.workgroup_size = crate::pass::TILE_WG;
         }
-        d.rotation_classes = self.stage == Stage::Compute
-            && matches!(self.pass, Pass::Generate | Pass::AdaptiveBase)
-            && !self.shares_neighbour_depths();
         d
     }
 

@@ -109,15 +109,7 @@ pub struct Dispatch {
     pub workgroup_size: [u32; 3],
     pub extent: Extent,
     pub layers: Layers,
-    /// Compute generate passes without a shared depth tile: each workgroup covers the texels of
-    /// one rotation index s = (2y + x) mod 5 (spec §3.4), every 5th texel of a row, so all its
-    /// invocations use one matrix and their taps share offsets. The dispatch then has
-    /// ⌈extent width / 5⌉ invocations per row and 5 × the layers (z = 5 × layer + s).
-    pub rotation_classes: bool,
 }
-
-/// The rotation indices (2y + x) mod 5 of spec §3.4.
-pub const ROTATION_CLASSES: u32 = 5;
 
 impl Dispatch {
     /// Workgroup counts for a given extent size and slice count.
@@ -126,15 +118,10 @@ impl Dispatch {
             Layers::One => 1,
             Layers::Slices => slices,
         };
-        let (columns, classes) = if self.rotation_classes {
-            (extent[0].div_ceil(ROTATION_CLASSES), ROTATION_CLASSES)
-        } else {
-            (extent[0], 1)
-        };
         [
-            columns.div_ceil(self.workgroup_size[0]),
+            extent[0].div_ceil(self.workgroup_size[0]),
             extent[1].div_ceil(self.workgroup_size[1]),
-            z * classes,
+            z,
         ]
     }
 
@@ -153,12 +140,7 @@ impl Dispatch {
             Layers::Slices => "slices",
         };
         let [x, y, _] = self.workgroup_size;
-        if self.rotation_classes {
-            let n = ROTATION_CLASSES;
-            format!("ceil(ceil({w}/{n})/{x}) x ceil({h}/{y}) x {n}*{z}")
-        } else {
-            format!("ceil({w}/{x}) x ceil({h}/{y}) x {z}")
-        }
+        format!("ceil({w}/{x}) x ceil({h}/{y}) x {z}")
     }
 
     /// The fragment-stage equivalent: what one draw covers, e.g. `draw(3) into Hw x Hh, one
@@ -273,16 +255,11 @@ impl Pass {
         Dispatch {
             workgroup_size: match self {
                 // 256 texels per group: a two-texel border is 56 % of the loads, not 125 %.
-                Pass::BlurSmartPair
-                | Pass::BlurNonSmart
-                | Pass::ApplySmart
-                | Pass::ApplyNonSmart
-                | Pass::ApplyNonSmartHalf => TILE_WG,
+                Pass::BlurSmartPair | Pass::ApplyNonSmartHalf => TILE_WG,
                 _ => WG,
             },
             extent,
             layers,
-            rotation_classes: false,
         }
     }
 

@@ -39,18 +39,11 @@ pub struct Context {
     pub bindings: String,
     /// Kernel constants (crate assao_model::kernel), pre-formatted as WGSL literals.
     pub k: KernelConstants,
-    /// The compute prepare pass's shared tile of full-resolution positions.
-    pub tile: Tile,
-    /// The compute generate pass's shared tile of one slice's half-resolution depths.
+    /// The paired smart blur's first iteration: the workgroup's texels and a one-texel border.
     pub half_tile: Tile,
-    /// Generate (compute) shares its centre and neighbour depths through `half_tile`.
-    pub shared_neighbours: bool,
-    /// Each workgroup covers one rotation index (`Dispatch::rotation_classes`).
-    pub rotation_classes: bool,
-    /// The paired smart blur's tile: the workgroup's texels and a two-texel border (its first
-    /// iteration covers `half_tile`, the texels and a one-texel border).
+    /// The paired smart blur's tile: the workgroup's texels and a two-texel border.
     pub pair_tile: Tile,
-    /// The compute apply's tile of the half-resolution slices it reads.
+    /// The compute half apply's tile of slices 0 and 3.
     pub apply_tile: ApplyTile,
     /// The compute depth MIP chain: level 1, 2, 3 texels per workgroup and axis, and the
     /// workgroup-memory entries of levels 1 and 2 (4 slices each).
@@ -99,7 +92,7 @@ impl ApplyTile {
     }
 }
 
-/// A workgroup's tile: `scale` × the workgroup's texels per axis plus a border on every side;
+/// A workgroup's tile: the workgroup's texels per axis plus a border on every side;
 /// loaded `size / stride` (rounded up) entries per invocation.
 #[derive(Serialize)]
 pub struct Tile {
@@ -112,11 +105,11 @@ pub struct Tile {
 }
 
 impl Tile {
-    /// The tile of `scale` × the workgroup's texels and a `border`-texel border.
-    fn new(wg: [u32; 3], scale: u32, border: u32) -> Tile {
+    /// The tile of the workgroup's texels and a `border`-texel border.
+    fn new(wg: [u32; 3], border: u32) -> Tile {
         // Square workgroups (the table's 8×8 and 16×16): one tile width serves both axes.
         assert_eq!(wg[0], wg[1], "the tiles assume square workgroups");
-        let pixels = scale * wg[0];
+        let pixels = wg[0];
         let width = pixels + 2 * border;
         let size = width * width;
         let stride = wg[0] * wg[1];
@@ -239,21 +232,11 @@ impl Context {
                 Vec::new()
             },
             wg: dispatch.workgroup_size,
-            tile: Tile::new(dispatch.workgroup_size, 2, 1),
-            half_tile: Tile::new(dispatch.workgroup_size, 1, 1),
-            pair_tile: Tile::new(dispatch.workgroup_size, 1, 2),
-            apply_tile: ApplyTile::new(
-                dispatch.workgroup_size,
-                if key.pass == Pass::ApplyNonSmartHalf {
-                    2
-                } else {
-                    4
-                },
-            ),
+            half_tile: Tile::new(dispatch.workgroup_size, 1),
+            pair_tile: Tile::new(dispatch.workgroup_size, 2),
+            apply_tile: ApplyTile::new(dispatch.workgroup_size, 2),
             mip_chain: mip_chain(dispatch.workgroup_size),
             f16: key.depth == Some(DepthPrecision::F16),
-            shared_neighbours: key.shares_neighbour_depths(),
-            rotation_classes: dispatch.rotation_classes,
             structs: constants::wgsl_structs(),
             bindings: bindings::wgsl_bindings(key),
             k: KernelConstants {

@@ -55,8 +55,9 @@ pub struct FetchRate {
     pub format: FetchFormat,
     /// Taps rotated per pixel, as every pass's footprint: the rate the bound uses.
     pub per_pixel: f64,
-    /// The same taps with one rotation per workgroup (what the generate pass's rotation
-    /// classes give its taps). Informative.
+    /// The same taps with one rotation per workgroup: the most cache-friendly footprint.
+    /// Informative (on an H100 a layout of one rotation per workgroup lost more in locality
+    /// than this gains: docs/bench/h100-3570a1c).
     pub uniform_rotation: f64,
 }
 
