@@ -381,10 +381,15 @@ const ANY: &str = "any";
 impl PassKey {
     /// How this module is dispatched: [`Pass::dispatch`], with 16×16 workgroups for the
     /// compute depth MIP chain (one level-1 texel per invocation and slice: 2×2 of level 3 a
-    /// group).
+    /// group) and for the compute generate pass except at High. The generate sizes are
+    /// measured, not derived: on an NVIDIA H100 at 3840×2160, 16×16 instead of 8×8 took
+    /// generate from 0.101 to 0.081 ms at Lowest (reconstructed normals), 0.202 → 0.167 at
+    /// Low, 0.320 → 0.270 at Medium and 0.481 → 0.453 at Highest, but 0.558 → 0.590 at High
+    /// (docs/bench/h100-2b2a6f9).
     pub fn dispatch(&self) -> Dispatch {
         let mut d = self.pass.dispatch();
-        if self.stage == Stage::Compute && self.pass == Pass::DepthMip {
+        let wide_generate = self.pass == Pass::Generate && self.quality != Some(Quality::High);
+        if self.stage == Stage::Compute && (self.pass == Pass::DepthMip || wide_generate) {
             d.workgroup_size = crate::pass::TILE_WG;
         }
         d

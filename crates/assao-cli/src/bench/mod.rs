@@ -14,7 +14,8 @@
 //! are cached on disk, keyed by scene, resolution, settings and ray or tap count.
 //!
 //! Before the configurations it measures the GPU's limits (`limits`: fetch rates, bandwidth)
-//! for the cost model (`model`), and runs `--settle-seconds` of untimed frames.
+//! for the cost model (`model`); wherever the timer had to create scene inputs or an effect
+//! (CPU work that idles the GPU), it runs `--settle-seconds` of untimed frames first.
 //!
 //! Outputs `bench.md`, `bench.csv` and `bench.svg` (GPU time against error, Pareto front
 //! marked) in `--out`, each naming the adapter, driver and backend.
@@ -70,8 +71,9 @@ pub struct BenchArgs {
     /// Measure only the errors (no timing): for machines without a GPU worth timing.
     #[arg(long)]
     pub errors_only: bool,
-    /// Seconds of untimed frames before the first timed configuration, so that the GPU has
-    /// raised its clocks (on an H100 the first configuration otherwise measured 2x slow).
+    /// Seconds of untimed frames before timing at a size or depth precision whose inputs or
+    /// effect were just created (that CPU work idles the GPU), so that the GPU has raised its
+    /// clocks again (on an H100 those configurations otherwise measured 2-2.5x slow).
     #[arg(long, default_value_t = 2.0)]
     pub settle_seconds: f64,
     /// Timed runs of each limit microbenchmark (fetch rate per format, bandwidth); the median
@@ -157,18 +159,7 @@ pub fn bench(args: BenchArgs) -> Result<()> {
     };
     let mut model = model::Model::new()?;
     let mut rows = Vec::new();
-    let mut timer = timing::Timer::new(&device, &queue)?;
-    if let (Some(limits), Some(&largest), Some(heaviest)) = (
-        &limits,
-        sizes.iter().max_by_key(|s| s[0] as u64 * s[1] as u64),
-        configs.last(),
-    ) {
-        // Untimed frames until the GPU has settled; the results are discarded.
-        let settle = Instant::now();
-        while settle.elapsed().as_secs_f64() < args.settle_seconds {
-            timer.time(heaviest, &scenes[..1], largest, 1, 50, &mut model, limits)?;
-        }
-    }
+    let mut timer = timing::Timer::new(&device, &queue, args.settle_seconds)?;
     let mut error_effects = std::collections::HashMap::new();
     for (c, config) in configs.iter().enumerate() {
         let error_effect = match error_effects.entry(config.depth) {

@@ -64,12 +64,16 @@ pub struct Timer {
     resolve: wgpu::Buffer,
     readback: wgpu::Buffer,
     period_ns: f64,
+    /// Seconds of untimed frames after the timer had to create inputs or an effect: that CPU
+    /// work leaves the GPU idle long enough to lower its clocks (on an H100 the next timings
+    /// came out 2-2.5x slow), and ten warm-up frames do not raise them again.
+    settle_seconds: f64,
 }
 
 const QUERIES: u32 = 4096;
 
 impl Timer {
-    pub fn new(device: &wgpu::Device, queue: &wgpu::Queue) -> Result<Timer> {
+    pub fn new(device: &wgpu::Device, queue: &wgpu::Queue, settle_seconds: f64) -> Result<Timer> {
         let query_set = device.create_query_set(&wgpu::QuerySetDescriptor {
             label: Some("assao_bench_timestamps"),
             ty: wgpu::QueryType::Timestamp,
@@ -97,6 +101,7 @@ impl Timer {
             resolve,
             readback,
             period_ns: queue.get_timestamp_period() as f64,
+            settle_seconds,
         })
     }
 
@@ -161,8 +166,14 @@ impl Timer {
         let mut totals = Vec::new();
         let mut per_pass: BTreeMap<usize, (Pass, Vec<f64>)> = BTreeMap::new();
         let mut record_us = Vec::new();
+        // Everything this call needs exists before the first timed frame (see `settle_seconds`).
+        let key = (size, config.depth);
+        let mut fresh = !self.effects.contains_key(&key);
         for scene in scenes {
+            fresh |= !self.inputs.contains_key(&(scene.name.clone(), size));
             self.inputs(scene, size);
+        }
+        for scene in scenes {
             let textures = &self.inputs[&(scene.name.clone(), size)];
             let frame = Frame {
                 depth: &textures.depth,
@@ -175,7 +186,6 @@ impl Timer {
                 scissor: None,
                 composite: None,
             };
-            let key = (size, config.depth);
             if !self.effects.contains_key(&key) {
                 let desc = EffectDesc {
                     depth_precision: config.depth,
@@ -190,6 +200,19 @@ impl Timer {
                 let mut encoder = self.device.create_command_encoder(&Default::default());
                 effect.record(&mut encoder, &config.preset, &config.settings, &frame)?;
                 self.queue.submit([encoder.finish()]);
+            }
+            if std::mem::take(&mut fresh) {
+                let settle = Instant::now();
+                while settle.elapsed().as_secs_f64() < self.settle_seconds {
+                    for _ in 0..10 {
+                        let mut encoder = self.device.create_command_encoder(&Default::default());
+                        effect.record(&mut encoder, &config.preset, &config.settings, &frame)?;
+                        self.queue.submit([encoder.finish()]);
+                    }
+                    self.device
+                        .poll(wgpu::PollType::wait_indefinitely())
+                        .context("waiting for the GPU")?;
+                }
             }
             let infos: Vec<StepInfo> = effect.steps().collect();
             if frame_cost.is_none() {
