@@ -66,12 +66,13 @@ impl Projection {
     }
 
     /// Linear view depth of a stored device depth, `mul / (add − d)`, with sky handling (port
-    /// convention 2): a zero denominator, a non-finite or non-positive result, or a result
-    /// `≥ max_view_depth` gives `max_view_depth`.
+    /// convention 2): a zero denominator, a non-finite result, a result below the smallest
+    /// normal f32 (a denormal, which GPUs may flush to zero, or a non-positive one) or a
+    /// result `≥ max_view_depth` gives `max_view_depth`.
     pub fn view_depth(&self, d: f32, max_view_depth: f32) -> f32 {
         let den = self.depth_add - d;
         let z = self.depth_mul / den;
-        if den == 0.0 || !z.is_finite() || z <= 0.0 || z >= max_view_depth {
+        if den == 0.0 || !z.is_finite() || !(z >= f32::MIN_POSITIVE) || z >= max_view_depth {
             max_view_depth
         } else {
             z
