@@ -72,7 +72,7 @@ impl Projection {
     pub fn view_depth(&self, d: f32, max_view_depth: f32) -> f32 {
         let den = self.depth_add - d;
         let z = self.depth_mul / den;
-        if den == 0.0 || !z.is_finite() || !(z >= f32::MIN_POSITIVE) || z >= max_view_depth {
+        if den == 0.0 || !z.is_finite() || z < f32::MIN_POSITIVE || z >= max_view_depth {
             max_view_depth
         } else {
             z
