@@ -407,18 +407,14 @@ fn compute_bindings(key: &PassKey) -> Vec<(&'static str, Resource, BindingKind)>
             list.push(("linear_clamp", R::LinearClampSampler, K::Sampler));
             list.push(ao_out);
         }
-        Pass::ApplySmart | Pass::ApplyNonSmart => {
-            list.push(("final_ao", R::FinalAo, filtered(TextureDim::D2Array)));
-            list.push(("linear_clamp", R::LinearClampSampler, K::Sampler));
-            list.push((
-                "output",
-                R::Output,
-                store(TextureDim::D2, StorageFormat::Rgba8Unorm),
-            ));
-        }
-        // Filtered by hand from a workgroup tile (compute) or four loads (fragment).
-        Pass::ApplyNonSmartHalf => {
-            list.push(("final_ao", R::FinalAo, load(TextureDim::D2Array)));
+        Pass::ApplySmart | Pass::ApplyNonSmart | Pass::ApplyNonSmartHalf => {
+            if key.pass == Pass::ApplyNonSmartHalf {
+                // Filtered by hand from a workgroup tile (compute) or four loads (fragment).
+                list.push(("final_ao", R::FinalAo, load(TextureDim::D2Array)));
+            } else {
+                list.push(("final_ao", R::FinalAo, filtered(TextureDim::D2Array)));
+                list.push(("linear_clamp", R::LinearClampSampler, K::Sampler));
+            }
             list.push((
                 "output",
                 R::Output,

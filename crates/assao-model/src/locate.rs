@@ -259,39 +259,37 @@ impl Scanner<'_> {
     /// `( ... )`: named fields (recorded), or tuple elements and `Some(..)` contents (part of
     /// the enclosing entry).
     fn parens(&mut self, path: &str, depth: usize) {
-        self.bump();
-        while let Some(t) = self.peek() {
-            let start = t.start;
-            match &t.kind {
-                Kind::Punct(')') => {
-                    self.bump();
-                    return;
-                }
-                Kind::Punct(',') => self.bump(),
-                Kind::Ident(name) if self.is_punct(1, ':') => {
-                    let child = child_path(path, name);
-                    self.bump();
-                    self.bump();
-                    self.recorded(child, start, depth + 1);
-                }
-                _ => self.element(path, depth),
-            }
-        }
+        self.named(path, depth, ')', false);
     }
 
     /// `{ ... }`: each `key: value` recorded as `path.key` (a string key without its quotes).
     fn map(&mut self, path: &str, depth: usize) {
+        self.named(path, depth, '}', true);
+    }
+
+    /// A bracketed group up to `close` whose `name: value` entries are recorded as
+    /// `path.name` (string names too where `string_keys`); anything else is an element of the
+    /// enclosing entry.
+    fn named(&mut self, path: &str, depth: usize, close: char, string_keys: bool) {
         self.bump();
         while let Some(t) = self.peek() {
             let start = t.start;
-            match &t.kind {
-                Kind::Punct('}') => {
+            let name = match &t.kind {
+                Kind::Punct(c) if *c == close => {
                     self.bump();
                     return;
                 }
-                Kind::Punct(',') => self.bump(),
-                Kind::Ident(key) | Kind::Str(key) if self.is_punct(1, ':') => {
-                    let child = child_path(path, key);
+                Kind::Punct(',') => {
+                    self.bump();
+                    continue;
+                }
+                Kind::Ident(name) => Some(name),
+                Kind::Str(key) if string_keys => Some(key),
+                _ => None,
+            };
+            match name {
+                Some(name) if self.is_punct(1, ':') => {
+                    let child = child_path(path, name);
                     self.bump();
                     self.bump();
                     self.recorded(child, start, depth + 1);
