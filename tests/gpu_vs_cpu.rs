@@ -119,7 +119,7 @@ fn run_case(case: &Case) -> Vec<String> {
     };
 
     let settings = case.preset.settings;
-    let cpu = oracle::run(&oracle::Input {
+    let oracle_input = oracle::Input {
         f16_rounding: f16_rounding(),
         depth: &render.device_depth,
         depth_size: case.size,
@@ -132,8 +132,8 @@ fn run_case(case: &Case) -> Vec<String> {
         preset: &case.preset,
         settings: &settings,
         depth_precision: case.depth,
-    })
-    .expect("oracle");
+    };
+    let cpu = oracle::run(&oracle_input).expect("oracle");
 
     let depth = g.r32_texture(case.size, &render.device_depth);
     let depth_view = depth.create_view(&Default::default());
@@ -168,13 +168,21 @@ fn run_case(case: &Case) -> Vec<String> {
         });
     };
 
+    // Reconstructed normals: the passes after prepare against the oracle on this GPU's normals.
+    record(&mut effect, usize::MAX);
+    let cpu = match effect.intermediates().unwrap().normals {
+        Some(normals) if !case.supplied => {
+            common::oracle_on_gpu_normals(&oracle_input, cpu, normals)
+        }
+        _ => cpu,
+    };
+
     // The adaptive base is overwritten by the last blur: capture it first.
     if case
         .preset
         .features
         .contains(assao_model::Features::ADAPTIVE)
     {
-        record(&mut effect, usize::MAX);
         let steps: Vec<_> = effect.steps().collect();
         // The last of the adaptive base steps (one per slice on the fragment path).
         let upto = steps

@@ -22,7 +22,11 @@
 //!   adaptive base, generate, every surviving blur, importance, load counter, output) within the
 //!   tolerances of `tests/gpu_vs_cpu.rs`, which that file justifies: depths relative 2e-6, MIPs
 //!   2e-5; AO within 1/255 on 99.5 %; output within 1/255 on 99.9 % and never beyond 3/255;
-//!   bilinear passes within 1/255 on 97 %, never beyond 3/255; importance within 2/255 on 99 %.
+//!   bilinear passes within 1/255 on 97 %, never beyond 3/255; importance within 2/255 on 99 %;
+//!   the adaptive chain (generate, blurs and the first importance smoothing of an adaptive
+//!   permutation) within 1/255 on 94 %, never beyond 8/255 (`ADAPTIVE`: a texel's importance
+//!   a step off changes its tap count). With reconstructed normals the passes after prepare
+//!   are compared with the oracle run on the GPU's own normals (`oracle_on_gpu_normals`).
 //!   Two additions, each justified where it is defined: the non-smart apply after a non-smart
 //!   blur (two chained bilinear passes) uses the importance tolerance (`CHAINED_BILINEAR`), and
 //!   settings that steepen the obscurance-to-visibility curve scale the AO tolerances
@@ -42,7 +46,7 @@ use assao_reference::oracle::{self, Intermediates};
 use assao_reference::scene::{DepthConvention, FarPlane, Handedness, Render, Scene, ZRange};
 use assao_runtime::{DepthPrecision, Effect, EffectDesc, Frame, NormalsInput, Pass, Preset};
 use common::compare::{
-    compare, f16_rounding, Tolerance, AO, BILINEAR, IMPORTANCE, NORMALS, OUTPUT,
+    compare, f16_rounding, Tolerance, ADAPTIVE, AO, BILINEAR, IMPORTANCE, NORMALS, OUTPUT,
 };
 use common::{gpu, texture_of};
 
@@ -359,7 +363,7 @@ fn run(effects: &mut Effects, input: &Input, failures: &mut Vec<String>) -> Opti
         Some(Supplied::Floats(_)) => ([1.0, 0.0], glam::Mat3::IDENTITY),
         None => ([2.0, -1.0], glam::Mat3::IDENTITY),
     };
-    let cpu = match oracle::run(&oracle::Input {
+    let oracle_input = oracle::Input {
         depth: &input.depth,
         depth_size: input.depth_size,
         viewport: input.viewport,
@@ -372,7 +376,8 @@ fn run(effects: &mut Effects, input: &Input, failures: &mut Vec<String>) -> Opti
         settings: &input.settings,
         depth_precision: input.precision,
         f16_rounding: f16_rounding(),
-    }) {
+    };
+    let cpu = match oracle::run(&oracle_input) {
         Ok(cpu) => cpu,
         Err(e) => {
             failures.push(format!("oracle refused the input: {e}"));
@@ -432,6 +437,13 @@ fn run(effects: &mut Effects, input: &Input, failures: &mut Vec<String>) -> Opti
         failures.push(format!("the runtime refused the input: {e}"));
         return None;
     }
+    // Reconstructed normals: the passes after prepare against the oracle on this GPU's normals.
+    let cpu = match effect.intermediates().unwrap().normals {
+        Some(normals) if input.normals.is_none() => {
+            common::oracle_on_gpu_normals(&oracle_input, cpu, normals)
+        }
+        _ => cpu,
+    };
     let steps: Vec<_> = effect.steps().collect();
     let gpu_output: Vec<u8> = g
         .read(effect.output().expect("recorded"), 0, 0)
@@ -483,10 +495,11 @@ fn run(effects: &mut Effects, input: &Input, failures: &mut Vec<String>) -> Opti
                 [0, 0, plane.size[0], plane.size[1]],
                 |t| gpu_generated[s][t][c] as f32,
                 |t| plane.data[t][c] as f32,
-                if c == 0 {
-                    amplified(AO, &input.settings)
-                } else {
-                    AO
+                match (c, cpu.base.is_some()) {
+                    (0, true) => amplified(ADAPTIVE, &input.settings),
+                    (0, false) => amplified(AO, &input.settings),
+                    (_, true) => ADAPTIVE,
+                    (_, false) => AO,
                 },
             );
             failures.extend(r.err());
@@ -635,6 +648,7 @@ fn check_gpu_frame(
     // separately by a prefix run).
     let (ao_steps, iteration) = common::ao_steps(steps);
     let dark = darkest_byte(&input.settings);
+    let adaptive = steps.iter().any(|s| s.pass == Pass::AdaptiveBase);
     for (k, step) in ao_steps.iter().enumerate().skip(1) {
         if ao_steps[k + 1..]
             .iter()
@@ -644,7 +658,9 @@ fn check_gpu_frame(
         }
         let got = read_ao(texture_of(&i, step.writes));
         let tol = amplified(
-            if step.pass == Pass::BlurNonSmart {
+            if adaptive {
+                ADAPTIVE
+            } else if step.pass == Pass::BlurNonSmart {
                 BILINEAR
             } else {
                 AO
@@ -677,7 +693,7 @@ fn check_gpu_frame(
         let pong = g.read(i.importance_pong.unwrap(), 0, 0);
         let map = g.read(imp, 0, 0);
         for (name, got, want, tol) in [
-            ("importance post A", &pong, &cpu_imp[1], BILINEAR),
+            ("importance post A", &pong, &cpu_imp[1], ADAPTIVE),
             ("importance post B", &map, &cpu_imp[2], IMPORTANCE),
         ] {
             let r = compare(

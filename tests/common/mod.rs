@@ -283,3 +283,39 @@ pub fn ao_steps(steps: &[StepInfo]) -> (Vec<StepInfo>, Vec<usize>) {
         .collect();
     (ao, iteration)
 }
+
+/// The oracle run again on the normals the GPU reconstructed (the 8-bit texture its generate
+/// reads, viewport-sized) in place of its own, so that the passes after prepare are compared
+/// given the same inputs; the first run's normals are kept for comparing the normals
+/// themselves. A real GPU's inverseSqrt and division move a reconstructed normal by an ulp,
+/// and near a depth edge that moves the AO by a few steps (an NVIDIA H100: up to 16/255 at
+/// single texels, `docs/bench/h100-d2ac6bd/tests.log`), which is not an error of the passes.
+pub fn oracle_on_gpu_normals(
+    input: &assao_reference::oracle::Input,
+    first: assao_reference::oracle::Intermediates,
+    normals: &wgpu::Texture,
+) -> assao_reference::oracle::Intermediates {
+    let [vw, vh] = input.viewport;
+    let [dw, dh] = input.depth_size;
+    let bytes = gpu().read(normals, 0, 0);
+    let encoded: Vec<[f32; 3]> = (0..dw * dh)
+        .map(|k| {
+            let (x, y) = (k % dw, k / dw);
+            if x < vw && y < vh {
+                let t = 4 * (y * vw + x) as usize;
+                [bytes[t], bytes[t + 1], bytes[t + 2]].map(|v| v as f32 / 255.0)
+            } else {
+                [0.5, 0.5, 0.0]
+            }
+        })
+        .collect();
+    let mut downstream = assao_reference::oracle::run(&assao_reference::oracle::Input {
+        normals: Some(&encoded),
+        normals_unpack: [2.0, -1.0],
+        normals_world_to_view: glam::Mat3::IDENTITY.to_cols_array_2d(),
+        ..*input
+    })
+    .expect("the oracle took this input once already");
+    downstream.reconstructed_normals = first.reconstructed_normals;
+    downstream
+}
