@@ -26,13 +26,21 @@
 //!   arithmetic and rounds each lerp half up, so its results come out a fraction of a step
 //!   higher (measured with ASSAO_TEST_VERBOSE=1: mean +0.03 to +0.13 steps per non-smart blur
 //!   or apply, +0.23 to +0.36 per importance smoothing, whose taps all sit at fraction 1/2).
-//! - The importance map after both smoothings: within 2 steps on 99 %, never beyond 3 (two
-//!   chained smoothings of the above).
+//! - The importance chain pass by pass, each given the GPU's own input (`importance_chain`):
+//!   importance-generate against the oracle's (`ADAPTIVE`, below), each smoothing against the
+//!   oracle's smoothing of the GPU's previous map (the bilinear tolerance above in compute,
+//!   exact filtering in the fragment stage), the load counter against post B of the GPU's
+//!   post A. Chained, a real GPU's 1-step differences compound (an NVIDIA H100's post B was
+//!   within 2 steps on as few as 34 % of a small map's texels against the oracle's chain).
+//! - With reconstructed normals the passes after prepare are compared with the oracle run on
+//!   the GPU's own 8-bit normals (`oracle_on_gpu_normals`); the normals themselves with the
+//!   oracle's. An H100's normals are an ulp off near depth edges, which moved single AO
+//!   texels by up to 16/255 against the oracle's normals.
 //! - Measured on an NVIDIA H100 (`docs/bench/h100/tests.log`): real GPUs evaluate `pow`,
 //!   division and `inverseSqrt` approximately (within the Vulkan/WGSL error bounds), which
 //!   lavapipe does not. Depths: 99.5 % of texels within the relative bounds above, none beyond
 //!   1e-3 (one texel in 682 was 9e-4 off there). The adaptive chain at Highest (importance
-//!   smoothing, the adaptive generate and its blurs) is held to `ADAPTIVE`: within 1/255 on
+//!   generate, the adaptive generate and its blurs) is held to `ADAPTIVE`: within 1/255 on
 //!   94 %, never beyond 8/255, because a texel's importance may be a step or two off the
 //!   oracle's and that changes its tap count (measured: 94.3 % to 99.5 % within 1, at most 5).
 //! - The fragment path filters by hand in f32 from four loads, as the oracle does, so its
@@ -48,7 +56,7 @@ use assao_reference::oracle::{self, Intermediates};
 use assao_reference::scene::{DepthConvention, FarPlane, Handedness, Scene, ZRange};
 use assao_runtime::{Effect, EffectDesc, Frame, NormalsInput, Pass, Preset};
 use common::compare::{
-    compare, f16_rounding, Tolerance, ADAPTIVE, AO, BILINEAR, IMPORTANCE, NORMALS, OUTPUT,
+    compare, f16_rounding, importance_chain, Tolerance, ADAPTIVE, AO, BILINEAR, NORMALS, OUTPUT,
 };
 use common::{gpu, texture_of};
 
@@ -177,13 +185,23 @@ fn run_case(case: &Case) -> Vec<String> {
         _ => cpu,
     };
 
-    // The adaptive base is overwritten by the last blur: capture it first.
+    // The adaptive base is overwritten by the last blur and the importance-generate output by
+    // the smoothing: capture them first.
+    let mut importance_generated = None;
     if case
         .preset
         .features
         .contains(assao_model::Features::ADAPTIVE)
     {
         let steps: Vec<_> = effect.steps().collect();
+        let upto = steps
+            .iter()
+            .rposition(|s| s.pass == Pass::ImportanceGenerate)
+            .unwrap()
+            + 1;
+        record(&mut effect, upto);
+        importance_generated =
+            Some(g.read(effect.intermediates().unwrap().importance.unwrap(), 0, 0));
         // The last of the adaptive base steps (one per slice on the fragment path).
         let upto = steps
             .iter()
@@ -208,7 +226,12 @@ fn run_case(case: &Case) -> Vec<String> {
         }
     }
     record(&mut effect, usize::MAX);
-    failures.extend(compare_frame(&effect, &cpu, case.stage));
+    failures.extend(compare_frame(
+        &effect,
+        &cpu,
+        case.stage,
+        importance_generated,
+    ));
     if case.stage == Stage::Fragment {
         // The same frame through the compute path: the outputs agree.
         let mut compute = Effect::new(
@@ -246,7 +269,12 @@ fn run_case(case: &Case) -> Vec<String> {
         .collect()
 }
 
-fn compare_frame(effect: &Effect, cpu: &Intermediates, stage: Stage) -> Vec<String> {
+fn compare_frame(
+    effect: &Effect,
+    cpu: &Intermediates,
+    stage: Stage,
+    importance_generated: Option<Vec<u8>>,
+) -> Vec<String> {
     let g = gpu();
     let i = effect.intermediates().unwrap();
     let mut steps: Vec<_> = effect.steps().collect();
@@ -359,30 +387,26 @@ fn compare_frame(effect: &Effect, cpu: &Intermediates, stage: Stage) -> Vec<Stri
             }
         }
     }
-    if let (Some(imp), Some(cpu_imp)) = (i.importance, &cpu.importance) {
+    if let (Some(imp), Some(cpu_imp), Some(generated)) =
+        (i.importance, &cpu.importance, importance_generated)
+    {
         let pong = g.read(i.importance_pong.unwrap(), 0, 0);
         let map = g.read(imp, 0, 0);
-        for (name, got, want, tol) in [
-            ("importance post A", &pong, &cpu_imp[1], ADAPTIVE),
-            ("importance post B", &map, &cpu_imp[2], IMPORTANCE),
-        ] {
-            let r = compare(
-                name,
-                want.size,
-                [0, 0, want.size[0], want.size[1]],
-                |k| got[4 * k] as f32,
-                |k| want.data[k] as f32,
-                tol,
-            );
-            failures.extend(r.err());
-        }
+        let (chain, want) = importance_chain(
+            cpu_imp[0].size,
+            [&generated, &pong, &map],
+            &cpu_imp[0],
+            bilinear,
+        );
+        failures.extend(chain);
         let counter = assao_runtime::gpu::read_buffer(&g.device, &g.queue, i.load_counter);
         let counter = u32::from_le_bytes([counter[0], counter[1], counter[2], counter[3]]);
-        let want = cpu.load_counter.unwrap();
-        // Each counted texel's importance may differ by IMPORTANCE.max steps.
+        // Each counted texel's post B may differ by the smoothing tolerance's max.
         let texels = cpu.quarter_size[0].div_ceil(3) * cpu.quarter_size[1].div_ceil(3);
-        if counter.abs_diff(want) > texels * IMPORTANCE.max as u32 {
-            failures.push(format!("load counter: gpu {counter} cpu {want}"));
+        if counter.abs_diff(want) > texels * bilinear.max as u32 {
+            failures.push(format!(
+                "load counter: gpu {counter}, post B of its post A {want}"
+            ));
         }
     }
     let out = g.read(i.output, 0, 0);

@@ -46,7 +46,8 @@ use assao_reference::oracle::{self, Intermediates};
 use assao_reference::scene::{DepthConvention, FarPlane, Handedness, Render, Scene, ZRange};
 use assao_runtime::{DepthPrecision, Effect, EffectDesc, Frame, NormalsInput, Pass, Preset};
 use common::compare::{
-    compare, f16_rounding, Tolerance, ADAPTIVE, AO, BILINEAR, IMPORTANCE, NORMALS, OUTPUT,
+    compare, f16_rounding, importance_chain, Tolerance, ADAPTIVE, AO, BILINEAR, IMPORTANCE,
+    NORMALS, OUTPUT,
 };
 use common::{gpu, texture_of};
 
@@ -445,13 +446,23 @@ fn run(effects: &mut Effects, input: &Input, failures: &mut Vec<String>) -> Opti
         _ => cpu,
     };
     let steps: Vec<_> = effect.steps().collect();
+    // The importance-generate output is overwritten by the smoothing: capture it with a prefix.
+    let importance_generated = steps
+        .iter()
+        .position(|s| s.pass == Pass::ImportanceGenerate)
+        .map(|k| {
+            record(effect, k + 1).expect("recorded once already");
+            let map = g.read(effect.intermediates().unwrap().importance.unwrap(), 0, 0);
+            record(effect, usize::MAX).expect("recorded once already");
+            map
+        });
     let gpu_output: Vec<u8> = g
         .read(effect.output().expect("recorded"), 0, 0)
         .chunks_exact(4)
         .map(|c| c[0])
         .collect();
     let gpu_load_counter = g.checked(&input.variant, || {
-        check_gpu_frame(input, effect, &steps, &cpu, failures)
+        check_gpu_frame(input, effect, &steps, &cpu, importance_generated, failures)
     });
 
     // The adaptive base and the generate output are overwritten by later passes: run prefixes.
@@ -587,6 +598,7 @@ fn check_gpu_frame(
     effect: &Effect,
     steps: &[assao_runtime::StepInfo],
     cpu: &Intermediates,
+    importance_generated: Option<Vec<u8>>,
     failures: &mut Vec<String>,
 ) -> Option<u32> {
     let g = gpu();
@@ -689,29 +701,25 @@ fn check_gpu_frame(
         }
     }
     let mut gpu_load_counter = None;
-    if let (Some(imp), Some(cpu_imp)) = (i.importance, &cpu.importance) {
+    if let (Some(imp), Some(cpu_imp), Some(generated)) =
+        (i.importance, &cpu.importance, importance_generated)
+    {
         let pong = g.read(i.importance_pong.unwrap(), 0, 0);
         let map = g.read(imp, 0, 0);
-        for (name, got, want, tol) in [
-            ("importance post A", &pong, &cpu_imp[1], ADAPTIVE),
-            ("importance post B", &map, &cpu_imp[2], IMPORTANCE),
-        ] {
-            let r = compare(
-                name,
-                want.size,
-                [0, 0, want.size[0], want.size[1]],
-                |k| got[4 * k] as f32,
-                |k| want.data[k] as f32,
-                tol,
-            );
-            failures.extend(r.err());
-        }
+        let (chain, want) = importance_chain(
+            cpu_imp[0].size,
+            [&generated, &pong, &map],
+            &cpu_imp[0],
+            BILINEAR,
+        );
+        failures.extend(chain);
         let counter = read_u32(i.load_counter);
         gpu_load_counter = Some(counter);
-        let want = cpu.load_counter.unwrap();
         let texels = cpu.quarter_size[0].div_ceil(3) * cpu.quarter_size[1].div_ceil(3);
-        if counter.abs_diff(want) > texels * IMPORTANCE.max as u32 {
-            failures.push(format!("load counter: gpu {counter} cpu {want}"));
+        if counter.abs_diff(want) > texels * BILINEAR.max as u32 {
+            failures.push(format!(
+                "load counter: gpu {counter}, post B of its post A {want}"
+            ));
         }
     }
     let out = g.read(i.output, 0, 0);

@@ -125,3 +125,41 @@ pub fn f16_rounding() -> oracle::F16Rounding {
         }
     })
 }
+
+/// The importance chain pass by pass, each given the GPU's own input: importance-generate
+/// against the oracle's (`ADAPTIVE`: it reads the GPU's adaptive base), then post A against
+/// the oracle's post A of the GPU's importance-generate output and post B against the
+/// oracle's post B of the GPU's post A, with `smoothing` (the sampler's tolerance, or the
+/// exact one where the stage filters by hand). Each read is 4 bytes a texel (R first).
+/// Returns the failures and the load counter that post B of the GPU's post A gives.
+pub fn importance_chain(
+    size: [u32; 2],
+    [generated, post_a, post_b]: [&[u8]; 3],
+    cpu_generated: &oracle::Plane<u8>,
+    smoothing: Tolerance,
+) -> (Vec<String>, u32) {
+    let plane =
+        |bytes: &[u8]| oracle::Plane::from_fn(size, |x, y| bytes[4 * (y * size[0] + x) as usize]);
+    let want_a = oracle::importance_post_a(&plane(generated));
+    let (want_b, counter) = oracle::importance_post_b(&plane(post_a));
+    let all = [0, 0, size[0], size[1]];
+    let failures = [
+        ("importance generate", generated, cpu_generated, ADAPTIVE),
+        ("importance post A", post_a, &want_a, smoothing),
+        ("importance post B", post_b, &want_b, smoothing),
+    ]
+    .into_iter()
+    .filter_map(|(name, got, want, tol)| {
+        compare(
+            name,
+            size,
+            all,
+            |k| got[4 * k] as f32,
+            |k| want.data[k] as f32,
+            tol,
+        )
+        .err()
+    })
+    .collect();
+    (failures, counter)
+}
