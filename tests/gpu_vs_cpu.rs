@@ -55,9 +55,7 @@ use assao_model::Stage;
 use assao_reference::oracle::{self, Intermediates};
 use assao_reference::scene::{DepthConvention, FarPlane, Handedness, Scene, ZRange};
 use assao_runtime::{Effect, EffectDesc, Frame, NormalsInput, Pass, Preset};
-use common::compare::{
-    compare, f16_rounding, importance_chain, Tolerance, ADAPTIVE, AO, BILINEAR, NORMALS, OUTPUT,
-};
+use common::compare::{compare, f16_rounding, Tolerance, ADAPTIVE, AO, BILINEAR, NORMALS, OUTPUT};
 use common::{gpu, texture_of};
 
 struct Case {
@@ -194,21 +192,12 @@ fn run_case(case: &Case) -> Vec<String> {
         .contains(assao_model::Features::ADAPTIVE)
     {
         let steps: Vec<_> = effect.steps().collect();
-        let upto = steps
-            .iter()
-            .rposition(|s| s.pass == Pass::ImportanceGenerate)
-            .unwrap()
-            + 1;
-        record(&mut effect, upto);
+        // Up to the last step of a pass (one per slice on the fragment path).
+        let upto = |pass: Pass| steps.iter().rposition(|s| s.pass == pass).unwrap() + 1;
+        record(&mut effect, upto(Pass::ImportanceGenerate));
         importance_generated =
             Some(g.read(effect.intermediates().unwrap().importance.unwrap(), 0, 0));
-        // The last of the adaptive base steps (one per slice on the fragment path).
-        let upto = steps
-            .iter()
-            .rposition(|s| s.pass == Pass::AdaptiveBase)
-            .unwrap()
-            + 1;
-        record(&mut effect, upto);
+        record(&mut effect, upto(Pass::AdaptiveBase));
         let base = read_ao(effect.intermediates().unwrap().final_ao);
         let want = cpu.base.as_ref().expect("oracle base");
         for s in 0..4 {
@@ -387,27 +376,8 @@ fn compare_frame(
             }
         }
     }
-    if let (Some(imp), Some(cpu_imp), Some(generated)) =
-        (i.importance, &cpu.importance, importance_generated)
-    {
-        let pong = g.read(i.importance_pong.unwrap(), 0, 0);
-        let map = g.read(imp, 0, 0);
-        let (chain, want) = importance_chain(
-            cpu_imp[0].size,
-            [&generated, &pong, &map],
-            &cpu_imp[0],
-            bilinear,
-        );
-        failures.extend(chain);
-        let counter = assao_runtime::gpu::read_buffer(&g.device, &g.queue, i.load_counter);
-        let counter = u32::from_le_bytes([counter[0], counter[1], counter[2], counter[3]]);
-        // Each counted texel's post B may differ by the smoothing tolerance's max.
-        let texels = cpu.quarter_size[0].div_ceil(3) * cpu.quarter_size[1].div_ceil(3);
-        if counter.abs_diff(want) > texels * bilinear.max as u32 {
-            failures.push(format!(
-                "load counter: gpu {counter}, post B of its post A {want}"
-            ));
-        }
+    if let (Some(cpu_imp), Some(generated)) = (&cpu.importance, importance_generated) {
+        failures.extend(common::check_importance(&i, &generated, &cpu_imp[0], bilinear).0);
     }
     let out = g.read(i.output, 0, 0);
     let smart_apply = steps.iter().any(|s| s.pass == Pass::ApplySmart);

@@ -46,8 +46,7 @@ use assao_reference::oracle::{self, Intermediates};
 use assao_reference::scene::{DepthConvention, FarPlane, Handedness, Render, Scene, ZRange};
 use assao_runtime::{DepthPrecision, Effect, EffectDesc, Frame, NormalsInput, Pass, Preset};
 use common::compare::{
-    compare, f16_rounding, importance_chain, Tolerance, ADAPTIVE, AO, BILINEAR, IMPORTANCE,
-    NORMALS, OUTPUT,
+    compare, f16_rounding, Tolerance, ADAPTIVE, AO, BILINEAR, IMPORTANCE, NORMALS, OUTPUT,
 };
 use common::{gpu, texture_of};
 
@@ -339,12 +338,6 @@ fn read_ao(t: &wgpu::Texture) -> Vec<Vec<[u8; 2]>> {
                 .collect()
         })
         .collect()
-}
-
-fn read_u32(buffer: &wgpu::Buffer) -> u32 {
-    let g = gpu();
-    let b = assao_runtime::gpu::read_buffer(&g.device, &g.queue, buffer);
-    u32::from_le_bytes([b[0], b[1], b[2], b[3]])
 }
 
 /// Runs `input` through the oracle and the GPU, checks everything every input must satisfy
@@ -701,26 +694,10 @@ fn check_gpu_frame(
         }
     }
     let mut gpu_load_counter = None;
-    if let (Some(imp), Some(cpu_imp), Some(generated)) =
-        (i.importance, &cpu.importance, importance_generated)
-    {
-        let pong = g.read(i.importance_pong.unwrap(), 0, 0);
-        let map = g.read(imp, 0, 0);
-        let (chain, want) = importance_chain(
-            cpu_imp[0].size,
-            [&generated, &pong, &map],
-            &cpu_imp[0],
-            BILINEAR,
-        );
+    if let (Some(cpu_imp), Some(generated)) = (&cpu.importance, importance_generated) {
+        let (chain, counter) = common::check_importance(&i, &generated, &cpu_imp[0], BILINEAR);
         failures.extend(chain);
-        let counter = read_u32(i.load_counter);
         gpu_load_counter = Some(counter);
-        let texels = cpu.quarter_size[0].div_ceil(3) * cpu.quarter_size[1].div_ceil(3);
-        if counter.abs_diff(want) > texels * BILINEAR.max as u32 {
-            failures.push(format!(
-                "load counter: gpu {counter}, post B of its post A {want}"
-            ));
-        }
     }
     let out = g.read(i.output, 0, 0);
     if let Some(p) = out

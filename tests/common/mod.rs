@@ -319,3 +319,33 @@ pub fn oracle_on_gpu_normals(
     downstream.reconstructed_normals = first.reconstructed_normals;
     downstream
 }
+
+/// The importance chain of a recorded frame, pass by pass (`compare::importance_chain`, given
+/// the GPU's importance-generate output captured by a prefix run), and the load counter against
+/// post B of the GPU's post A (each counted texel may differ by `smoothing.max`). Returns the
+/// failures and the GPU's counter.
+pub fn check_importance(
+    i: &Intermediates,
+    generated: &[u8],
+    cpu_generated: &assao_reference::oracle::Plane<u8>,
+    smoothing: compare::Tolerance,
+) -> (Vec<String>, u32) {
+    let g = gpu();
+    let (Some(map), Some(pong)) = (i.importance, i.importance_pong) else {
+        return (vec!["no importance maps on an adaptive frame".into()], 0);
+    };
+    let (pong, map) = (g.read(pong, 0, 0), g.read(map, 0, 0));
+    let size = cpu_generated.size;
+    let (mut failures, want) =
+        compare::importance_chain(size, [generated, &pong, &map], cpu_generated, smoothing);
+    let counter = gpu::read_buffer(&g.device, &g.queue, i.load_counter);
+    let counter = u32::from_le_bytes([counter[0], counter[1], counter[2], counter[3]]);
+    let stride = assao_model::kernel::LOAD_COUNTER_STRIDE;
+    let texels = size[0].div_ceil(stride) * size[1].div_ceil(stride);
+    if counter.abs_diff(want) > texels * smoothing.max as u32 {
+        failures.push(format!(
+            "load counter: gpu {counter}, post B of its post A {want}"
+        ));
+    }
+    (failures, counter)
+}
