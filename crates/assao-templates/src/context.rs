@@ -58,33 +58,31 @@ fn load_offsets(entries: u32, stride: u32) -> Vec<u32> {
     (0..entries.div_ceil(stride)).map(|k| k * stride).collect()
 }
 
-/// The half-resolution texels of every slice the apply reads for a workgroup of full-resolution
-/// pixels: half the workgroup's pixels per axis, one texel before them, and two after (an odd
-/// scissor origin shifts the pixels by half a texel; a bilinear tap may touch one more texel
-/// with weight 0).
+/// The half-resolution texels of slices 0 and 3 the half apply reads for a workgroup of
+/// full-resolution pixels: half the workgroup's pixels per axis, one texel before them, and two
+/// after (an odd scissor origin shifts the pixels by half a texel; a bilinear tap may touch one
+/// more texel with weight 0).
 #[derive(Serialize)]
 pub struct ApplyTile {
     pub width: u32,
     /// Entries per slice.
     pub size: u32,
-    /// Slices held, and all entries.
-    pub layers: u32,
+    /// All entries (two slices).
     pub total: u32,
     pub stride: u32,
     pub loads: Vec<u32>,
 }
 
 impl ApplyTile {
-    fn new(wg: [u32; 3], layers: u32) -> ApplyTile {
+    fn new(wg: [u32; 3]) -> ApplyTile {
         assert_eq!(wg[0], wg[1], "the tiles assume square workgroups");
         let width = wg[0] / 2 + 3;
         let size = width * width;
-        let total = size * layers;
+        let total = size * 2;
         let stride = wg[0] * wg[1];
         ApplyTile {
             width,
             size,
-            layers,
             total,
             stride,
             loads: load_offsets(total, stride),
@@ -234,7 +232,7 @@ impl Context {
             wg: dispatch.workgroup_size,
             half_tile: Tile::new(dispatch.workgroup_size, 1),
             pair_tile: Tile::new(dispatch.workgroup_size, 2),
-            apply_tile: ApplyTile::new(dispatch.workgroup_size, 2),
+            apply_tile: ApplyTile::new(dispatch.workgroup_size),
             mip_chain: mip_chain(dispatch.workgroup_size),
             f16: key.depth == Some(DepthPrecision::F16),
             structs: constants::wgsl_structs(),
