@@ -164,8 +164,9 @@ impl Dispatch {
 }
 
 const WG: [u32; 3] = [8, 8, 1];
-/// Passes that load a tile with a border into workgroup memory: 256 texels a group, so the
-/// border is a smaller share of the loads.
+/// 256 invocations a group: the passes that load a tile with a border into workgroup memory
+/// (the border is a smaller share of the loads), the compute depth MIP chain and, where it
+/// measured faster, generate (`PassKey::dispatch`).
 pub(crate) const TILE_WG: [u32; 3] = [16, 16, 1];
 
 /// The entry point of a compute-stage module (the templates declare it; the compiler checks).
