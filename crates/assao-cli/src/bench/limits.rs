@@ -79,21 +79,21 @@ pub struct Limits {
 impl std::fmt::Display for Limits {
     /// One line: every fetch rate and the bandwidth.
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        for r in &self.fetch_rates {
-            write!(
-                f,
-                "{} {:.3} Gfetch/s, ",
-                r.format.name(),
-                r.per_pixel * 1e-9
-            )?;
-        }
-        for r in &self.fetch_rates {
-            write!(
-                f,
-                "{} uniform rotation {:.3} Gfetch/s, ",
-                r.format.name(),
-                r.uniform_rotation * 1e-9
-            )?;
+        // Every format's per-pixel rate, then every format's uniform-rotation rate.
+        for uniform in [false, true] {
+            for r in &self.fetch_rates {
+                let (label, rate) = if uniform {
+                    (" uniform rotation", r.uniform_rotation)
+                } else {
+                    ("", r.per_pixel)
+                };
+                write!(
+                    f,
+                    "{}{label} {:.3} Gfetch/s, ",
+                    r.format.name(),
+                    rate * 1e-9
+                )?;
+            }
         }
         write!(f, "bandwidth {:.1} GB/s", self.bandwidth * 1e-9)
     }
