@@ -42,6 +42,7 @@ fn expected(key: &PassKey) -> Cost {
         }
     };
     let reconstructed = key.normals == Some(NormalSource::Reconstructed);
+    let supplied = key.normals == Some(NormalSource::Supplied);
     match key.pass {
         Pass::PrepareDepths => {
             // One depth per slice; the compute pass also reconstructs each slice pixel's normal
@@ -51,6 +52,12 @@ fn expected(key: &PassKey) -> Cost {
             out("depths_out", slices, &mut stores);
             if compute && reconstructed {
                 stores.push(("normals_out", slices));
+            }
+            // The compute pass decodes each slice pixel's supplied normal once, for the AO
+            // passes.
+            if compute && supplied {
+                loads.push(("normals".into(), slices));
+                stores.push(("slice_normals_out", slices));
             }
         }
         Pass::PrepareNormals => loads.push(("source_depth".into(), 5)),
@@ -79,7 +86,13 @@ fn expected(key: &PassKey) -> Cost {
             // Centre, the four neighbours for edges or detail (§4.5, §4.7), two sides a tap.
             loads.push(("depths".into(), 1 + 4 * flag(neighbours) + 2 * taps));
             let normal_edges = key.pass == Pass::Generate && f.contains(Features::NORMAL_EDGES);
-            loads.push(("normals".into(), 1 + 4 * flag(normal_edges)));
+            // Compute with supplied normals: the slice's normals that prepare decoded.
+            let normals = if compute && supplied {
+                "slice_normals"
+            } else {
+                "normals"
+            };
+            loads.push((normals.into(), 1 + 4 * flag(normal_edges)));
             if key.pass == Pass::Generate && adaptive {
                 loads.push(("base_ao".into(), 1));
                 bilinear("importance", 1, &mut loads, &mut samples);

@@ -51,7 +51,8 @@
 #![allow(clippy::needless_range_loop)]
 mod common;
 
-use assao_model::Stage;
+use assao_model::bindings::slice_normals_in;
+use assao_model::{NormalSource, Stage};
 use assao_reference::oracle::{self, Intermediates};
 use assao_reference::scene::{DepthConvention, FarPlane, Handedness, Scene, ZRange};
 use assao_runtime::{Effect, EffectDesc, Frame, NormalsInput, Pass, Preset};
@@ -138,6 +139,7 @@ fn run_case(case: &Case) -> Vec<String> {
         preset: &case.preset,
         settings: &settings,
         depth_precision: case.depth,
+        f16_normals: slice_normals_in(case.stage, NormalSource::Supplied),
     };
     let cpu = oracle::run(&oracle_input).expect("oracle");
 

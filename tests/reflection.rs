@@ -142,6 +142,7 @@ fn kind_mismatch(
                 StorageFormat::R16Float => naga::StorageFormat::R16Float,
                 StorageFormat::R32Float => naga::StorageFormat::R32Float,
                 StorageFormat::Rgba8Unorm => naga::StorageFormat::Rgba8Unorm,
+                StorageFormat::Rgba16Float => naga::StorageFormat::Rgba16Float,
             };
             var.space == AddressSpace::Handle
                 && matches!(inner, TypeInner::Image {
@@ -408,6 +409,7 @@ fn glsl_storage_format(format: StorageFormat) -> &'static str {
         StorageFormat::R16Float => "r16f",
         StorageFormat::R32Float => "r32f",
         StorageFormat::Rgba8Unorm => "rgba8",
+        StorageFormat::Rgba16Float => "rgba16f",
     }
 }
 

@@ -41,7 +41,8 @@
 #![allow(clippy::needless_range_loop)]
 mod common;
 
-use assao_model::{Features, Settings};
+use assao_model::bindings::slice_normals_in;
+use assao_model::{Features, NormalSource, Settings};
 use assao_reference::oracle::{self, Intermediates};
 use assao_reference::scene::{DepthConvention, FarPlane, Handedness, Render, Scene, ZRange};
 use assao_runtime::{DepthPrecision, Effect, EffectDesc, Frame, NormalsInput, Pass, Preset};
@@ -370,6 +371,7 @@ fn run(effects: &mut Effects, input: &Input, failures: &mut Vec<String>) -> Opti
         settings: &input.settings,
         depth_precision: input.precision,
         f16_rounding: f16_rounding(),
+        f16_normals: slice_normals_in(EffectDesc::default().stage, NormalSource::Supplied),
     };
     let cpu = match oracle::run(&oracle_input) {
         Ok(cpu) => cpu,

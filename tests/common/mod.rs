@@ -313,6 +313,8 @@ pub fn oracle_on_gpu_normals(
         normals: Some(&encoded),
         normals_unpack: [2.0, -1.0],
         normals_world_to_view: glam::Mat3::IDENTITY.to_cols_array_2d(),
+        // The GPU's reconstructed normals are read as stored, never rounded to f16.
+        f16_normals: false,
         ..*input
     })
     .expect("the oracle took this input once already");

@@ -130,6 +130,11 @@ impl Engine {
                     settings,
                     depth_precision: assao_runtime::DepthPrecision::F32,
                     f16_rounding: Default::default(),
+                    // As the GPU engine's compute effect stores them.
+                    f16_normals: assao_model::bindings::slice_normals_in(
+                        assao_model::Stage::Compute,
+                        assao_model::NormalSource::Supplied,
+                    ),
                 })?;
                 Ok(out.output.data)
             }

@@ -18,6 +18,7 @@ pub enum StorageFormat {
     R16Float,
     R32Float,
     Rgba8Unorm,
+    Rgba16Float,
 }
 
 impl StorageFormat {
@@ -26,6 +27,7 @@ impl StorageFormat {
             StorageFormat::R16Float => "r16float",
             StorageFormat::R32Float => "r32float",
             StorageFormat::Rgba8Unorm => "rgba8unorm",
+            StorageFormat::Rgba16Float => "rgba16float",
         }
     }
 }
@@ -62,6 +64,9 @@ pub enum Resource {
     Normals,
     /// Reconstructed normals written by prepare: rgba8unorm, W×H.
     ReconstructedNormals,
+    /// Compute stage, supplied normals: the decoded view-space normals deinterleaved into the
+    /// 4 slices by prepare ([`SLICE_NORMALS_FORMAT`], 4 layers, Hw×Hh), read by the AO passes.
+    SliceNormals,
     /// Deinterleaved depths, all 4 MIP levels, 4 layers, Hw×Hh.
     Depths,
     /// Deinterleaved depths, level 0 only (write view).
@@ -224,6 +229,24 @@ pub fn wgsl_outputs(key: &PassKey) -> String {
     out
 }
 
+/// Whether a pass key's prepare deinterleaves the decoded supplied normals into
+/// [`Resource::SliceNormals`], which its AO passes then read instead of the caller's texture:
+/// the compute stage with supplied normals. Each normal is decoded once instead of up to five
+/// times, and the AO passes read one slice's normals as densely as its depths.
+pub fn slice_normals(key: &PassKey) -> bool {
+    key.normals
+        .is_some_and(|normals| slice_normals_in(key.stage, normals))
+}
+
+/// [`slice_normals`] of a whole permutation: whether its effect has [`Resource::SliceNormals`].
+pub fn slice_normals_in(stage: Stage, normals: NormalSource) -> bool {
+    stage == Stage::Compute && normals == NormalSource::Supplied
+}
+
+/// The texel format of [`Resource::SliceNormals`]: the decoded normal as is (not n × 0.5 +
+/// 0.5: a supplied normal need not be unit length, spec §8 item 13), rounded to f16.
+pub const SLICE_NORMALS_FORMAT: StorageFormat = StorageFormat::Rgba16Float;
+
 fn depth_format(key: &PassKey) -> StorageFormat {
     match key.depth {
         Some(crate::DepthPrecision::F16) => StorageFormat::R16Float,
@@ -342,6 +365,14 @@ fn compute_bindings(key: &PassKey) -> Vec<(&'static str, Resource, BindingKind)>
                     store(TextureDim::D2, StorageFormat::Rgba8Unorm),
                 ));
             }
+            if slice_normals(key) {
+                list.push(("normals", R::Normals, load(TextureDim::D2)));
+                list.push((
+                    "slice_normals_out",
+                    R::SliceNormals,
+                    store(TextureDim::D2Array, SLICE_NORMALS_FORMAT),
+                ));
+            }
         }
         Pass::DepthMip => {
             list.push(("mip_source", R::DepthMipSource, load(TextureDim::D2Array)));
@@ -363,7 +394,11 @@ fn compute_bindings(key: &PassKey) -> Vec<(&'static str, Resource, BindingKind)>
         }
         Pass::AdaptiveBase | Pass::Generate => {
             list.push(("depths", R::Depths, load(TextureDim::D2Array)));
-            list.push(("normals", R::Normals, load(TextureDim::D2)));
+            if slice_normals(key) {
+                list.push(("slice_normals", R::SliceNormals, load(TextureDim::D2Array)));
+            } else {
+                list.push(("normals", R::Normals, load(TextureDim::D2)));
+            }
             list.push(ao_out);
             if key.pass == Pass::Generate && key.features.contains(Features::ADAPTIVE) {
                 list.push(("base_ao", R::FinalAo, load(TextureDim::D2Array)));
@@ -552,6 +587,16 @@ pub const OBJECTS: &[ObjectInfo] = &[
         notes: "reconstructed normals only; written by prepare-depths (compute) or prepare-normals (fragment)",
     },
     ObjectInfo {
+        name: "slice_normals",
+        owner: "effect",
+        kind: "texture 2D array",
+        size: "Hw x Hh",
+        layers: 4,
+        mips: "1",
+        format: "rgba16float (the decoded view-space normal, xyz)",
+        notes: "compute path with supplied normals only: written by prepare-depths (layer = slice, the normal of the pixel the slice texel holds), read by adaptive-base and generate",
+    },
+    ObjectInfo {
         name: "depths",
         owner: "effect",
         kind: "texture 2D array",
@@ -634,6 +679,7 @@ impl Resource {
                 "the caller's, or the effect's when reconstructed",
             ),
             Resource::ReconstructedNormals => ("reconstructed_normals", "whole texture"),
+            Resource::SliceNormals => ("slice_normals", "all layers"),
             Resource::Depths => ("depths", "all levels, all layers"),
             Resource::DepthsLevel0 => ("depths", "level 0, all layers"),
             Resource::DepthMipSource => ("depths", "level k - 1, all layers"),

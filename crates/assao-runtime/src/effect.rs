@@ -336,6 +336,10 @@ impl Effect {
             viewport: frame.viewport,
             depth: self.desc.depth_precision,
             reconstruct_normals: permutation.normals() == NormalSource::Reconstructed,
+            slice_normals: assao_model::bindings::slice_normals_in(
+                self.desc.stage,
+                permutation.normals(),
+            ),
             adaptive: permutation.features().contains(Features::ADAPTIVE),
             stage: self.desc.stage,
         };
@@ -702,6 +706,12 @@ impl Effect {
             Resource::SourceDepth => B::TextureView(&key.depth),
             Resource::Normals => B::TextureView(key.normals.as_ref().unwrap_or_else(reconstructed)),
             Resource::ReconstructedNormals => B::TextureView(reconstructed()),
+            Resource::SliceNormals => B::TextureView(
+                &r.slice_normals
+                    .as_ref()
+                    .expect("slice normals exist on the compute path with supplied normals")
+                    .1,
+            ),
             Resource::Depths => B::TextureView(&r.depths_all),
             Resource::DepthsLevel0 => B::TextureView(&r.depths_level[0]),
             Resource::DepthMipSource => B::TextureView(&r.depths_level[io.mip as usize - 1]),

@@ -14,6 +14,7 @@ pub(crate) fn storage_format(format: StorageFormat) -> wgpu::TextureFormat {
         StorageFormat::R16Float => wgpu::TextureFormat::R16Float,
         StorageFormat::R32Float => wgpu::TextureFormat::R32Float,
         StorageFormat::Rgba8Unorm => wgpu::TextureFormat::Rgba8Unorm,
+        StorageFormat::Rgba16Float => wgpu::TextureFormat::Rgba16Float,
     }
 }
 

@@ -16,6 +16,8 @@ pub(crate) struct Shape {
     pub viewport: [u32; 2],
     pub depth: DepthPrecision,
     pub reconstruct_normals: bool,
+    /// Prepare deinterleaves the supplied normals (`bindings::slice_normals_in`).
+    pub slice_normals: bool,
     pub adaptive: bool,
     /// Compute: storage textures; fragment: render attachments with single-layer views.
     pub stage: Stage,
@@ -39,6 +41,8 @@ pub(crate) struct Resources {
     /// fragment stage's render targets.
     pub ao_layer_views: Vec<wgpu::TextureView>,
     pub normals: Option<(wgpu::Texture, wgpu::TextureView)>,
+    /// The decoded supplied normals, deinterleaved (4 layers, Hw×Hh), compute stage only.
+    pub slice_normals: Option<(wgpu::Texture, wgpu::TextureView)>,
     /// Importance map and its pong (Qw×Qh), adaptive only.
     pub importance: Option<[(wgpu::Texture, wgpu::TextureView); 2]>,
     pub output: wgpu::Texture,
@@ -182,6 +186,17 @@ impl Resources {
             let v = view(&t, "assao_normals", D2, None, None);
             (t, v)
         });
+        let slice_normals = shape.slice_normals.then(|| {
+            let format =
+                crate::pipelines::storage_format(assao_model::bindings::SLICE_NORMALS_FORMAT);
+            let t = texture(
+                device,
+                spec("assao_slice_normals", half, 4, 1, format, false),
+                &mut bytes,
+            );
+            let v = view(&t, "assao_slice_normals", D2Array, None, None);
+            (t, v)
+        });
         let importance = shape.adaptive.then(|| {
             ["assao_importance", "assao_importance_pong"].map(|name| {
                 let t = texture(device, spec(name, quarter, 1, 1, rgba8, false), &mut bytes);
@@ -206,6 +221,7 @@ impl Resources {
             ao_views,
             ao_layer_views,
             normals,
+            slice_normals,
             importance,
             output,
             output_view,

@@ -26,6 +26,9 @@ pub struct Context {
     pub base: bool,
     pub supplied: bool,
     pub reconstructed: bool,
+    /// Prepare deinterleaves the decoded supplied normals, which the AO passes then read
+    /// (`bindings::slice_normals`).
+    pub slice_normals: bool,
     /// The pass maps invocations or loop indices to slices.
     pub slice_layers: bool,
     /// Fixed taps as WGSL `vec4<f32>(x, y, weight, mip bias)` literals.
@@ -214,6 +217,7 @@ impl Context {
             base,
             supplied: key.normals == Some(NormalSource::Supplied),
             reconstructed: key.normals == Some(NormalSource::Reconstructed),
+            slice_normals: bindings::slice_normals(key),
             slice_layers: key.stage == Stage::Compute
                 && (dispatch.layers == Layers::Slices
                     || key.pass.reads().features.contains(Features::HALF_SLICES)),

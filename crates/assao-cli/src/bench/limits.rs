@@ -16,13 +16,15 @@ pub enum FetchFormat {
     R32Float,
     R16Float,
     Rgba8Unorm,
+    Rgba16Float,
 }
 
 impl FetchFormat {
-    pub const ALL: [FetchFormat; 3] = [
+    pub const ALL: [FetchFormat; 4] = [
         FetchFormat::R32Float,
         FetchFormat::R16Float,
         FetchFormat::Rgba8Unorm,
+        FetchFormat::Rgba16Float,
     ];
 
     pub fn name(self) -> &'static str {
@@ -30,6 +32,7 @@ impl FetchFormat {
             FetchFormat::R32Float => "r32float",
             FetchFormat::R16Float => "r16float",
             FetchFormat::Rgba8Unorm => "rgba8unorm",
+            FetchFormat::Rgba16Float => "rgba16float",
         }
     }
 
@@ -37,6 +40,7 @@ impl FetchFormat {
         match self {
             FetchFormat::R32Float | FetchFormat::Rgba8Unorm => 4,
             FetchFormat::R16Float => 2,
+            FetchFormat::Rgba16Float => 8,
         }
     }
 
@@ -45,6 +49,7 @@ impl FetchFormat {
             FetchFormat::R32Float => wgpu::TextureFormat::R32Float,
             FetchFormat::R16Float => wgpu::TextureFormat::R16Float,
             FetchFormat::Rgba8Unorm => wgpu::TextureFormat::Rgba8Unorm,
+            FetchFormat::Rgba16Float => wgpu::TextureFormat::Rgba16Float,
         }
     }
 }

@@ -47,6 +47,7 @@ fn storage(format: StorageFormat) -> FetchFormat {
         StorageFormat::R16Float => FetchFormat::R16Float,
         StorageFormat::R32Float => FetchFormat::R32Float,
         StorageFormat::Rgba8Unorm => FetchFormat::Rgba8Unorm,
+        StorageFormat::Rgba16Float => FetchFormat::Rgba16Float,
     }
 }
 
@@ -99,6 +100,10 @@ impl Model {
                 Some(match resource {
                     Resource::SourceDepth => (FetchFormat::R32Float, 4.0 * area(full)),
                     Resource::Normals => (FetchFormat::Rgba8Unorm, 4.0 * area(full)),
+                    Resource::SliceNormals => {
+                        let format = storage(bindings::SLICE_NORMALS_FORMAT);
+                        (format, 4.0 * format.bytes() as f64 * area(half))
+                    }
                     Resource::Depths => (
                         depth_format,
                         4.0 * d * (0..levels).map(level_area).sum::<f64>(),

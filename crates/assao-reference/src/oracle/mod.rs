@@ -57,7 +57,8 @@ pub use setup::{
     Constants, Projection, MAX_VIEWPORT,
 };
 
-use assao_model::{DepthPrecision, Features, Preset, SettingError, Settings};
+use assao_model::bindings::slice_normals_in;
+use assao_model::{DepthPrecision, Features, NormalSource, Preset, SettingError, Settings, Stage};
 use generate::{Mode, Slice};
 
 /// Everything one ASSAO draw reads.
@@ -85,6 +86,10 @@ pub struct Input<'a> {
     /// How an f32 becomes an f16 when stored: Vulkan lets an implementation round to nearest
     /// or toward zero (lavapipe does the latter), so the oracle can do either.
     pub f16_rounding: F16Rounding,
+    /// Supplied normals are decoded once and stored as f16 before the AO passes read them, as
+    /// the compute stage does (`assao_model::bindings::slice_normals_in`); false: every pass
+    /// decodes the caller's texture, as the fragment stage does.
+    pub f16_normals: bool,
 }
 
 /// The rounding of f32 → f16 conversions on store.
@@ -97,7 +102,7 @@ pub enum F16Rounding {
 
 impl<'a> Input<'a> {
     /// Defaults: viewport = depth size, reconstructed normals, decode (2, −1), identity
-    /// world-to-view, no scissor, the preset's settings, f32 depth.
+    /// world-to-view, no scissor, the preset's settings, f32 depth, the compute stage.
     pub fn new(
         depth: &'a [f32],
         size: [u32; 2],
@@ -117,6 +122,7 @@ impl<'a> Input<'a> {
             settings: &preset.settings,
             depth_precision: DepthPrecision::F32,
             f16_rounding: F16Rounding::NearestEven,
+            f16_normals: slice_normals_in(Stage::Compute, NormalSource::Supplied),
         }
     }
 }

@@ -7,7 +7,7 @@ use super::{F16Rounding, Input};
 use assao_model::{kernel, DepthPrecision, Features};
 use glam::{Mat3, Vec2, Vec3};
 
-/// Stores a linear depth as the depth texture holds it (f32, or rounded to f16).
+/// Stores a value as a texture of this precision holds it (f32, or rounded to f16).
 pub(super) fn store(z: f32, precision: DepthPrecision, rounding: F16Rounding) -> f32 {
     match precision {
         DepthPrecision::F32 => z,
@@ -181,7 +181,12 @@ pub(super) fn normals(
         let mut data = Vec::with_capacity(ctx.w as usize * ctx.h as usize);
         for y in 0..ctx.h as usize {
             for x in 0..ctx.w as usize {
-                data.push(decode_supplied(input, supplied[y * dw + x]));
+                let n = decode_supplied(input, supplied[y * dw + x]);
+                data.push(if input.f16_normals {
+                    n.map(|c| store(c, DepthPrecision::F16, input.f16_rounding))
+                } else {
+                    n
+                });
             }
         }
         return (Normals { size, data }, None);
