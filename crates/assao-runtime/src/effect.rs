@@ -841,10 +841,34 @@ fn label(pass: Pass) -> &'static str {
     }
 }
 
+/// Whether R16Float storage textures can be created. The feature only makes format support a
+/// question for the adapter (whose answer a device does not carry; OpenGL adapters say no), so
+/// a 1×1 one is created in a validation error scope.
 fn supports_f16_storage(device: &wgpu::Device) -> bool {
-    device
+    if !device
         .features()
         .contains(wgpu::Features::TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES)
+    {
+        return false;
+    }
+    let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+    let probe = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("assao_f16_storage_probe"),
+        size: wgpu::Extent3d {
+            width: 1,
+            height: 1,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: wgpu::TextureFormat::R16Float,
+        usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::TEXTURE_BINDING,
+        view_formats: &[],
+    });
+    let error = pollster::block_on(scope.pop());
+    probe.destroy();
+    error.is_none()
 }
 
 fn size2(t: &wgpu::Texture) -> [u32; 2] {
