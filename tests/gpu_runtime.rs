@@ -219,13 +219,35 @@ fn opaque_composite_writes_the_ao() {
 }
 
 #[test]
+fn f16_depth_storage_needs_r16float_storage() {
+    // A device without adapter-specific format features cannot store R16Float: the effect says
+    // so instead of failing validation later.
+    let g = gpu();
+    let (device, queue) = pollster::block_on(g.adapter.request_device(&Default::default()))
+        .expect("a default device");
+    assert!(!assao_runtime::supports_f16_storage(&device));
+    let f16 = EffectDesc {
+        depth_precision: DepthPrecision::F16,
+        ..Default::default()
+    };
+    assert!(matches!(
+        Effect::new(&device, &queue, f16),
+        Err(assao_runtime::Error::F16Unsupported)
+    ));
+    // The fragment stage renders f16 targets without the feature.
+    let fragment = EffectDesc {
+        depth_precision: DepthPrecision::F16,
+        stage: assao_model::Stage::Fragment,
+        ..Default::default()
+    };
+    assert!(Effect::new(&device, &queue, fragment).is_ok());
+    assert!(assao_runtime::supports_f16_storage(&g.device));
+}
+
+#[test]
 fn f16_depth_storage_matches_f32_closely() {
     let g = gpu();
-    if !g
-        .device
-        .features()
-        .contains(wgpu::Features::TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES)
-    {
+    if !assao_runtime::supports_f16_storage(&g.device) {
         panic!("the test adapter must support R16Float storage (lavapipe does)");
     }
     let input = inputs("pillars", [64, 40], wgpu::TextureFormat::R32Float);

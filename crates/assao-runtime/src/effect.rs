@@ -841,10 +841,11 @@ fn label(pass: Pass) -> &'static str {
     }
 }
 
-/// Whether R16Float storage textures can be created. The feature only makes format support a
-/// question for the adapter (whose answer a device does not carry; OpenGL adapters say no), so
-/// a 1×1 one is created in a validation error scope.
-fn supports_f16_storage(device: &wgpu::Device) -> bool {
+/// Whether the compute stage can store f16 depths ([`DepthPrecision::F16`]): whether R16Float
+/// storage textures can be created. `TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES` only makes
+/// format support a question for the adapter (whose answer a device does not carry; OpenGL
+/// adapters say no), so a 1×1 one is created in a validation error scope.
+pub fn supports_f16_storage(device: &wgpu::Device) -> bool {
     if !device
         .features()
         .contains(wgpu::Features::TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES)

@@ -114,9 +114,7 @@ pub fn bench(args: BenchArgs) -> Result<()> {
         anyhow::bail!("the adapter has no timestamp queries ({summary}); `assao bench` needs them");
     }
     // The f16 axis needs r16float storage textures.
-    let f16 = device
-        .features()
-        .contains(wgpu::Features::TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES);
+    let f16 = assao_runtime::supports_f16_storage(&device);
     if !f16 {
         eprintln!("note: no r16float storage on this adapter: f16 depth configurations skipped");
     }
