@@ -42,7 +42,9 @@ fn expected(key: &PassKey) -> Cost {
         }
     };
     let reconstructed = key.normals == Some(NormalSource::Reconstructed);
-    let supplied = key.normals == Some(NormalSource::Supplied);
+    let slice_normals = compute
+        && key.normals == Some(NormalSource::Supplied)
+        && f.contains(Features::NORMAL_EDGES);
     match key.pass {
         Pass::PrepareDepths => {
             // One depth per slice; the compute pass also reconstructs each slice pixel's normal
@@ -53,9 +55,9 @@ fn expected(key: &PassKey) -> Cost {
             if compute && reconstructed {
                 stores.push(("normals_out", slices));
             }
-            // The compute pass decodes each slice pixel's supplied normal once, for the AO
-            // passes.
-            if compute && supplied {
+            // With normal edges the compute pass decodes each slice pixel's supplied normal
+            // once, for the AO passes.
+            if slice_normals {
                 loads.push(("normals".into(), slices));
                 stores.push(("slice_normals_out", slices));
             }
@@ -86,8 +88,8 @@ fn expected(key: &PassKey) -> Cost {
             // Centre, the four neighbours for edges or detail (§4.5, §4.7), two sides a tap.
             loads.push(("depths".into(), 1 + 4 * flag(neighbours) + 2 * taps));
             let normal_edges = key.pass == Pass::Generate && f.contains(Features::NORMAL_EDGES);
-            // Compute with supplied normals: the slice's normals that prepare decoded.
-            let normals = if compute && supplied {
+            // The slice's normals that prepare decoded, where it did.
+            let normals = if slice_normals {
                 "slice_normals"
             } else {
                 "normals"

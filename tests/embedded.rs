@@ -27,8 +27,10 @@ fn embedded_modules_are_the_templates_rendered() {
         embedded, expected,
         "the embedded set is the default bundle's"
     );
-    // 33 compute modules (blur-smart-pair is compute-only) and 29 fragment ones (prepare-normals is a pass of its own there, and
-    // prepare-depths no longer depends on the normal source).
+    // 35 compute modules (blur-smart-pair is compute-only; prepare-depths with supplied normals
+    // also by normal edges, which decide whether it deinterleaves them) and 29 fragment ones
+    // (prepare-normals is a pass of its own there, and prepare-depths no longer depends on the
+    // normal source).
     let fragment = embedded.iter().filter(|s| s.ends_with(".fragment")).count();
-    assert_eq!((count - fragment, fragment), (33, 29));
+    assert_eq!((count - fragment, fragment), (35, 29));
 }

@@ -139,7 +139,7 @@ fn run_case(case: &Case) -> Vec<String> {
         preset: &case.preset,
         settings: &settings,
         depth_precision: case.depth,
-        f16_normals: slice_normals_in(case.stage, NormalSource::Supplied),
+        f16_normals: slice_normals_in(case.stage, NormalSource::Supplied, case.preset.features),
     };
     let cpu = oracle::run(&oracle_input).expect("oracle");
 
@@ -197,8 +197,11 @@ fn run_case(case: &Case) -> Vec<String> {
         // Up to the last step of a pass (one per slice on the fragment path).
         let upto = |pass: Pass| steps.iter().rposition(|s| s.pass == pass).unwrap() + 1;
         record(&mut effect, upto(Pass::ImportanceGenerate));
-        importance_generated =
-            Some(g.read(effect.intermediates().unwrap().importance.unwrap(), 0, 0));
+        let i = effect.intermediates().unwrap();
+        importance_generated = Some((
+            g.read(i.importance.unwrap(), 0, 0),
+            common::importance_of_gpu_base(&cpu, i.final_ao),
+        ));
         record(&mut effect, upto(Pass::AdaptiveBase));
         let base = read_ao(effect.intermediates().unwrap().final_ao);
         let want = cpu.base.as_ref().expect("oracle base");
@@ -264,7 +267,7 @@ fn compare_frame(
     effect: &Effect,
     cpu: &Intermediates,
     stage: Stage,
-    importance_generated: Option<Vec<u8>>,
+    importance_generated: Option<(Vec<u8>, oracle::Plane<u8>)>,
 ) -> Vec<String> {
     let g = gpu();
     let i = effect.intermediates().unwrap();
@@ -378,8 +381,8 @@ fn compare_frame(
             }
         }
     }
-    if let (Some(cpu_imp), Some(generated)) = (&cpu.importance, importance_generated) {
-        failures.extend(common::check_importance(&i, &generated, &cpu_imp[0], bilinear).0);
+    if let Some((generated, want)) = importance_generated {
+        failures.extend(common::check_importance(&i, &generated, &want, bilinear).0);
     }
     let out = g.read(i.output, 0, 0);
     let smart_apply = steps.iter().any(|s| s.pass == Pass::ApplySmart);

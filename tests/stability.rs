@@ -371,7 +371,11 @@ fn run(effects: &mut Effects, input: &Input, failures: &mut Vec<String>) -> Opti
         settings: &input.settings,
         depth_precision: input.precision,
         f16_rounding: f16_rounding(),
-        f16_normals: slice_normals_in(EffectDesc::default().stage, NormalSource::Supplied),
+        f16_normals: slice_normals_in(
+            EffectDesc::default().stage,
+            NormalSource::Supplied,
+            input.preset.features,
+        ),
     };
     let cpu = match oracle::run(&oracle_input) {
         Ok(cpu) => cpu,
@@ -447,9 +451,11 @@ fn run(effects: &mut Effects, input: &Input, failures: &mut Vec<String>) -> Opti
         .position(|s| s.pass == Pass::ImportanceGenerate)
         .map(|k| {
             record(effect, k + 1).expect("recorded once already");
-            let map = g.read(effect.intermediates().unwrap().importance.unwrap(), 0, 0);
+            let i = effect.intermediates().unwrap();
+            let map = g.read(i.importance.unwrap(), 0, 0);
+            let want = common::importance_of_gpu_base(&cpu, i.final_ao);
             record(effect, usize::MAX).expect("recorded once already");
-            map
+            (map, want)
         });
     let gpu_output: Vec<u8> = g
         .read(effect.output().expect("recorded"), 0, 0)
@@ -593,7 +599,7 @@ fn check_gpu_frame(
     effect: &Effect,
     steps: &[assao_runtime::StepInfo],
     cpu: &Intermediates,
-    importance_generated: Option<Vec<u8>>,
+    importance_generated: Option<(Vec<u8>, oracle::Plane<u8>)>,
     failures: &mut Vec<String>,
 ) -> Option<u32> {
     let g = gpu();
@@ -696,8 +702,8 @@ fn check_gpu_frame(
         }
     }
     let mut gpu_load_counter = None;
-    if let (Some(cpu_imp), Some(generated)) = (&cpu.importance, importance_generated) {
-        let (chain, counter) = common::check_importance(&i, &generated, &cpu_imp[0], BILINEAR);
+    if let Some((generated, want)) = importance_generated {
+        let (chain, counter) = common::check_importance(&i, &generated, &want, BILINEAR);
         failures.extend(chain);
         gpu_load_counter = Some(counter);
     }

@@ -127,7 +127,8 @@ pub fn f16_rounding() -> oracle::F16Rounding {
 }
 
 /// The importance chain pass by pass, each given the GPU's own input: importance-generate
-/// against the oracle's (`ADAPTIVE`: it reads the GPU's adaptive base), then post A against
+/// against `want_generated`, the oracle's importance-generate of the GPU's adaptive base
+/// (`importance_of_gpu_base`; `ADAPTIVE`), then post A against
 /// the oracle's post A of the GPU's importance-generate output and post B against the
 /// oracle's post B of the GPU's post A, with `smoothing` (the sampler's tolerance, or the
 /// exact one where the stage filters by hand). Each read is 4 bytes a texel (R first).
@@ -135,7 +136,7 @@ pub fn f16_rounding() -> oracle::F16Rounding {
 pub fn importance_chain(
     size: [u32; 2],
     [generated, post_a, post_b]: [&[u8]; 3],
-    cpu_generated: &oracle::Plane<u8>,
+    want_generated: &oracle::Plane<u8>,
     smoothing: Tolerance,
 ) -> (Vec<String>, u32) {
     let plane =
@@ -144,7 +145,7 @@ pub fn importance_chain(
     let (want_b, counter) = oracle::importance_post_b(&plane(post_a));
     let all = [0, 0, size[0], size[1]];
     let failures = [
-        ("importance generate", generated, cpu_generated, ADAPTIVE),
+        ("importance generate", generated, want_generated, ADAPTIVE),
         ("importance post A", post_a, &want_a, smoothing),
         ("importance post B", post_b, &want_b, smoothing),
     ]

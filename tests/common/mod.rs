@@ -322,6 +322,26 @@ pub fn oracle_on_gpu_normals(
     downstream
 }
 
+/// The oracle's importance-generate of the GPU's own adaptive base, read from `final_ao` while
+/// it still holds that base (before any blur writes it): what the GPU's importance-generate
+/// output is compared with. Importance is `sat(2 (max − min))^0.8` of 16 base values, so a
+/// base difference the AO tolerance allows would otherwise come out amplified (an H100: up to
+/// 23/255 on single texels).
+pub fn importance_of_gpu_base(
+    cpu: &assao_reference::oracle::Intermediates,
+    final_ao: &wgpu::Texture,
+) -> assao_reference::oracle::Plane<u8> {
+    let [w, h] = cpu.half_size;
+    let base: [assao_reference::oracle::Plane<[u8; 2]>; 4] = std::array::from_fn(|layer| {
+        let bytes = gpu().read(final_ao, layer as u32, 0);
+        assao_reference::oracle::Plane::from_fn([w, h], |x, y| {
+            let t = 4 * (y * w + x) as usize;
+            [bytes[t], bytes[t + 1]]
+        })
+    });
+    assao_reference::oracle::importance_generate(&cpu.constants, cpu.quarter_size, &base)
+}
+
 /// The importance chain of a recorded frame, pass by pass (`compare::importance_chain`, given
 /// the GPU's importance-generate output captured by a prefix run), and the load counter against
 /// post B of the GPU's post A (each counted texel may differ by `smoothing.max`). Returns the
@@ -329,7 +349,7 @@ pub fn oracle_on_gpu_normals(
 pub fn check_importance(
     i: &Intermediates,
     generated: &[u8],
-    cpu_generated: &assao_reference::oracle::Plane<u8>,
+    want_generated: &assao_reference::oracle::Plane<u8>,
     smoothing: compare::Tolerance,
 ) -> (Vec<String>, u32) {
     let g = gpu();
@@ -337,9 +357,9 @@ pub fn check_importance(
         return (vec!["no importance maps on an adaptive frame".into()], 0);
     };
     let (pong, map) = (g.read(pong, 0, 0), g.read(map, 0, 0));
-    let size = cpu_generated.size;
+    let size = want_generated.size;
     let (mut failures, want) =
-        compare::importance_chain(size, [generated, &pong, &map], cpu_generated, smoothing);
+        compare::importance_chain(size, [generated, &pong, &map], want_generated, smoothing);
     let counter = gpu::read_buffer(&g.device, &g.queue, i.load_counter);
     let counter = u32::from_le_bytes([counter[0], counter[1], counter[2], counter[3]]);
     let stride = assao_model::kernel::LOAD_COUNTER_STRIDE;

@@ -134,6 +134,7 @@ impl Engine {
                     f16_normals: assao_model::bindings::slice_normals_in(
                         assao_model::Stage::Compute,
                         assao_model::NormalSource::Supplied,
+                        preset.features,
                     ),
                 })?;
                 Ok(out.output.data)

@@ -102,7 +102,7 @@ fn one_changed_template_line_shows_in_its_modules_and_the_presets_that_run_them(
     );
     assert!(full.contains("apply-smart.any.none.any.any: unchanged (9 files)"));
     assert!(
-        full.contains("files: 517 compared: 17 changed, 0 added, 0 removed"),
+        full.contains("files: 534 compared: 17 changed, 0 added, 0 removed"),
         "{full}"
     );
     // Only Lowest runs the non-smart half apply.
@@ -147,7 +147,7 @@ fn one_changed_template_line_shows_in_its_modules_and_the_presets_that_run_them(
         1,
     );
     // Both stages' modules: the compute and the fragment module each changed in both.
-    assert!(wgsl.contains("files: 124 compared: 4 changed"), "{wgsl}");
+    assert!(wgsl.contains("files: 128 compared: 4 changed"), "{wgsl}");
     assert!(!wgsl.contains("rmse") && !wgsl.contains("manifest.ron"));
     let same = run(
         &["diff", s(&a), s(&b), "--target", "blur.wgsl", "--no-render"],

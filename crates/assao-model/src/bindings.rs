@@ -231,16 +231,23 @@ pub fn wgsl_outputs(key: &PassKey) -> String {
 
 /// Whether a pass key's prepare deinterleaves the decoded supplied normals into
 /// [`Resource::SliceNormals`], which its AO passes then read instead of the caller's texture:
-/// the compute stage with supplied normals. Each normal is decoded once instead of up to five
-/// times, and the AO passes read one slice's normals as densely as its depths.
+/// the compute stage with supplied normals and normal edges. Each normal is then decoded once
+/// instead of five times, and generate reads one slice's normals as densely as its depths.
+/// Without normal edges generate reads one normal per texel, and the extra store and read
+/// cost more than they save (an H100: Low +2 %, Medium +3 %; High −2.4 %, Highest −5 %;
+/// `docs/bench/h100-03e5dc2`).
 pub fn slice_normals(key: &PassKey) -> bool {
     key.normals
-        .is_some_and(|normals| slice_normals_in(key.stage, normals))
+        .is_some_and(|normals| slice_normals_in(key.stage, normals, key.features))
 }
 
 /// [`slice_normals`] of a whole permutation: whether its effect has [`Resource::SliceNormals`].
-pub fn slice_normals_in(stage: Stage, normals: NormalSource) -> bool {
-    stage == Stage::Compute && normals == NormalSource::Supplied
+/// Every pass of such a permutation that reads normals also reads NORMAL_EDGES
+/// ([`crate::Pass::features_read`]), so this holds for each of its pass keys alike.
+pub fn slice_normals_in(stage: Stage, normals: NormalSource, features: Features) -> bool {
+    stage == Stage::Compute
+        && normals == NormalSource::Supplied
+        && features.contains(Features::NORMAL_EDGES)
 }
 
 /// The texel format of [`Resource::SliceNormals`]: the decoded normal as is (not n × 0.5 +

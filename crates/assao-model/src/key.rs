@@ -347,7 +347,7 @@ impl Key {
             stage,
             pass: self.pass,
             quality: reads.quality.then_some(p.quality),
-            features: p.features & reads.features,
+            features: p.features & self.pass.features_read(stage, Some(p.normals)),
             normals: reads.normals.then_some(p.normals),
             depth: reads.depth.then_some(p.depth),
         }
@@ -463,18 +463,29 @@ impl PassKey {
                 ),
             ));
         }
+        let normals = opt(
+            slug,
+            n,
+            reads.normals,
+            NormalSource::from_name,
+            "normal source",
+        )?;
+        let read = pass.features_read(stage, normals);
+        if !read.contains(features) {
+            return Err(slug_error(
+                slug,
+                format!(
+                    "with this normal source the pass reads only the features `{}`",
+                    read.slug()
+                ),
+            ));
+        }
         Ok(PassKey {
             stage,
             pass,
             quality: opt(slug, q, reads.quality, Quality::from_name, "quality")?,
             features,
-            normals: opt(
-                slug,
-                n,
-                reads.normals,
-                NormalSource::from_name,
-                "normal source",
-            )?,
+            normals,
             depth: opt(
                 slug,
                 d,

@@ -2,7 +2,7 @@
 //! dispatched. This table is the single source of workgroup sizes and dispatch extents.
 
 use crate::axes::named_enum;
-use crate::{Features, Stage};
+use crate::{Features, NormalSource, Stage};
 use serde::{Deserialize, Serialize};
 
 /// One compute entry point of the effect. A pass is compiled once per distinct projection of the
@@ -183,6 +183,20 @@ impl Pass {
         self.reads_in(Stage::Compute)
     }
 
+    /// The features this pass's code depends on in a stage for a normal source: those of
+    /// [`Pass::reads_in`], except that prepare-depths and adaptive-base read NORMAL_EDGES only
+    /// with supplied normals, where it decides whether prepare deinterleaves the decoded
+    /// normals for the AO passes (`bindings::slice_normals_in`).
+    pub fn features_read(self, stage: Stage, normals: Option<NormalSource>) -> Features {
+        let features = self.reads_in(stage).features;
+        match self {
+            Pass::PrepareDepths | Pass::AdaptiveBase if normals != Some(NormalSource::Supplied) => {
+                features.difference(Features::NORMAL_EDGES)
+            }
+            _ => features,
+        }
+    }
+
     /// The axes this pass's code depends on in a stage. The fragment prepare pass writes only
     /// depths (normals have their own pass there), so it does not read the normal source.
     pub const fn reads_in(self, stage: Stage) -> Reads {
@@ -193,8 +207,13 @@ impl Pass {
             depth: false,
         };
         match self {
+            // NORMAL_EDGES: see `features_read`.
             Pass::PrepareDepths => Reads {
-                features: Features::HALF_SLICES,
+                features: if matches!(stage, Stage::Compute) {
+                    Features::HALF_SLICES.union(Features::NORMAL_EDGES)
+                } else {
+                    Features::HALF_SLICES
+                },
                 normals: matches!(stage, Stage::Compute),
                 depth: true,
                 ..none
@@ -204,7 +223,13 @@ impl Pass {
                 ..none
             },
             Pass::AdaptiveBase => Reads {
-                features: Features::HALO_REDUCTION.union(Features::DEPTH_MIPS),
+                features: if matches!(stage, Stage::Compute) {
+                    Features::HALO_REDUCTION
+                        .union(Features::DEPTH_MIPS)
+                        .union(Features::NORMAL_EDGES)
+                } else {
+                    Features::HALO_REDUCTION.union(Features::DEPTH_MIPS)
+                },
                 normals: true,
                 ..none
             },

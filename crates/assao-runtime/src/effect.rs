@@ -339,6 +339,7 @@ impl Effect {
             slice_normals: assao_model::bindings::slice_normals_in(
                 self.desc.stage,
                 permutation.normals(),
+                permutation.features(),
             ),
             adaptive: permutation.features().contains(Features::ADAPTIVE),
             stage: self.desc.stage,

@@ -2,7 +2,7 @@
 //! load counter and the limiter.
 
 use super::sampling::{bilinear, from_unorm8, safe_pow, sat, unorm8, Plane};
-use super::setup::Ctx;
+use super::setup::{Constants, Ctx};
 use assao_model::kernel;
 use glam::Vec2;
 
@@ -10,12 +10,23 @@ use glam::Vec2;
 /// (2x + {0,1}, 2y + {0,1}) (clamped) of all four layers, each turned into a visibility
 /// `sat(1 − strength · a)^pow`; importance = `sat(2 (max − min))^0.8`.
 pub(super) fn generate(ctx: &Ctx, base: &[Plane<[u8; 2]>; 4]) -> Plane<u8> {
-    Plane::from_fn(ctx.quarter, |x, y| {
+    importance_generate(&ctx.c, ctx.quarter, base)
+}
+
+/// Importance generate (§6.1) of any adaptive base (4 layers of (R, G) bytes, half size) with
+/// these constants, at this quarter size: how the GPU tests get the importance a GPU's own base
+/// should give.
+pub fn importance_generate(
+    c: &Constants,
+    quarter: [u32; 2],
+    base: &[Plane<[u8; 2]>; 4],
+) -> Plane<u8> {
+    Plane::from_fn(quarter, |x, y| {
         let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
         for layer in base {
             for (dx, dy) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
                 let a = from_unorm8(layer.get_clamped(2 * x as i64 + dx, 2 * y as i64 + dy)[0]);
-                let v = safe_pow(sat(1.0 - ctx.c.shadow_strength * a), ctx.c.shadow_pow);
+                let v = safe_pow(sat(1.0 - c.shadow_strength * a), c.shadow_pow);
                 lo = lo.min(v);
                 hi = hi.max(v);
             }

@@ -46,7 +46,7 @@ mod setup;
 pub use converged::{converged, MAX_CONVERGED_TAPS};
 pub use generate::tap_offset;
 pub use importance::{
-    limiter, mean_importance, post_a as importance_post_a, post_b as importance_post_b,
+    importance_generate, limiter, mean_importance, post_a as importance_post_a, post_b as importance_post_b,
 };
 pub use sampling::{
     bilinear, clamp_coord, from_unorm8, mirror_coord, pack_edges, point_texel, safe_pow, unorm8,
@@ -87,8 +87,8 @@ pub struct Input<'a> {
     /// or toward zero (lavapipe does the latter), so the oracle can do either.
     pub f16_rounding: F16Rounding,
     /// Supplied normals are decoded once and stored as f16 before the AO passes read them, as
-    /// the compute stage does (`assao_model::bindings::slice_normals_in`); false: every pass
-    /// decodes the caller's texture, as the fragment stage does.
+    /// the compute stage does with normal edges (`assao_model::bindings::slice_normals_in`);
+    /// false: every pass decodes the caller's texture.
     pub f16_normals: bool,
 }
 
@@ -102,7 +102,8 @@ pub enum F16Rounding {
 
 impl<'a> Input<'a> {
     /// Defaults: viewport = depth size, reconstructed normals, decode (2, −1), identity
-    /// world-to-view, no scissor, the preset's settings, f32 depth, the compute stage.
+    /// world-to-view, no scissor, the preset's settings, f32 depth, the compute stage's normal
+    /// storage.
     pub fn new(
         depth: &'a [f32],
         size: [u32; 2],
@@ -122,7 +123,7 @@ impl<'a> Input<'a> {
             settings: &preset.settings,
             depth_precision: DepthPrecision::F32,
             f16_rounding: F16Rounding::NearestEven,
-            f16_normals: slice_normals_in(Stage::Compute, NormalSource::Supplied),
+            f16_normals: slice_normals_in(Stage::Compute, NormalSource::Supplied, preset.features),
         }
     }
 }
