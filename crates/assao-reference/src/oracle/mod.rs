@@ -46,7 +46,8 @@ mod setup;
 pub use converged::{converged, MAX_CONVERGED_TAPS};
 pub use generate::tap_offset;
 pub use importance::{
-    importance_generate, limiter, mean_importance, post_a as importance_post_a, post_b as importance_post_b,
+    importance_generate, limiter, mean_importance, post_a as importance_post_a,
+    post_b as importance_post_b,
 };
 pub use sampling::{
     bilinear, clamp_coord, from_unorm8, mirror_coord, pack_edges, point_texel, safe_pow, unorm8,
