@@ -49,12 +49,13 @@ fn projection_compiles_each_pass_once_per_axes_read() {
     }
     // Depth precision only.
     assert_eq!(count("depth-mip"), 2);
-    // Normal source x half slices x depth precision.
-    assert_eq!(count("prepare-depths"), 8);
+    // Half slices x depth precision, for reconstructed normals and, times normal edges (which
+    // decide whether prepare deinterleaves them), for supplied ones: 4 + 8.
+    assert_eq!(count("prepare-depths"), 12);
     // Half slices only (the slice of each dispatch layer).
     assert_eq!(count("blur-smart"), 2);
-    // Halo x MIPs x normal source.
-    assert_eq!(count("adaptive-base"), 8);
+    // Halo x MIPs, for reconstructed normals and, times normal edges, for supplied ones.
+    assert_eq!(count("adaptive-base"), 12);
     // Unread axes are `any` and read axes are not.
     let mip = modules
         .iter()
@@ -67,6 +68,9 @@ fn projection_compiles_each_pass_once_per_axes_read() {
 fn slugs_reject_values_for_unread_axes_and_noncanonical_order() {
     assert!(PassKey::from_slug("depth-mip.high.none.any.f16").is_err());
     assert!(PassKey::from_slug("depth-mip.any.halo.any.f16").is_err());
+    // Normal edges matter to prepare only with supplied normals.
+    assert!(PassKey::from_slug("prepare-depths.any.nedge.supplied.f32").is_ok());
+    assert!(PassKey::from_slug("prepare-depths.any.nedge.reconstructed.f32").is_err());
     assert!(
         Features::from_slug("halo-mips").is_none(),
         "order must be canonical"

@@ -64,8 +64,8 @@ pub enum Resource {
     Normals,
     /// Reconstructed normals written by prepare: rgba8unorm, W×H.
     ReconstructedNormals,
-    /// Compute stage, supplied normals: the decoded view-space normals deinterleaved into the
-    /// 4 slices by prepare ([`SLICE_NORMALS_FORMAT`], 4 layers, Hw×Hh), read by the AO passes.
+    /// Compute stage, supplied normals and normal edges: the decoded view-space normals
+    /// deinterleaved into the 4 slices by prepare ([`SLICE_NORMALS_FORMAT`], 4 layers, Hw×Hh), read by the AO passes.
     SliceNormals,
     /// Deinterleaved depths, all 4 MIP levels, 4 layers, Hw×Hh.
     Depths,
@@ -601,7 +601,7 @@ pub const OBJECTS: &[ObjectInfo] = &[
         layers: 4,
         mips: "1",
         format: "rgba16float (the decoded view-space normal, xyz)",
-        notes: "compute path with supplied normals only: written by prepare-depths (layer = slice, the normal of the pixel the slice texel holds), read by adaptive-base and generate",
+        notes: "compute path with supplied normals and normal edges only: written by prepare-depths (layer = slice, the normal of the pixel the slice texel holds), read by adaptive-base and generate",
     },
     ObjectInfo {
         name: "depths",

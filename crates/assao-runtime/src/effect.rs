@@ -710,7 +710,7 @@ impl Effect {
             Resource::SliceNormals => B::TextureView(
                 &r.slice_normals
                     .as_ref()
-                    .expect("slice normals exist on the compute path with supplied normals")
+                    .expect("slice normals exist on the compute path with supplied normals and normal edges")
                     .1,
             ),
             Resource::Depths => B::TextureView(&r.depths_all),

@@ -41,7 +41,8 @@ pub(crate) struct Resources {
     /// fragment stage's render targets.
     pub ao_layer_views: Vec<wgpu::TextureView>,
     pub normals: Option<(wgpu::Texture, wgpu::TextureView)>,
-    /// The decoded supplied normals, deinterleaved (4 layers, Hw×Hh), compute stage only.
+    /// The decoded supplied normals, deinterleaved (4 layers, Hw×Hh): compute stage, normal
+    /// edges.
     pub slice_normals: Option<(wgpu::Texture, wgpu::TextureView)>,
     /// Importance map and its pong (Qw×Qh), adaptive only.
     pub importance: Option<[(wgpu::Texture, wgpu::TextureView); 2]>,
