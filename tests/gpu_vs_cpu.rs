@@ -57,7 +57,7 @@ use assao_reference::oracle::{self, Intermediates};
 use assao_reference::scene::{DepthConvention, FarPlane, Handedness, Scene, ZRange};
 use assao_runtime::{Effect, EffectDesc, Frame, NormalsInput, Pass, Preset};
 use common::compare::{compare, f16_rounding, Tolerance, ADAPTIVE, AO, BILINEAR, NORMALS, OUTPUT};
-use common::{gpu, texture_of};
+use common::{gpu, read_ao, texture_of};
 
 struct Case {
     preset: Preset,
@@ -87,19 +87,6 @@ impl Case {
             self.conv.name()
         )
     }
-}
-
-/// Reads a 4-layer rgba8 AO array: per layer (R, G) bytes.
-fn read_ao(t: &wgpu::Texture) -> Vec<Vec<[u8; 2]>> {
-    (0..4)
-        .map(|l| {
-            gpu()
-                .read(t, l, 0)
-                .chunks_exact(4)
-                .map(|c| [c[0], c[1]])
-                .collect()
-        })
-        .collect()
 }
 
 fn run_case(case: &Case) -> Vec<String> {

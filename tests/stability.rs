@@ -49,7 +49,7 @@ use assao_runtime::{DepthPrecision, Effect, EffectDesc, Frame, NormalsInput, Pas
 use common::compare::{
     compare, f16_rounding, Tolerance, ADAPTIVE, AO, BILINEAR, IMPORTANCE, NORMALS, OUTPUT,
 };
-use common::{gpu, texture_of};
+use common::{gpu, read_ao, texture_of};
 
 // ---------------------------------------------------------------------------------------------
 // Tolerances and comparison (the logic of tests/gpu_vs_cpu.rs, which justifies each number).
@@ -326,19 +326,6 @@ struct Outcome {
     /// GPU output AO (R), viewport size.
     gpu_output: Vec<u8>,
     gpu_load_counter: Option<u32>,
-}
-
-/// Reads a 4-layer rgba8 AO array: per layer (R, G) bytes.
-fn read_ao(t: &wgpu::Texture) -> Vec<Vec<[u8; 2]>> {
-    (0..4)
-        .map(|l| {
-            gpu()
-                .read(t, l, 0)
-                .chunks_exact(4)
-                .map(|c| [c[0], c[1]])
-                .collect()
-        })
-        .collect()
 }
 
 /// Runs `input` through the oracle and the GPU, checks everything every input must satisfy

@@ -322,6 +322,19 @@ pub fn oracle_on_gpu_normals(
     downstream
 }
 
+/// Reads a 4-layer rgba8 AO array: per layer (R, G) bytes.
+pub fn read_ao(t: &wgpu::Texture) -> Vec<Vec<[u8; 2]>> {
+    (0..4)
+        .map(|l| {
+            gpu()
+                .read(t, l, 0)
+                .chunks_exact(4)
+                .map(|c| [c[0], c[1]])
+                .collect()
+        })
+        .collect()
+}
+
 /// The oracle's importance-generate of the GPU's own adaptive base, read from `final_ao` while
 /// it still holds that base (before any blur writes it): what the GPU's importance-generate
 /// output is compared with. Importance is `sat(2 (max − min))^0.8` of 16 base values, so a
@@ -332,12 +345,9 @@ pub fn importance_of_gpu_base(
     final_ao: &wgpu::Texture,
 ) -> assao_reference::oracle::Plane<u8> {
     let [w, h] = cpu.half_size;
+    let layers = read_ao(final_ao);
     let base: [assao_reference::oracle::Plane<[u8; 2]>; 4] = std::array::from_fn(|layer| {
-        let bytes = gpu().read(final_ao, layer as u32, 0);
-        assao_reference::oracle::Plane::from_fn([w, h], |x, y| {
-            let t = 4 * (y * w + x) as usize;
-            [bytes[t], bytes[t + 1]]
-        })
+        assao_reference::oracle::Plane::from_fn([w, h], |x, y| layers[layer][(y * w + x) as usize])
     });
     assao_reference::oracle::importance_generate(&cpu.constants, cpu.quarter_size, &base)
 }
