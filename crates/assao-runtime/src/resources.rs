@@ -104,6 +104,19 @@ fn texture(device: &wgpu::Device, spec: Spec, bytes: &mut u64) -> wgpu::Texture 
     })
 }
 
+/// A texture of `spec` and one view of all of it, both labelled `spec.label`.
+fn with_view(
+    device: &wgpu::Device,
+    spec: Spec,
+    dimension: wgpu::TextureViewDimension,
+    bytes: &mut u64,
+) -> (wgpu::Texture, wgpu::TextureView) {
+    let label = spec.label;
+    let t = texture(device, spec, bytes);
+    let v = view(&t, label, dimension, None, None);
+    (t, v)
+}
+
 fn view(
     texture: &wgpu::Texture,
     label: &str,
@@ -162,13 +175,12 @@ impl Resources {
         let depths_spare = (shape.stage == Stage::Compute
             && mips < assao_model::kernel::DEPTH_MIP_LEVELS)
             .then(|| {
-                let t = texture(
+                with_view(
                     device,
                     spec("assao_depths_spare", [1, 1], 4, 1, depth_format, false),
+                    D2Array,
                     &mut bytes,
-                );
-                let v = view(&t, "assao_depths_spare", D2Array, None, None);
-                (t, v)
+                )
             });
         let rgba8 = wgpu::TextureFormat::Rgba8Unorm;
         let ao =
@@ -179,30 +191,31 @@ impl Resources {
             .flat_map(|t| (0..4).map(move |l| view(t, "assao_ao_layer", D2, None, Some(l))))
             .collect();
         let normals = shape.reconstruct_normals.then(|| {
-            let t = texture(
+            with_view(
                 device,
                 spec("assao_normals", full, 1, 1, rgba8, false),
+                D2,
                 &mut bytes,
-            );
-            let v = view(&t, "assao_normals", D2, None, None);
-            (t, v)
+            )
         });
         let slice_normals = shape.slice_normals.then(|| {
             let format =
                 crate::pipelines::storage_format(assao_model::bindings::SLICE_NORMALS_FORMAT);
-            let t = texture(
+            with_view(
                 device,
                 spec("assao_slice_normals", half, 4, 1, format, false),
+                D2Array,
                 &mut bytes,
-            );
-            let v = view(&t, "assao_slice_normals", D2Array, None, None);
-            (t, v)
+            )
         });
         let importance = shape.adaptive.then(|| {
             ["assao_importance", "assao_importance_pong"].map(|name| {
-                let t = texture(device, spec(name, quarter, 1, 1, rgba8, false), &mut bytes);
-                let v = view(&t, name, D2, None, None);
-                (t, v)
+                with_view(
+                    device,
+                    spec(name, quarter, 1, 1, rgba8, false),
+                    D2,
+                    &mut bytes,
+                )
             })
         });
         let output = texture(
