@@ -71,6 +71,8 @@ fn slugs_reject_values_for_unread_axes_and_noncanonical_order() {
     // Normal edges matter to prepare only with supplied normals.
     assert!(PassKey::from_slug("prepare-depths.any.nedge.supplied.f32").is_ok());
     assert!(PassKey::from_slug("prepare-depths.any.nedge.reconstructed.f32").is_err());
+    assert!(PassKey::from_slug("prepare-depths.any.nedge.any.f32.fragment").is_err());
+    assert!(PassKey::from_slug("adaptive-base.any.nedge.supplied.any.fragment").is_err());
     assert!(
         Features::from_slug("halo-mips").is_none(),
         "order must be canonical"

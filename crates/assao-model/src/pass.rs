@@ -185,20 +185,23 @@ impl Pass {
 
     /// The features this pass's code depends on in a stage for a normal source: those of
     /// [`Pass::reads_in`], except that prepare-depths and adaptive-base read NORMAL_EDGES only
-    /// with supplied normals, where it decides whether prepare deinterleaves the decoded
-    /// normals for the AO passes (`bindings::slice_normals_in`).
+    /// where it decides whether prepare deinterleaves the decoded normals for the AO passes
+    /// ([`crate::bindings::slice_normals_in`]: the compute stage with supplied normals).
     pub fn features_read(self, stage: Stage, normals: Option<NormalSource>) -> Features {
         let features = self.reads_in(stage).features;
+        let decides_slice_normals = normals
+            .is_some_and(|n| crate::bindings::slice_normals_in(stage, n, Features::NORMAL_EDGES));
         match self {
-            Pass::PrepareDepths | Pass::AdaptiveBase if normals != Some(NormalSource::Supplied) => {
+            Pass::PrepareDepths | Pass::AdaptiveBase if !decides_slice_normals => {
                 features.difference(Features::NORMAL_EDGES)
             }
             _ => features,
         }
     }
 
-    /// The axes this pass's code depends on in a stage. The fragment prepare pass writes only
-    /// depths (normals have their own pass there), so it does not read the normal source.
+    /// The axes this pass's code depends on in a stage (its features for every normal source:
+    /// [`Pass::features_read`] narrows them). The fragment prepare pass writes only depths
+    /// (normals have their own pass there), so it does not read the normal source.
     pub const fn reads_in(self, stage: Stage) -> Reads {
         let none = Reads {
             quality: false,
@@ -207,13 +210,9 @@ impl Pass {
             depth: false,
         };
         match self {
-            // NORMAL_EDGES: see `features_read`.
+            // NORMAL_EDGES: only where `features_read` keeps it.
             Pass::PrepareDepths => Reads {
-                features: if matches!(stage, Stage::Compute) {
-                    Features::HALF_SLICES.union(Features::NORMAL_EDGES)
-                } else {
-                    Features::HALF_SLICES
-                },
+                features: Features::HALF_SLICES.union(Features::NORMAL_EDGES),
                 normals: matches!(stage, Stage::Compute),
                 depth: true,
                 ..none
@@ -223,13 +222,9 @@ impl Pass {
                 ..none
             },
             Pass::AdaptiveBase => Reads {
-                features: if matches!(stage, Stage::Compute) {
-                    Features::HALO_REDUCTION
-                        .union(Features::DEPTH_MIPS)
-                        .union(Features::NORMAL_EDGES)
-                } else {
-                    Features::HALO_REDUCTION.union(Features::DEPTH_MIPS)
-                },
+                features: Features::HALO_REDUCTION
+                    .union(Features::DEPTH_MIPS)
+                    .union(Features::NORMAL_EDGES),
                 normals: true,
                 ..none
             },
