@@ -27,22 +27,26 @@
 //!   higher (measured with ASSAO_TEST_VERBOSE=1: mean +0.03 to +0.13 steps per non-smart blur
 //!   or apply, +0.23 to +0.36 per importance smoothing, whose taps all sit at fraction 1/2).
 //! - The importance chain pass by pass, each given the GPU's own input (`importance_chain`):
-//!   importance-generate against the oracle's (`ADAPTIVE`, below), each smoothing against the
+//!   importance-generate against the oracle's importance of the GPU's adaptive base
+//!   (`ADAPTIVE`, below), each smoothing against the
 //!   oracle's smoothing of the GPU's previous map (the bilinear tolerance above in compute,
 //!   exact filtering in the fragment stage), the load counter against post B of the GPU's
 //!   post A. Chained, a real GPU's 1-step differences compound (an NVIDIA H100's post B was
 //!   within 2 steps on as few as 34 % of a small map's texels against the oracle's chain).
 //! - With reconstructed normals the passes after prepare are compared with the oracle run on
-//!   the GPU's own 8-bit normals (`oracle_on_gpu_normals`); the normals themselves with the
-//!   oracle's. An H100's normals are an ulp off near depth edges, which moved single AO
-//!   texels by up to 16/255 against the oracle's normals.
+//!   the GPU's own 8-bit normals; the normals themselves with the oracle's. An H100's normals
+//!   are an ulp off near depth edges, which moved single AO texels by up to 16/255 against the
+//!   oracle's normals. Likewise the adaptive generate and its blurs are compared with the
+//!   oracle given the GPU's adaptive base, importance map and load counter
+//!   (`oracle_on_gpu_inputs`), and held to the AO tolerance: a texel's importance a step off
+//!   the oracle's changes its tap count (an H100 at the strongest shadow settings: 51/255 at
+//!   one texel against the oracle's own importance); lavapipe then matches exactly.
 //! - Measured on an NVIDIA H100 (`docs/bench/h100/tests.log`): real GPUs evaluate `pow`,
 //!   division and `inverseSqrt` approximately (within the Vulkan/WGSL error bounds), which
 //!   lavapipe does not. Depths: 99.5 % of texels within the relative bounds above, none beyond
-//!   1e-3 (one texel in 682 was 9e-4 off there). The adaptive chain at Highest (importance
-//!   generate, the adaptive generate and its blurs) is held to `ADAPTIVE`: within 1/255 on
-//!   94 %, never beyond 8/255, because a texel's importance may be a step or two off the
-//!   oracle's and that changes its tap count (measured: 94.3 % to 99.5 % within 1, at most 5).
+//!   1e-3 (one texel in 682 was 9e-4 off there). The importance generate is held to
+//!   `ADAPTIVE`: within 1/255 on 94 %, never beyond 8/255, because it is `pow(·, 0.8)` of the
+//!   spread of 16 base values, each through the shadow `pow`.
 //! - The fragment path filters by hand in f32 from four loads, as the oracle does, so its
 //!   filtered passes are held to the unfiltered AO tolerance; against the compute path's
 //!   output (which went through the sampler) the output tolerance plus the filtering
@@ -56,7 +60,7 @@ use assao_model::{NormalSource, Stage};
 use assao_reference::oracle::{self, Intermediates};
 use assao_reference::scene::{DepthConvention, FarPlane, Handedness, Scene, ZRange};
 use assao_runtime::{Effect, EffectDesc, Frame, NormalsInput, Pass, Preset};
-use common::compare::{compare, f16_rounding, Tolerance, ADAPTIVE, AO, BILINEAR, NORMALS, OUTPUT};
+use common::compare::{compare, f16_rounding, Tolerance, AO, BILINEAR, NORMALS, OUTPUT};
 use common::{gpu, read_ao, texture_of};
 
 struct Case {
@@ -165,16 +169,13 @@ fn run_case(case: &Case) -> Vec<String> {
 
     // Reconstructed normals: the passes after prepare against the oracle on this GPU's normals.
     record(&mut effect, usize::MAX);
-    let cpu = match effect.intermediates().unwrap().normals {
-        Some(normals) if !case.supplied => {
-            common::oracle_on_gpu_normals(&oracle_input, cpu, normals)
-        }
-        _ => cpu,
-    };
+    let cpu =
+        common::oracle_on_gpu_inputs(&oracle_input, cpu, &effect.intermediates().unwrap(), None);
 
     // The adaptive base is overwritten by the last blur and the importance-generate output by
-    // the smoothing: capture them first.
+    // the smoothing: capture them with a prefix run.
     let mut importance_generated = None;
+    let mut gpu_base = None;
     if case
         .preset
         .features
@@ -185,12 +186,11 @@ fn run_case(case: &Case) -> Vec<String> {
         let upto = |pass: Pass| steps.iter().rposition(|s| s.pass == pass).unwrap() + 1;
         record(&mut effect, upto(Pass::ImportanceGenerate));
         let i = effect.intermediates().unwrap();
+        let base = common::read_base(&cpu, i.final_ao);
         importance_generated = Some((
             g.read(i.importance.unwrap(), 0, 0),
-            common::importance_of_gpu_base(&cpu, i.final_ao),
+            common::importance_of_gpu_base(&cpu, &base),
         ));
-        record(&mut effect, upto(Pass::AdaptiveBase));
-        let base = read_ao(effect.intermediates().unwrap().final_ao);
         let want = cpu.base.as_ref().expect("oracle base");
         for s in 0..4 {
             for c in 0..2 {
@@ -198,15 +198,21 @@ fn run_case(case: &Case) -> Vec<String> {
                     &format!("adaptive base slice {s} channel {c}"),
                     cpu.half_size,
                     cpu.half_scissor,
-                    |i| base[s][i][c] as f32,
+                    |i| base[s].data[i][c] as f32,
                     |i| want[s].data[i][c] as f32,
                     AO,
                 );
                 failures.extend(r.err());
             }
         }
+        gpu_base = Some(base);
     }
     record(&mut effect, usize::MAX);
+    // The adaptive generate and every pass after it against the oracle given the GPU's base,
+    // importance map and load counter.
+    let i = effect.intermediates().unwrap();
+    let gpu_adaptive = gpu_base.and_then(|base| common::gpu_adaptive_inputs(&cpu, &i, base));
+    let cpu = common::oracle_on_gpu_inputs(&oracle_input, cpu, &i, gpu_adaptive.as_ref());
     failures.extend(compare_frame(
         &effect,
         &cpu,
@@ -259,7 +265,6 @@ fn compare_frame(
     let g = gpu();
     let i = effect.intermediates().unwrap();
     let mut steps: Vec<_> = effect.steps().collect();
-    let adaptive = steps.iter().any(|s| s.pass == Pass::AdaptiveBase);
     // The fragment path draws a per-slice pass once per slice: one logical pass. Consecutive
     // blur iterations never write the same array (ping-pong), so this merges only slices.
     steps.dedup_by(|a, b| a.pass == b.pass && a.writes == b.writes);
@@ -346,9 +351,7 @@ fn compare_frame(
             &cpu.blurred[iteration[k]]
         };
         let got = read_ao(texture_of(&i, step.writes));
-        let tol = if adaptive {
-            ADAPTIVE
-        } else if step.pass == Pass::BlurNonSmart {
+        let tol = if step.pass == Pass::BlurNonSmart {
             bilinear
         } else {
             AO

@@ -23,10 +23,12 @@
 //!   tolerances of `tests/gpu_vs_cpu.rs`, which that file justifies: depths relative 2e-6, MIPs
 //!   2e-5; AO within 1/255 on 99.5 %; output within 1/255 on 99.9 % and never beyond 3/255;
 //!   bilinear passes within 1/255 on 97 %, never beyond 3/255; importance within 2/255 on 99 %;
-//!   the adaptive chain (generate, blurs and the first importance smoothing of an adaptive
-//!   permutation) within 1/255 on 94 %, never beyond 8/255 (`ADAPTIVE`: a texel's importance
-//!   a step off changes its tap count). With reconstructed normals the passes after prepare
-//!   are compared with the oracle run on the GPU's own normals (`oracle_on_gpu_normals`).
+//!   the importance generate within 1/255 on 94 %, never beyond 8/255 (`ADAPTIVE`). Each
+//!   stage is given the GPU's own inputs where they are 8-bit results of approximate
+//!   arithmetic (`oracle_on_gpu_inputs`): with reconstructed normals the passes after prepare
+//!   are compared with the oracle run on the GPU's normals, and the adaptive generate and its
+//!   blurs with the oracle given the GPU's base, importance map and load counter (a texel's
+//!   importance a step off changes its tap count).
 //!   Two additions, each justified where it is defined: the non-smart apply after a non-smart
 //!   blur (two chained bilinear passes) uses the importance tolerance (`CHAINED_BILINEAR`), and
 //!   settings that steepen the obscurance-to-visibility curve scale the AO tolerances
@@ -47,7 +49,7 @@ use assao_reference::oracle::{self, Intermediates};
 use assao_reference::scene::{DepthConvention, FarPlane, Handedness, Render, Scene, ZRange};
 use assao_runtime::{DepthPrecision, Effect, EffectDesc, Frame, NormalsInput, Pass, Preset};
 use common::compare::{
-    compare, f16_rounding, Tolerance, ADAPTIVE, AO, BILINEAR, IMPORTANCE, NORMALS, OUTPUT,
+    compare, f16_rounding, Tolerance, AO, BILINEAR, IMPORTANCE, NORMALS, OUTPUT,
 };
 use common::{gpu, read_ao, texture_of};
 
@@ -425,25 +427,52 @@ fn run(effects: &mut Effects, input: &Input, failures: &mut Vec<String>) -> Opti
         return None;
     }
     // Reconstructed normals: the passes after prepare against the oracle on this GPU's normals.
-    let cpu = match effect.intermediates().unwrap().normals {
-        Some(normals) if input.normals.is_none() => {
-            common::oracle_on_gpu_normals(&oracle_input, cpu, normals)
-        }
-        _ => cpu,
-    };
+    let cpu =
+        common::oracle_on_gpu_inputs(&oracle_input, cpu, &effect.intermediates().unwrap(), None);
     let steps: Vec<_> = effect.steps().collect();
-    // The importance-generate output is overwritten by the smoothing: capture it with a prefix.
-    let importance_generated = steps
+    // The importance-generate output is overwritten by the smoothing and the adaptive base by
+    // the blurs: capture them with a prefix run.
+    let adaptive_prefix = steps
         .iter()
         .position(|s| s.pass == Pass::ImportanceGenerate)
         .map(|k| {
             record(effect, k + 1).expect("recorded once already");
             let i = effect.intermediates().unwrap();
             let map = g.read(i.importance.unwrap(), 0, 0);
-            let want = common::importance_of_gpu_base(&cpu, i.final_ao);
-            record(effect, usize::MAX).expect("recorded once already");
-            (map, want)
+            let base = common::read_base(&cpu, i.final_ao);
+            let want = common::importance_of_gpu_base(&cpu, &base);
+            (map, want, base)
         });
+    record(effect, usize::MAX).expect("recorded once already");
+    let mut importance_generated = None;
+    let mut gpu_adaptive = None;
+    if let Some((map, want, base)) = adaptive_prefix {
+        if let Some(want_base) = &cpu.base {
+            for s in 0..4 {
+                for c in 0..2 {
+                    let r = compare(
+                        &format!("adaptive base slice {s} channel {c}"),
+                        cpu.half_size,
+                        [0, 0, cpu.half_size[0], cpu.half_size[1]],
+                        |i| base[s].data[i][c] as f32,
+                        |i| want_base[s].data[i][c] as f32,
+                        AO,
+                    );
+                    failures.extend(r.err());
+                }
+            }
+        }
+        gpu_adaptive = common::gpu_adaptive_inputs(&cpu, &effect.intermediates().unwrap(), base);
+        importance_generated = Some((map, want));
+    }
+    // The adaptive generate and every pass after it against the oracle given the GPU's base,
+    // importance map and load counter.
+    let cpu = common::oracle_on_gpu_inputs(
+        &oracle_input,
+        cpu,
+        &effect.intermediates().unwrap(),
+        gpu_adaptive.as_ref(),
+    );
     let gpu_output: Vec<u8> = g
         .read(effect.output().expect("recorded"), 0, 0)
         .chunks_exact(4)
@@ -453,25 +482,8 @@ fn run(effects: &mut Effects, input: &Input, failures: &mut Vec<String>) -> Opti
         check_gpu_frame(input, effect, &steps, &cpu, importance_generated, failures)
     });
 
-    // The adaptive base and the generate output are overwritten by later passes: run prefixes.
+    // The generate output is overwritten by later passes: run a prefix.
     let upto = |pass: Pass| steps.iter().position(|s| s.pass == pass).map(|k| k + 1);
-    if let (Some(k), Some(want)) = (upto(Pass::AdaptiveBase), &cpu.base) {
-        record(effect, k).expect("recorded once already");
-        let base = read_ao(effect.intermediates().unwrap().final_ao);
-        for s in 0..4 {
-            for c in 0..2 {
-                let r = compare(
-                    &format!("adaptive base slice {s} channel {c}"),
-                    cpu.half_size,
-                    [0, 0, cpu.half_size[0], cpu.half_size[1]],
-                    |i| base[s][i][c] as f32,
-                    |i| want[s].data[i][c] as f32,
-                    AO,
-                );
-                failures.extend(r.err());
-            }
-        }
-    }
     let k = upto(Pass::Generate).expect("every permutation generates");
     record(effect, k).expect("recorded once already");
     let gpu_generated = read_ao(texture_of(
@@ -494,11 +506,9 @@ fn run(effects: &mut Effects, input: &Input, failures: &mut Vec<String>) -> Opti
                 [0, 0, plane.size[0], plane.size[1]],
                 |t| gpu_generated[s][t][c] as f32,
                 |t| plane.data[t][c] as f32,
-                match (c, cpu.base.is_some()) {
-                    (0, true) => amplified(ADAPTIVE, &input.settings),
-                    (0, false) => amplified(AO, &input.settings),
-                    (_, true) => ADAPTIVE,
-                    (_, false) => AO,
+                match c {
+                    0 => amplified(AO, &input.settings),
+                    _ => AO,
                 },
             );
             failures.extend(r.err());
@@ -648,7 +658,6 @@ fn check_gpu_frame(
     // separately by a prefix run).
     let (ao_steps, iteration) = common::ao_steps(steps);
     let dark = darkest_byte(&input.settings);
-    let adaptive = steps.iter().any(|s| s.pass == Pass::AdaptiveBase);
     for (k, step) in ao_steps.iter().enumerate().skip(1) {
         if ao_steps[k + 1..]
             .iter()
@@ -658,9 +667,7 @@ fn check_gpu_frame(
         }
         let got = read_ao(texture_of(&i, step.writes));
         let tol = amplified(
-            if adaptive {
-                ADAPTIVE
-            } else if step.pass == Pass::BlurNonSmart {
+            if step.pass == Pass::BlurNonSmart {
                 BILINEAR
             } else {
                 AO

@@ -35,10 +35,10 @@ pub const IMPORTANCE: Tolerance = Tolerance {
     fraction: 0.99,
     max: 3.0,
 };
-/// The adaptive chain (Highest): importance smoothing, the adaptive generate and the blurs of
-/// its output. The GPU's importance map comes from its own `pow` (approximate on real GPUs)
-/// and 8-bit storage, so a texel's importance may be a step or two off the oracle's, which
-/// moves the adaptive tap count and weight of that texel.
+/// The importance generate (Highest) against the oracle's importance of the GPU's own base:
+/// `pow(sat(2 (max − min)), 0.8)` of 16 base values, each through the shadow `pow`, all
+/// approximate on real GPUs, stored in 8 bits. (The adaptive generate and its blurs are given
+/// the GPU's own importance map and held to `AO`.)
 pub const ADAPTIVE: Tolerance = Tolerance {
     within: 1.0,
     fraction: 0.94,
@@ -126,6 +126,11 @@ pub fn f16_rounding() -> oracle::F16Rounding {
     })
 }
 
+/// The red channel of a read-back rgba8 texture (an importance map) as an oracle plane.
+pub fn red_plane(size: [u32; 2], rgba: &[u8]) -> oracle::Plane<u8> {
+    oracle::Plane::from_fn(size, |x, y| rgba[4 * (y * size[0] + x) as usize])
+}
+
 /// The importance chain pass by pass, each given the GPU's own input: importance-generate
 /// against `want_generated`, the oracle's importance-generate of the GPU's adaptive base
 /// (`importance_of_gpu_base`; `ADAPTIVE`), then post A against
@@ -139,10 +144,8 @@ pub fn importance_chain(
     want_generated: &oracle::Plane<u8>,
     smoothing: Tolerance,
 ) -> (Vec<String>, u32) {
-    let plane =
-        |bytes: &[u8]| oracle::Plane::from_fn(size, |x, y| bytes[4 * (y * size[0] + x) as usize]);
-    let want_a = oracle::importance_post_a(&plane(generated));
-    let (want_b, counter) = oracle::importance_post_b(&plane(post_a));
+    let want_a = oracle::importance_post_a(&red_plane(size, generated));
+    let (want_b, counter) = oracle::importance_post_b(&red_plane(size, post_a));
     let all = [0, 0, size[0], size[1]];
     let failures = [
         ("importance generate", generated, want_generated, ADAPTIVE),

@@ -3,6 +3,7 @@
 
 pub mod compare;
 
+use assao_reference::oracle;
 use assao_runtime::{gpu, Intermediates, Pass, StepInfo, Written};
 use std::sync::OnceLock;
 
@@ -284,41 +285,62 @@ pub fn ao_steps(steps: &[StepInfo]) -> (Vec<StepInfo>, Vec<usize>) {
     (ao, iteration)
 }
 
-/// The oracle run again on the normals the GPU reconstructed (the 8-bit texture its generate
-/// reads, viewport-sized) in place of its own, so that the passes after prepare are compared
-/// given the same inputs; the first run's normals are kept for comparing the normals
-/// themselves. A real GPU's inverseSqrt and division move a reconstructed normal by an ulp,
-/// and near a depth edge that moves the AO by a few steps (an NVIDIA H100: up to 16/255 at
-/// single texels, `docs/bench/h100-d2ac6bd/tests.log`), which is not an error of the passes.
-pub fn oracle_on_gpu_normals(
-    input: &assao_reference::oracle::Input,
-    first: assao_reference::oracle::Intermediates,
-    normals: &wgpu::Texture,
-) -> assao_reference::oracle::Intermediates {
+/// The oracle run again on what this GPU's earlier passes produced (in the frame `i` recorded),
+/// so that the passes after them are compared given the same inputs:
+/// - reconstructed normals: the normals the GPU reconstructed (the 8-bit texture its generate reads,
+///   viewport-sized) in place of the oracle's own; the first run's normals are kept for
+///   comparing the normals themselves. A real GPU's inverseSqrt and division move a
+///   reconstructed normal by an ulp, and near a depth edge that moves the AO by a few steps
+///   (an NVIDIA H100: up to 16/255 at single texels, `docs/bench/h100-d2ac6bd/tests.log`),
+///   which is not an error of the passes.
+/// - `adaptive`: the GPU's adaptive base, final importance map and load counter
+///   ([`gpu_adaptive_inputs`]) for the adaptive generate; the first run's importance maps are
+///   kept. An importance one step off changes a texel's tap count, and with the strongest
+///   shadow settings that moved an H100's adaptive generate by 51/255 at a single texel.
+pub fn oracle_on_gpu_inputs(
+    input: &oracle::Input,
+    first: oracle::Intermediates,
+    i: &Intermediates,
+    adaptive: Option<&oracle::AdaptiveInputs>,
+) -> oracle::Intermediates {
+    // Supplied normals are the caller's: only reconstructed ones are the GPU's.
+    let normals = i.normals.filter(|_| input.normals.is_none());
+    if normals.is_none() && adaptive.is_none() {
+        return first;
+    }
     let [vw, vh] = input.viewport;
     let [dw, dh] = input.depth_size;
-    let bytes = gpu().read(normals, 0, 0);
-    let encoded: Vec<[f32; 3]> = (0..dw * dh)
-        .map(|k| {
-            let (x, y) = (k % dw, k / dw);
-            if x < vw && y < vh {
-                let t = 4 * (y * vw + x) as usize;
-                [bytes[t], bytes[t + 1], bytes[t + 2]].map(|v| v as f32 / 255.0)
-            } else {
-                [0.5, 0.5, 0.0]
-            }
-        })
-        .collect();
-    let mut downstream = assao_reference::oracle::run(&assao_reference::oracle::Input {
-        normals: Some(&encoded),
-        normals_unpack: [2.0, -1.0],
-        normals_world_to_view: glam::Mat3::IDENTITY.to_cols_array_2d(),
-        // The GPU's reconstructed normals are read as stored, never rounded to f16.
-        f16_normals: false,
-        ..*input
-    })
-    .expect("the oracle took this input once already");
+    let encoded: Option<Vec<[f32; 3]>> = normals.map(|normals| {
+        let bytes = gpu().read(normals, 0, 0);
+        (0..dw * dh)
+            .map(|k| {
+                let (x, y) = (k % dw, k / dw);
+                if x < vw && y < vh {
+                    let t = 4 * (y * vw + x) as usize;
+                    [bytes[t], bytes[t + 1], bytes[t + 2]].map(|v| v as f32 / 255.0)
+                } else {
+                    [0.5, 0.5, 0.0]
+                }
+            })
+            .collect()
+    });
+    let input = match &encoded {
+        Some(encoded) => oracle::Input {
+            normals: Some(encoded),
+            normals_unpack: [2.0, -1.0],
+            normals_world_to_view: glam::Mat3::IDENTITY.to_cols_array_2d(),
+            // The GPU's reconstructed normals are read as stored, never rounded to f16.
+            f16_normals: false,
+            ..*input
+        },
+        None => *input,
+    };
+    let mut downstream =
+        oracle::run_given(&input, adaptive).expect("the oracle took this input once already");
     downstream.reconstructed_normals = first.reconstructed_normals;
+    if adaptive.is_some() {
+        downstream.importance = first.importance;
+    }
     downstream
 }
 
@@ -335,21 +357,49 @@ pub fn read_ao(t: &wgpu::Texture) -> Vec<Vec<[u8; 2]>> {
         .collect()
 }
 
-/// The oracle's importance-generate of the GPU's own adaptive base, read from `final_ao` while
-/// it still holds that base (before any blur writes it): what the GPU's importance-generate
-/// output is compared with. Importance is `sat(2 (max − min))^0.8` of 16 base values, so a
-/// base difference the AO tolerance allows would otherwise come out amplified (an H100: up to
-/// 23/255 on single texels).
-pub fn importance_of_gpu_base(
-    cpu: &assao_reference::oracle::Intermediates,
+/// The GPU's adaptive base, read from `final_ao` while it still holds that base (after the
+/// importance generate, before any blur writes it), as oracle planes of the half size.
+pub fn read_base(
+    cpu: &oracle::Intermediates,
     final_ao: &wgpu::Texture,
-) -> assao_reference::oracle::Plane<u8> {
+) -> [oracle::Plane<[u8; 2]>; 4] {
     let [w, h] = cpu.half_size;
     let layers = read_ao(final_ao);
-    let base: [assao_reference::oracle::Plane<[u8; 2]>; 4] = std::array::from_fn(|layer| {
-        assao_reference::oracle::Plane::from_fn([w, h], |x, y| layers[layer][(y * w + x) as usize])
-    });
-    assao_reference::oracle::importance_generate(&cpu.constants, cpu.quarter_size, &base)
+    std::array::from_fn(|layer| {
+        oracle::Plane::from_fn([w, h], |x, y| layers[layer][(y * w + x) as usize])
+    })
+}
+
+/// The oracle's importance-generate of the GPU's own adaptive base ([`read_base`]): what the
+/// GPU's importance-generate output is compared with. Importance is `sat(2 (max − min))^0.8`
+/// of 16 base values, so a base difference the AO tolerance allows would otherwise come out
+/// amplified (an H100: up to 23/255 on single texels).
+pub fn importance_of_gpu_base(
+    cpu: &oracle::Intermediates,
+    base: &[oracle::Plane<[u8; 2]>; 4],
+) -> oracle::Plane<u8> {
+    oracle::importance_generate(&cpu.constants, cpu.quarter_size, base)
+}
+
+/// What the GPU's adaptive generate read in a recorded frame: `base` ([`read_base`]), the
+/// final importance map (after post B) and the load counter.
+pub fn gpu_adaptive_inputs(
+    cpu: &oracle::Intermediates,
+    i: &Intermediates,
+    base: [oracle::Plane<[u8; 2]>; 4],
+) -> Option<oracle::AdaptiveInputs> {
+    let map = gpu().read(i.importance?, 0, 0);
+    Some(oracle::AdaptiveInputs {
+        base,
+        importance: compare::red_plane(cpu.quarter_size, &map),
+        load_counter: read_counter(i),
+    })
+}
+
+fn read_counter(i: &Intermediates) -> u32 {
+    let g = gpu();
+    let counter = gpu::read_buffer(&g.device, &g.queue, i.load_counter);
+    u32::from_le_bytes([counter[0], counter[1], counter[2], counter[3]])
 }
 
 /// The importance chain of a recorded frame, pass by pass (`compare::importance_chain`, given
@@ -359,7 +409,7 @@ pub fn importance_of_gpu_base(
 pub fn check_importance(
     i: &Intermediates,
     generated: &[u8],
-    want_generated: &assao_reference::oracle::Plane<u8>,
+    want_generated: &oracle::Plane<u8>,
     smoothing: compare::Tolerance,
 ) -> (Vec<String>, u32) {
     let g = gpu();
@@ -370,8 +420,7 @@ pub fn check_importance(
     let size = want_generated.size;
     let (mut failures, want) =
         compare::importance_chain(size, [generated, &pong, &map], want_generated, smoothing);
-    let counter = gpu::read_buffer(&g.device, &g.queue, i.load_counter);
-    let counter = u32::from_le_bytes([counter[0], counter[1], counter[2], counter[3]]);
+    let counter = read_counter(i);
     let stride = assao_model::kernel::LOAD_COUNTER_STRIDE;
     let texels = size[0].div_ceil(stride) * size[1].div_ceil(stride);
     if counter.abs_diff(want) > texels * smoothing.max as u32 {

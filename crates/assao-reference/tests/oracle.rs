@@ -3,7 +3,7 @@
 use assao_model::{DepthPrecision, Features, Preset, Quality, Settings};
 use assao_reference::oracle::{
     self, blur_schedule, converged, importance_post_a, importance_post_b, mip_sizes, pack_edges,
-    tap_offset, unpack_edges, BlurKind, Error, Input, Plane,
+    tap_offset, unpack_edges, AdaptiveInputs, BlurKind, Error, Input, Plane,
 };
 use glam::{Mat4, Vec3, Vec4};
 
@@ -549,6 +549,50 @@ fn adaptive_run_counter_matches_its_importance_map() {
     assert!(counter > 0, "the crease must be important somewhere");
     let mean = oracle::mean_importance(counter, out.quarter_size);
     assert_eq!(out.limiter, Some(oracle::limiter(0.45, mean)));
+}
+
+#[test]
+fn given_adaptive_inputs_drive_the_generate() {
+    let size = [67, 45];
+    let cam = Camera::lh(size[0], size[1]);
+    let frame = render(cam, size, 1.0, crease);
+    let p = preset("highest");
+    let i = input(&frame, cam, &p);
+    let own = oracle::run(&i).unwrap();
+    // Its own base, final importance and counter give the same frame.
+    let given = AdaptiveInputs {
+        base: own.base.clone().unwrap(),
+        importance: own.importance.as_ref().unwrap()[2].clone(),
+        load_counter: own.load_counter.unwrap(),
+    };
+    let same = oracle::run_given(&i, Some(&given)).unwrap();
+    assert_eq!(same.importance, None);
+    assert_eq!((same.base, same.load_counter), (own.base, own.load_counter));
+    assert_eq!(same.limiter, own.limiter);
+    assert_eq!(
+        (&same.generated, &same.output),
+        (&own.generated, &own.output)
+    );
+    // Every texel fully important and a counter that leaves the limiter at 1: more taps run
+    // wherever the crease's own importance was below 1, and the AO changes there.
+    let full = AdaptiveInputs {
+        importance: Plane::filled(own.quarter_size, 255),
+        load_counter: 0,
+        ..given.clone()
+    };
+    let more = oracle::run_given(&i, Some(&full)).unwrap();
+    assert_eq!(more.limiter, Some(1.0));
+    assert_ne!(more.generated, own.generated);
+    assert_eq!(more.depths, own.depths);
+    // Wrong sizes are an error, not a panic.
+    let small = AdaptiveInputs {
+        importance: Plane::filled([3, 3], 0),
+        ..given
+    };
+    assert!(matches!(
+        oracle::run_given(&i, Some(&small)),
+        Err(Error::AdaptiveInputsSize { .. })
+    ));
 }
 
 #[test]

@@ -148,7 +148,8 @@ pub struct Intermediates {
     pub reconstructed_normals: Option<Plane<[u8; 3]>>,
     /// Adaptive base pass output (R, G bytes) per slice; ADAPTIVE only.
     pub base: Option<[Plane<[u8; 2]>; 4]>,
-    /// Importance maps after generate, post A, post B; ADAPTIVE only.
+    /// Importance maps after generate, post A, post B; ADAPTIVE only, and `None` where the
+    /// adaptive inputs were given ([`run_given`]).
     pub importance: Option<[Plane<u8>; 3]>,
     pub load_counter: Option<u32>,
     /// The limiter `sat(limit / mean)` the adaptive generate used; ADAPTIVE only.
@@ -188,14 +189,44 @@ pub enum Error {
     Settings(#[from] SettingError),
     #[error("{0}")]
     Preset(String),
+    #[error(
+        "given adaptive inputs have base sizes {base:?} and importance size {importance:?}; \
+         the viewport needs {half:?} and {quarter:?}"
+    )]
+    AdaptiveInputsSize {
+        base: [[u32; 2]; 4],
+        importance: [u32; 2],
+        half: [u32; 2],
+        quarter: [u32; 2],
+    },
     #[error("scissor {0:?} has left > right or top > bottom")]
     Scissor([u32; 4]),
     #[error("converged mode needs 1..={MAX_CONVERGED_TAPS} taps, not {0}")]
     Taps(u32),
 }
 
+/// What the adaptive generate (§6.3) reads from the passes before it: an adaptive base
+/// (4 layers of (R, G) bytes, half size), the final importance map (after post B, quarter
+/// size) and the load counter. Given to [`run_given`] by the GPU tests, so that the generate
+/// and every pass after it are compared given the GPU's own importance: a texel's importance
+/// one step off moves its tap count and with it the AO by more than arithmetic error does.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AdaptiveInputs {
+    pub base: [Plane<[u8; 2]>; 4],
+    pub importance: Plane<u8>,
+    pub load_counter: u32,
+}
+
 /// Runs every pass of the preset's permutation and returns all intermediates.
 pub fn run(input: &Input) -> Result<Intermediates, Error> {
+    run_given(input, None)
+}
+
+/// [`run`], except that on the adaptive path the generate reads `given` (its base, importance
+/// map and load counter) instead of the oracle's own. The result then reports the given base
+/// and load counter and the limiter they imply, and no importance maps (`importance` is
+/// `None`). Without ADAPTIVE `given` is ignored.
+pub fn run_given(input: &Input, given: Option<&AdaptiveInputs>) -> Result<Intermediates, Error> {
     let ctx = setup::Ctx::new(input)?;
     let lin = prepare::linear_depths(&ctx, input);
     let depths = prepare::depths(&ctx, input, &lin);
@@ -214,7 +245,22 @@ pub fn run(input: &Input) -> Result<Intermediates, Error> {
     let mut importance = None;
     let mut load_counter = None;
     let mut limit = None;
-    if adaptive {
+    if let (true, Some(g)) = (adaptive, given) {
+        if g.base.iter().any(|p| p.size != ctx.half) || g.importance.size != ctx.quarter {
+            return Err(Error::AdaptiveInputsSize {
+                base: g.base.each_ref().map(|p| p.size),
+                importance: g.importance.size,
+                half: ctx.half,
+                quarter: ctx.quarter,
+            });
+        }
+        limit = Some(limiter(
+            ctx.c.adaptive_limit,
+            mean_importance(g.load_counter, ctx.quarter),
+        ));
+        load_counter = Some(g.load_counter);
+        base = Some(g.base.clone());
+    } else if adaptive {
         let planes: [Plane<[u8; 2]>; 4] = std::array::from_fn(|p| match slice(p) {
             Some(s) => generate::generate(&ctx, &s, Mode::Base),
             None => cleared.clone(),
@@ -231,10 +277,14 @@ pub fn run(input: &Input) -> Result<Intermediates, Error> {
 
     let generated: [Option<Plane<[u8; 2]>>; 4] = std::array::from_fn(|p| {
         let s = slice(p)?;
-        let mode = match (&base, &importance, limit) {
-            (Some(b), Some(i), Some(limiter)) => Mode::Adaptive {
+        let final_importance = given
+            .filter(|_| adaptive)
+            .map(|g| &g.importance)
+            .or(importance.as_ref().map(|i| &i[2]));
+        let mode = match (&base, final_importance, limit) {
+            (Some(b), Some(importance), Some(limiter)) => Mode::Adaptive {
                 base: &b[p],
-                importance: &i[2],
+                importance,
                 limiter,
             },
             _ => Mode::Fixed {
