@@ -44,6 +44,11 @@ pub const MAX_TAPS: u32 = 32;
 pub const ADAPTIVE_BASE_TAPS: u32 = 5;
 /// Adaptive taps beyond the base: `MAX_TAPS - ADAPTIVE_BASE_TAPS` (spec §6.4).
 pub const ADAPTIVE_EXTRA_TAPS: u32 = MAX_TAPS - ADAPTIVE_BASE_TAPS;
+/// The adaptive generate issues its extra taps in groups of this many under one branch (the
+/// taps of a group past the pixel's tap count weigh 0): fewer divergent branches for a few
+/// masked fetches. Not in the spec; the result is unchanged. Measured on an NVIDIA H200
+/// (`docs/bench/h200-6b41688`): Highest 1.4–3.3 % faster with 4, no faster with 8.
+pub const ADAPTIVE_TAP_GROUP: u32 = 4;
 /// The base pass stores its weight sum divided by this, to fit UNORM8 (spec §4.9).
 pub const ADAPTIVE_BASE_WEIGHT_SCALE: f32 = 20.0;
 /// Depth MIP levels including level 0 (spec §1.1).

@@ -128,6 +128,9 @@ impl Tile {
 pub struct AdaptiveTap {
     pub index: u32,
     pub literal: String,
+    /// The first and last tap of a group of `kernel::ADAPTIVE_TAP_GROUP` under one branch.
+    pub group_start: bool,
+    pub group_end: bool,
 }
 
 #[derive(Serialize)]
@@ -142,6 +145,7 @@ pub struct KernelConstants {
     pub max_taps: u32,
     pub base_taps: u32,
     pub extra_taps: u32,
+    pub tap_group: u32,
     pub load_counter_stride: u32,
 }
 
@@ -225,9 +229,16 @@ impl Context {
             tap_count,
             adaptive_taps: if key.features.contains(Features::ADAPTIVE) {
                 (kernel::ADAPTIVE_BASE_TAPS..kernel::MAX_TAPS)
-                    .map(|index| AdaptiveTap {
-                        index,
-                        literal: tap_literal(&kernel::SAMPLE_DISK[index as usize]),
+                    .map(|index| {
+                        let in_group =
+                            (index - kernel::ADAPTIVE_BASE_TAPS) % kernel::ADAPTIVE_TAP_GROUP;
+                        AdaptiveTap {
+                            index,
+                            literal: tap_literal(&kernel::SAMPLE_DISK[index as usize]),
+                            group_start: in_group == 0,
+                            group_end: in_group + 1 == kernel::ADAPTIVE_TAP_GROUP
+                                || index + 1 == kernel::MAX_TAPS,
+                        }
                     })
                     .collect()
             } else {
@@ -252,6 +263,7 @@ impl Context {
                 max_taps: kernel::MAX_TAPS,
                 base_taps: kernel::ADAPTIVE_BASE_TAPS,
                 extra_taps: kernel::ADAPTIVE_EXTRA_TAPS,
+                tap_group: kernel::ADAPTIVE_TAP_GROUP,
                 load_counter_stride: kernel::LOAD_COUNTER_STRIDE,
             },
         }
