@@ -427,6 +427,72 @@ fn a_steady_frame_creates_nothing() {
 }
 
 #[test]
+fn timed_frames_write_the_queries_they_report_and_the_same_ao() {
+    // Timestamps around every pass (two per step) or at the frame's ends only (two): each
+    // scope writes exactly the queries it reports, in order, and the AO is the untimed one.
+    let g = gpu();
+    let input = inputs("stairs", [33, 21], wgpu::TextureFormat::R32Float);
+    let preset = Preset::builtin_named("highest").unwrap();
+    for stage in Stage::ALL {
+        let mut effect = new_effect(EffectDesc {
+            stage: *stage,
+            ..Default::default()
+        });
+        record(&mut effect, &preset, &preset.settings, &input.frame(true));
+        let untimed = ao_bytes(&effect);
+        let steps = effect.steps().count() as u32;
+        let capacity = 2 * steps + 2;
+        let query_set = g.device.create_query_set(&wgpu::QuerySetDescriptor {
+            label: Some("test_timestamps"),
+            ty: wgpu::QueryType::Timestamp,
+            count: capacity,
+        });
+        for (every_pass, want) in [(false, 2), (true, 2 * steps)] {
+            let resolve = g.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("test_timestamps_resolve"),
+                size: 8 * capacity as u64,
+                usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+                mapped_at_creation: false,
+            });
+            let written = g.checked("record_timed", || {
+                let mut enc = g.device.create_command_encoder(&Default::default());
+                let written = effect
+                    .record_timed(
+                        &mut enc,
+                        &preset,
+                        &preset.settings,
+                        &input.frame(true),
+                        assao_runtime::Timestamps {
+                            query_set: &query_set,
+                            first: 1,
+                            every_pass,
+                        },
+                    )
+                    .unwrap();
+                enc.resolve_query_set(&query_set, 1..1 + written, &resolve, 0);
+                g.queue.submit([enc.finish()]);
+                written
+            });
+            assert_eq!(written, want, "{stage} every_pass {every_pass}");
+            let ticks = assao_runtime::gpu::read_buffer(&g.device, &g.queue, &resolve);
+            let ticks: Vec<u64> = ticks[..8 * written as usize]
+                .chunks_exact(8)
+                .map(|c| u64::from_le_bytes(c.try_into().unwrap()))
+                .collect();
+            assert!(
+                ticks.windows(2).all(|w| w[0] <= w[1]) && ticks[0] < ticks[ticks.len() - 1],
+                "{stage} every_pass {every_pass}: timestamps out of order: {ticks:?}"
+            );
+            assert_eq!(
+                ao_bytes(&effect),
+                untimed,
+                "{stage} every_pass {every_pass}"
+            );
+        }
+    }
+}
+
+#[test]
 fn world_space_normals_through_the_matrix_equal_view_space_normals() {
     // A known rotation Q: supplying n_w = Qᵀ·n_v (8-bit) with world_to_view = Q must equal
     // supplying Q·n_w directly (column-vector convention); Qᵀ instead must not.

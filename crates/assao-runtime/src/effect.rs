@@ -90,6 +90,10 @@ pub fn select(preset: &Preset, frame_has_normals: bool, depth: DepthPrecision) -
 pub struct Timestamps<'a> {
     pub query_set: &'a wgpu::QuerySet,
     pub first: u32,
+    /// True: at the beginning and end of every pass (two per step, for a per-pass profile);
+    /// false: at the beginning of the first pass and the end of the last only (two per frame),
+    /// which leaves the passes between them as an untimed frame has them.
+    pub every_pass: bool,
 }
 
 /// Which texture a step writes (for inspection and tests).
@@ -260,9 +264,10 @@ impl Effect {
         self.record_steps(encoder, preset, settings, frame, usize::MAX)
     }
 
-    /// As [`Effect::record`], and writes a GPU timestamp at the beginning and end of every
-    /// pass into `timestamps.query_set` from index `timestamps.first` on (two per step, in
-    /// [`Effect::steps`] order; the device needs `Features::TIMESTAMP_QUERY`). Returns the
+    /// As [`Effect::record`], and writes GPU timestamps into `timestamps.query_set` from
+    /// index `timestamps.first` on: at the beginning and end of every pass (two per step, in
+    /// [`Effect::steps`] order) with `every_pass`, else at the beginning of the first pass and
+    /// the end of the last (two). The device needs `Features::TIMESTAMP_QUERY`. Returns the
     /// number of queries written.
     pub fn record_timed(
         &mut self,
@@ -280,7 +285,12 @@ impl Effect {
             usize::MAX,
             Some(timestamps),
         )?;
-        Ok(2 * self.plan.as_ref().map_or(0, |p| p.steps.len()) as u32)
+        let steps = self.plan.as_ref().map_or(0, |p| p.steps.len()) as u32;
+        Ok(if timestamps.every_pass {
+            2 * steps
+        } else {
+            2 * steps.min(1)
+        })
     }
 
     /// As [`Effect::record`], but only the first `count` dispatches (and no composite unless
@@ -376,15 +386,24 @@ impl Effect {
             self.cleared_scissor = Some(scissors.0);
         }
         let plan = self.plan.as_ref().expect("built above");
+        let last = plan.steps.len().min(count).saturating_sub(1);
         for (i, step) in plan.steps.iter().take(count).enumerate() {
             let pipeline = self.pipelines.get(&step.info.key);
-            let (begin, end) = timestamps.map_or((None, None), |t| {
-                (
+            let (begin, end) = match timestamps {
+                Some(t) if t.every_pass => (
                     Some(t.first + 2 * i as u32),
                     Some(t.first + 2 * i as u32 + 1),
-                )
-            });
-            let query_set = timestamps.map(|t| t.query_set);
+                ),
+                Some(t) => (
+                    (i == 0).then_some(t.first),
+                    (i == last).then_some(t.first + 1),
+                ),
+                None => (None, None),
+            };
+            // A pass with neither timestamp gets no timestamp writes at all.
+            let query_set = timestamps
+                .filter(|_| begin.is_some() || end.is_some())
+                .map(|t| t.query_set);
             match (&pipeline.pipeline, step.info.work) {
                 (Pipeline::Compute(p), Work::Dispatch([x, y, z])) => {
                     let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {

@@ -40,6 +40,36 @@ fn bound(t: &Timing) -> Option<(f64, f64)> {
     Some((ms, t.total.median_ms / ms))
 }
 
+/// Per timed size: what the frames with timestamps around every pass took beyond those
+/// timestamped at the ends only, over the configurations: "median µs (min to max µs)".
+fn timestamp_cost(rows: &[Row]) -> Vec<([u32; 2], String)> {
+    let sizes: Vec<[u32; 2]> = rows
+        .first()
+        .map(|r| r.timings.iter().map(|t| t.size).collect())
+        .unwrap_or_default();
+    sizes
+        .into_iter()
+        .filter_map(|size| {
+            let mut added: Vec<f64> = rows
+                .iter()
+                .flat_map(|r| r.timings.iter().filter(|t| t.size == size))
+                .map(|t| (t.total_every_pass.median_ms - t.total.median_ms) * 1e3)
+                .filter(|v| v.is_finite())
+                .collect();
+            added.sort_by(f64::total_cmp);
+            let median = *added.get(added.len() / 2)?;
+            Some((
+                size,
+                format!(
+                    "{median:.1} µs ({:.1} to {:.1} µs)",
+                    added[0],
+                    added[added.len() - 1]
+                ),
+            ))
+        })
+        .collect()
+}
+
 /// The effective blur iterations (spec §5.4 caps and floors the setting).
 fn blur_runs(c: &Config) -> usize {
     c.preset
@@ -107,7 +137,7 @@ pub fn csv(meta: &Meta, rows: &[Row]) -> String {
 
 /// bench.csv's columns: the configuration, one timing (`timing_columns`), the errors.
 const CONFIG_HEADER: &str = "preset,normals,depth,blur_passes,blur_runs,adaptive_limit";
-const TIMING_HEADER: &str = "width,height,gpu_ms_median,gpu_ms_p10,gpu_ms_p90,frames,record_us_median,memory_bytes,passes,bound_ms,ratio_to_bound,fetches_per_px,bytes_per_px,pass_bounds_ms";
+const TIMING_HEADER: &str = "width,height,gpu_ms_median,gpu_ms_p10,gpu_ms_p90,gpu_ms_median_every_pass,frames,record_us_median,memory_bytes,passes,bound_ms,ratio_to_bound,fetches_per_px,bytes_per_px,pass_bounds_ms";
 const ERROR_HEADER: &str = "rmse_vs_converged,max_vs_converged,psnr_vs_converged,rmse_vs_truth,max_vs_truth,psnr_vs_truth,bias_vs_truth";
 
 /// One timing's CSV columns, `width` to `pass_bounds_ms`.
@@ -134,12 +164,13 @@ fn timing_columns(t: &Timing) -> String {
                 )
             });
     format!(
-        "{},{},{:.4},{:.4},{:.4},{},{:.1},{},{},{:.4},{:.2},{:.1},{:.1},{}",
+        "{},{},{:.4},{:.4},{:.4},{:.4},{},{:.1},{},{},{:.4},{:.2},{:.1},{:.1},{}",
         t.size[0],
         t.size[1],
         t.total.median_ms,
         t.total.p10_ms,
         t.total.p90_ms,
+        t.total_every_pass.median_ms,
         t.frames,
         t.record_us,
         t.memory_bytes,
@@ -170,11 +201,18 @@ pub fn markdown(meta: &Meta, rows: &[Row]) -> String {
     } else {
         let _ = writeln!(
             out,
-            "- GPU time: timestamp queries around every pass, first start to last end; median (p10–p90) of {} frames per scene after {} warm-up frames, pooled over the scenes {}. Each frame is its own submission. Settings: each preset's defaults (spec §2.1) except the blur passes, adaptive limit and normal source shown.",
+            "- GPU time: timestamp queries at the start of the first pass and the end of the last; median (p10–p90) of {} frames per scene after {} warm-up frames, pooled over the scenes {}. Each frame is its own submission. The per-pass times come from as many other frames with timestamps around every pass. Settings: each preset's defaults (spec §2.1) except the blur passes, adaptive limit and normal source shown.",
             meta.frames,
             meta.warmup,
             meta.scenes.join(", ")
         );
+        for (size, added) in timestamp_cost(rows) {
+            let _ = writeln!(
+                out,
+                "- Timestamps around every pass add {} to a frame at {}x{} (median, range over the configurations; the totals here are without them).",
+                added, size[0], size[1]
+            );
+        }
     }
     let _ = writeln!(
         out,
@@ -312,13 +350,14 @@ pub fn markdown(meta: &Meta, rows: &[Row]) -> String {
             let px = t.size[0] as f64 * t.size[1] as f64;
             let _ = writeln!(
                 out,
-                "### {} {} {} {}x{}: {:.3} ms\n",
+                "### {} {} {} {}x{}: {:.3} ms ({:.3} ms with timestamps around every pass)\n",
                 r.config.preset.name,
                 normals_name(r.config.supplied_normals),
                 r.config.depth,
                 t.size[0],
                 t.size[1],
-                t.total.median_ms
+                t.total.median_ms,
+                t.total_every_pass.median_ms
             );
             let _ = writeln!(
                 out,
@@ -388,6 +427,7 @@ mod tests {
         let timing = Timing {
             size: [64, 32],
             total: Spread::default(),
+            total_every_pass: Spread::default(),
             passes: vec![
                 (Pass::Generate, Spread::default()),
                 (Pass::ApplySmart, Spread::default()),

@@ -36,8 +36,11 @@ impl Spread {
 #[derive(Clone, Debug)]
 pub struct Timing {
     pub size: [u32; 2],
-    /// From the first pass's start to the last pass's end.
+    /// From the first pass's start to the last pass's end, in frames timestamped there only.
     pub total: Spread,
+    /// The same in the frames timestamped around every pass (those of `passes`): what the
+    /// per-pass timestamps cost is the difference.
+    pub total_every_pass: Spread,
     /// Per pass kind (several dispatches of a kind are summed per frame), in pipeline order.
     pub passes: Vec<(Pass, Spread)>,
     /// CPU time of `Effect::record_timed`, microseconds (median).
@@ -164,6 +167,7 @@ impl Timer {
     ) -> Result<Timing> {
         let mut frame_cost = None;
         let mut totals = Vec::new();
+        let mut totals_every_pass = Vec::new();
         let mut per_pass: BTreeMap<usize, (Pass, Vec<f64>)> = BTreeMap::new();
         let mut record_us = Vec::new();
         // Everything this call needs exists before the first timed frame (see `settle_seconds`).
@@ -219,51 +223,65 @@ impl Timer {
                 frame_cost = Some(model.frame(&infos, size, config.depth, limits)?);
             }
             let steps: Vec<Pass> = infos.iter().map(|s| s.pass).collect();
-            let per_frame = 2 * steps.len() as u32;
-            let batch = (QUERIES / per_frame).max(1);
-            let mut done = 0;
-            while done < frames {
-                let count = batch.min(frames - done);
-                for f in 0..count {
-                    let mut encoder = self.device.create_command_encoder(&Default::default());
-                    let t = Instant::now();
-                    effect.record_timed(
-                        &mut encoder,
-                        &config.preset,
-                        &config.settings,
-                        &frame,
-                        Timestamps {
-                            query_set: &self.query_set,
-                            first: f * per_frame,
-                        },
+            // The total from frames timestamped at their first and last pass only; the
+            // per-pass profile from as many other frames timestamped around every pass.
+            for every_pass in [false, true] {
+                let per_frame = if every_pass {
+                    2 * steps.len() as u32
+                } else {
+                    2
+                };
+                let batch = (QUERIES / per_frame).max(1);
+                let mut done = 0;
+                while done < frames {
+                    let count = batch.min(frames - done);
+                    for f in 0..count {
+                        let mut encoder = self.device.create_command_encoder(&Default::default());
+                        let t = Instant::now();
+                        effect.record_timed(
+                            &mut encoder,
+                            &config.preset,
+                            &config.settings,
+                            &frame,
+                            Timestamps {
+                                query_set: &self.query_set,
+                                first: f * per_frame,
+                                every_pass,
+                            },
+                        )?;
+                        record_us.push(t.elapsed().as_secs_f64() * 1e6);
+                        self.queue.submit([encoder.finish()]);
+                    }
+                    let ticks = read_queries(
+                        &self.device,
+                        &self.queue,
+                        &self.query_set,
+                        &self.resolve,
+                        &self.readback,
+                        count * per_frame,
                     )?;
-                    record_us.push(t.elapsed().as_secs_f64() * 1e6);
-                    self.queue.submit([encoder.finish()]);
-                }
-                let ticks = read_queries(
-                    &self.device,
-                    &self.queue,
-                    &self.query_set,
-                    &self.resolve,
-                    &self.readback,
-                    count * per_frame,
-                )?;
-                let period = self.period_ns;
-                let ms = |a: u64, b: u64| b.saturating_sub(a) as f64 * period * 1e-6;
-                for f in 0..count as usize {
-                    let t = &ticks[f * per_frame as usize..(f + 1) * per_frame as usize];
-                    totals.push(ms(t[0], t[t.len() - 1]));
-                    let mut sums: BTreeMap<usize, (Pass, f64)> = BTreeMap::new();
-                    for (i, pass) in steps.iter().enumerate() {
-                        // Key passes by their first position so the order is the pipeline's.
-                        let first = steps.iter().position(|p| p == pass).expect("present");
-                        sums.entry(first).or_insert((*pass, 0.0)).1 += ms(t[2 * i], t[2 * i + 1]);
+                    let period = self.period_ns;
+                    let ms = |a: u64, b: u64| b.saturating_sub(a) as f64 * period * 1e-6;
+                    for t in ticks.chunks_exact(per_frame as usize) {
+                        let total = ms(t[0], t[t.len() - 1]);
+                        if !every_pass {
+                            totals.push(total);
+                            continue;
+                        }
+                        totals_every_pass.push(total);
+                        let mut sums: BTreeMap<usize, (Pass, f64)> = BTreeMap::new();
+                        for (i, pass) in steps.iter().enumerate() {
+                            // Key passes by their first position so the order is the pipeline's.
+                            let first = steps.iter().position(|p| p == pass).expect("present");
+                            sums.entry(first).or_insert((*pass, 0.0)).1 +=
+                                ms(t[2 * i], t[2 * i + 1]);
+                        }
+                        for (k, (pass, v)) in sums {
+                            per_pass.entry(k).or_insert((pass, Vec::new())).1.push(v);
+                        }
                     }
-                    for (k, (pass, v)) in sums {
-                        per_pass.entry(k).or_insert((pass, Vec::new())).1.push(v);
-                    }
+                    done += count;
                 }
-                done += count;
             }
         }
         let memory_bytes = self.effects[&(size, config.depth)].allocated_bytes();
@@ -271,6 +289,7 @@ impl Timer {
         Ok(Timing {
             size,
             total: Spread::of(totals),
+            total_every_pass: Spread::of(totals_every_pass),
             passes: per_pass
                 .into_values()
                 .map(|(pass, v)| (pass, Spread::of(v)))
