@@ -1,7 +1,7 @@
 //! Recording a steady frame allocates nothing of the runtime's own: the heap allocations made
 //! while `Effect::record` runs equal those of the same wgpu calls made directly (the constants
-//! upload, one labelled compute pass per dispatch with a pipeline, a bind group and a debug
-//! group), which are wgpu's. Counted on this thread with a counting global allocator, so this
+//! upload, one compute pass holding every dispatch, each with its own pipeline and bind group
+//! and a debug group of the step's label length), which are wgpu's. Counted on this thread with a counting global allocator, so this
 //! file is its own test binary.
 
 mod common;
@@ -78,7 +78,7 @@ fn recording_a_steady_frame_allocates_only_what_wgpu_does() {
         composite: None,
     };
 
-    // The same calls, made directly: a uniform upload and one pass per step.
+    // The same calls, made directly: a uniform upload and one pass of all the steps.
     let uniform = g.device.create_buffer(&wgpu::BufferDescriptor {
         label: Some("test_uniform"),
         size: assao_model::constants::constants_size() as u64,
@@ -90,24 +90,32 @@ fn recording_a_steady_frame_allocates_only_what_wgpu_does() {
         label: Some("test_empty"),
         source: wgpu::ShaderSource::Wgsl(EMPTY.into()),
     });
-    let pipeline = g
-        .device
-        .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some("test_empty"),
-            layout: None,
-            module: &module,
-            entry_point: Some("main"),
-            compilation_options: Default::default(),
-            cache: None,
-        });
-    let bind_group = g.device.create_bind_group(&wgpu::BindGroupDescriptor {
-        label: Some("test_empty"),
-        layout: &pipeline.get_bind_group_layout(0),
-        entries: &[wgpu::BindGroupEntry {
-            binding: 0,
-            resource: uniform.as_entire_binding(),
-        }],
-    });
+    // One pipeline and bind group per step, as the effect has: wgpu skips re-setting the
+    // pipeline or bind group that is already set, so sharing one would record fewer commands.
+    let max_steps = 16;
+    let pipelines: Vec<(wgpu::ComputePipeline, wgpu::BindGroup)> = (0..max_steps)
+        .map(|_| {
+            let pipeline = g
+                .device
+                .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                    label: Some("test_empty"),
+                    layout: None,
+                    module: &module,
+                    entry_point: Some("main"),
+                    compilation_options: Default::default(),
+                    cache: None,
+                });
+            let bind_group = g.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("test_empty"),
+                layout: &pipeline.get_bind_group_layout(0),
+                entries: &[wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: uniform.as_entire_binding(),
+                }],
+            });
+            (pipeline, bind_group)
+        })
+        .collect();
 
     for preset in Preset::builtin() {
         let mut effect = Effect::new(&g.device, &g.queue, EffectDesc::default()).unwrap();
@@ -125,22 +133,28 @@ fn recording_a_steady_frame_allocates_only_what_wgpu_does() {
             record_effect(&mut effect);
             effect.steps().count()
         };
+        // Debug-group labels as long as the runtime's (wgpu copies them into the pass).
+        let labels: Vec<String> = effect
+            .steps()
+            .map(|s| format!("assao_{}", s.pass.name().replace('-', "_")))
+            .collect();
         let record_direct = || {
             let mut encoder = g.device.create_command_encoder(&Default::default());
             let n = allocations(|| {
                 g.queue.write_buffer(&uniform, 0, &upload);
                 encoder.push_debug_group("assao");
-                for _ in 0..steps {
-                    let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                        label: Some("assao_step"),
-                        timestamp_writes: None,
-                    });
-                    pass.push_debug_group("assao_step");
-                    pass.set_pipeline(&pipeline);
-                    pass.set_bind_group(0, &bind_group, &[]);
+                let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                    label: Some("assao"),
+                    timestamp_writes: None,
+                });
+                for (label, (pipeline, bind_group)) in labels.iter().zip(&pipelines) {
+                    pass.push_debug_group(label);
+                    pass.set_pipeline(pipeline);
+                    pass.set_bind_group(0, bind_group, &[]);
                     pass.dispatch_workgroups(1, 1, 1);
                     pass.pop_debug_group();
                 }
+                drop(pass);
                 encoder.pop_debug_group();
             });
             g.queue.submit([encoder.finish()]);

@@ -386,9 +386,23 @@ impl Effect {
             self.cleared_scissor = Some(scissors.0);
         }
         let plan = self.plan.as_ref().expect("built above");
-        let last = plan.steps.len().min(count).saturating_sub(1);
-        for (i, step) in plan.steps.iter().take(count).enumerate() {
-            let pipeline = self.pipelines.get(&step.info.key);
+        let steps = &plan.steps[..plan.steps.len().min(count)];
+        let every_pass = timestamps.is_some_and(|t| t.every_pass);
+        // Consecutive dispatches share one compute pass (wgpu still orders each dispatch after
+        // the writes it reads), unless every pass is timed: then each step is its own pass.
+        // Frame timestamps go at the beginning of the first pass and the end of the last.
+        let mut i = 0;
+        while i < steps.len() {
+            let dispatches = if every_pass {
+                1
+            } else {
+                steps[i..]
+                    .iter()
+                    .take_while(|s| matches!(s.info.work, Work::Dispatch(_)))
+                    .count()
+                    .max(1)
+            };
+            let run = &steps[i..i + dispatches];
             let (begin, end) = match timestamps {
                 Some(t) if t.every_pass => (
                     Some(t.first + 2 * i as u32),
@@ -396,7 +410,7 @@ impl Effect {
                 ),
                 Some(t) => (
                     (i == 0).then_some(t.first),
-                    (i == last).then_some(t.first + 1),
+                    (i + dispatches == steps.len()).then_some(t.first + 1),
                 ),
                 None => (None, None),
             };
@@ -404,10 +418,11 @@ impl Effect {
             let query_set = timestamps
                 .filter(|_| begin.is_some() || end.is_some())
                 .map(|t| t.query_set);
-            match (&pipeline.pipeline, step.info.work) {
-                (Pipeline::Compute(p), Work::Dispatch([x, y, z])) => {
+            let step = &run[0];
+            match step.info.work {
+                Work::Dispatch(_) => {
                     let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                        label: Some(step.label),
+                        label: Some(if dispatches == 1 { step.label } else { "assao" }),
                         timestamp_writes: query_set.map(|query_set| {
                             wgpu::ComputePassTimestampWrites {
                                 query_set,
@@ -416,13 +431,23 @@ impl Effect {
                             }
                         }),
                     });
-                    pass.push_debug_group(step.label);
-                    pass.set_pipeline(p);
-                    pass.set_bind_group(0, &step.bind_group, &[]);
-                    pass.dispatch_workgroups(x, y, z);
-                    pass.pop_debug_group();
+                    for step in run {
+                        let (Pipeline::Compute(p), Work::Dispatch([x, y, z])) =
+                            (&self.pipelines.get(&step.info.key).pipeline, step.info.work)
+                        else {
+                            unreachable!("a dispatch step has a compute pipeline");
+                        };
+                        pass.push_debug_group(step.label);
+                        pass.set_pipeline(p);
+                        pass.set_bind_group(0, &step.bind_group, &[]);
+                        pass.dispatch_workgroups(x, y, z);
+                        pass.pop_debug_group();
+                    }
                 }
-                (Pipeline::Render(p), Work::Draw { scissor, .. }) => {
+                Work::Draw { scissor, .. } => {
+                    let Pipeline::Render(p) = &self.pipelines.get(&step.info.key).pipeline else {
+                        unreachable!("a draw step has a render pipeline");
+                    };
                     // At most 4 targets (the four slices): a fixed array, no allocation.
                     let attachments: [Option<wgpu::RenderPassColorAttachment>; 4] =
                         std::array::from_fn(|i| {
@@ -461,8 +486,8 @@ impl Effect {
                     pass.draw(0..3, 0..1);
                     pass.pop_debug_group();
                 }
-                _ => unreachable!("a step's work matches its pipeline's stage"),
             }
+            i += dispatches;
         }
         if count >= plan.steps.len() {
             if let Some(c) = &frame.composite {

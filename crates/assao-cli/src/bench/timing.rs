@@ -43,7 +43,7 @@ pub struct Timing {
     pub total_every_pass: Spread,
     /// Per pass kind (several dispatches of a kind are summed per frame), in pipeline order.
     pub passes: Vec<(Pass, Spread)>,
-    /// CPU time of `Effect::record_timed`, microseconds (median).
+    /// CPU time of `Effect::record_timed` with frame timestamps, microseconds (median).
     pub record_us: f64,
     pub memory_bytes: u64,
     pub frames: usize,
@@ -249,7 +249,10 @@ impl Timer {
                                 every_pass,
                             },
                         )?;
-                        record_us.push(t.elapsed().as_secs_f64() * 1e6);
+                        if !every_pass {
+                            // As an untimed frame records: one compute pass for every dispatch.
+                            record_us.push(t.elapsed().as_secs_f64() * 1e6);
+                        }
                         self.queue.submit([encoder.finish()]);
                     }
                     let ticks = read_queries(
