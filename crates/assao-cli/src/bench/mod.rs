@@ -3,8 +3,9 @@
 //! For each configuration (preset × blur passes 0–6 × normals supplied or reconstructed, plus an
 //! adaptive-limit sweep at Highest, with f32 depth storage; and each preset's defaults with f16
 //! depth storage where the adapter has r16float storage) it measures, on the GPU:
-//! - GPU time per pass and in total from timestamp queries (median and spread over `--frames`
-//!   frames after `--warmup`), at each `--sizes` resolution, on every built-in scene;
+//! - GPU time in total from timestamp queries at the frame's two ends (median and spread over
+//!   `--frames` frames after `--warmup`), and per pass from as many other frames timestamped
+//!   around every pass, at each `--sizes` resolution, on every built-in scene;
 //! - CPU time to record a frame, and the texture memory the effect allocates;
 //!
 //! and, at `--error-size`, the error of the GPU's AO against (a) the converged estimator (the
