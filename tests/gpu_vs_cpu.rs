@@ -424,10 +424,18 @@ fn cases() -> Vec<Case> {
         // larger frame, whole and scissored, where the tiled passes (blur pair, MIP chain,
         // half apply) also have workgroups whose tiles touch no edge of the scissor.
         for (size, scissor, depth) in [
-            ([61, 43], Some([9, 6, 50, 37]), assao_runtime::DepthPrecision::F32),
+            (
+                [61, 43],
+                Some([9, 6, 50, 37]),
+                assao_runtime::DepthPrecision::F32,
+            ),
             ([61, 43], None, assao_runtime::DepthPrecision::F16),
             ([160, 120], None, assao_runtime::DepthPrecision::F32),
-            ([160, 120], Some([11, 6, 151, 113]), assao_runtime::DepthPrecision::F32),
+            (
+                [160, 120],
+                Some([11, 6, 151, 113]),
+                assao_runtime::DepthPrecision::F32,
+            ),
         ] {
             out.push(Case {
                 preset: preset.clone(),
