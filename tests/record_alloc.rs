@@ -1,7 +1,7 @@
 //! Recording a steady frame allocates nothing of the runtime's own: the heap allocations made
 //! while `Effect::record` runs equal those of the same wgpu calls made directly (the constants
-//! upload, one compute pass holding every dispatch, each with its own pipeline and bind group
-//! and a debug group of the step's label length), which are wgpu's. Counted on this thread with a counting global allocator, so this
+//! upload, one compute pass holding every dispatch, each with a pipeline per pass key, its own
+//! bind group and a debug group of the step's label), which are wgpu's. Counted on this thread with a counting global allocator, so this
 //! file is its own test binary.
 
 mod common;
@@ -90,13 +90,11 @@ fn recording_a_steady_frame_allocates_only_what_wgpu_does() {
         label: Some("test_empty"),
         source: wgpu::ShaderSource::Wgsl(EMPTY.into()),
     });
-    // One pipeline and bind group per step, as the effect has: wgpu skips re-setting the
-    // pipeline or bind group that is already set, so sharing one would record fewer commands.
+    // Pipelines to stand for the effect's: one per pass key (below).
     let max_steps = 16;
-    let pipelines: Vec<(wgpu::ComputePipeline, wgpu::BindGroup)> = (0..max_steps)
+    let pipelines: Vec<wgpu::ComputePipeline> = (0..max_steps)
         .map(|_| {
-            let pipeline = g
-                .device
+            g.device
                 .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
                     label: Some("test_empty"),
                     layout: None,
@@ -104,16 +102,7 @@ fn recording_a_steady_frame_allocates_only_what_wgpu_does() {
                     entry_point: Some("main"),
                     compilation_options: Default::default(),
                     cache: None,
-                });
-            let bind_group = g.device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("test_empty"),
-                layout: &pipeline.get_bind_group_layout(0),
-                entries: &[wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: uniform.as_entire_binding(),
-                }],
-            });
-            (pipeline, bind_group)
+                })
         })
         .collect();
 
@@ -133,10 +122,32 @@ fn recording_a_steady_frame_allocates_only_what_wgpu_does() {
             record_effect(&mut effect);
             effect.steps().count()
         };
-        // Debug-group labels as long as the runtime's (wgpu copies them into the pass).
+        // Debug-group labels as long as the runtime's (wgpu copies them into the pass), and
+        // the same pipeline wherever the effect's steps share a pass key (wgpu skips setting
+        // the pipeline that is already set).
         let labels: Vec<String> = effect
             .steps()
             .map(|s| format!("assao_{}", s.pass.name().replace('-', "_")))
+            .collect();
+        let infos: Vec<_> = effect.steps().collect();
+        let pipeline_of: Vec<usize> = infos
+            .iter()
+            .map(|s| infos.iter().position(|t| t.key == s.key).expect("present"))
+            .collect();
+        assert!(steps <= max_steps, "{} has {steps} steps", preset.name);
+        // A bind group per step, as the effect has (each step binds its own views).
+        let bind_groups: Vec<wgpu::BindGroup> = pipeline_of
+            .iter()
+            .map(|&p| {
+                g.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some("test_empty"),
+                    layout: &pipelines[p].get_bind_group_layout(0),
+                    entries: &[wgpu::BindGroupEntry {
+                        binding: 0,
+                        resource: uniform.as_entire_binding(),
+                    }],
+                })
+            })
             .collect();
         let record_direct = || {
             let mut encoder = g.device.create_command_encoder(&Default::default());
@@ -147,10 +158,10 @@ fn recording_a_steady_frame_allocates_only_what_wgpu_does() {
                     label: Some("assao"),
                     timestamp_writes: None,
                 });
-                for (label, (pipeline, bind_group)) in labels.iter().zip(&pipelines) {
+                for (k, label) in labels.iter().enumerate() {
                     pass.push_debug_group(label);
-                    pass.set_pipeline(pipeline);
-                    pass.set_bind_group(0, bind_group, &[]);
+                    pass.set_pipeline(&pipelines[pipeline_of[k]]);
+                    pass.set_bind_group(0, &bind_groups[k], &[]);
                     pass.dispatch_workgroups(1, 1, 1);
                     pass.pop_debug_group();
                 }

@@ -322,6 +322,7 @@ impl Effects {
 
 /// What both sides produced.
 struct Outcome {
+    /// The oracle's own run (no GPU intermediates in it): what the case checks call "oracle".
     cpu: Intermediates,
     /// GPU generate output, per layer (R, G) bytes, half size.
     gpu_generated: Vec<Vec<[u8; 2]>>,
@@ -374,6 +375,9 @@ fn run(effects: &mut Effects, input: &Input, failures: &mut Vec<String>) -> Opti
         }
     };
     check_oracle(input, &cpu, failures);
+    // The case checks judge the oracle's own run; the stage comparisons below use the oracle
+    // given the GPU's own inputs.
+    let own = cpu.clone();
 
     let depth = g.r32_texture(input.depth_size, &input.depth);
     let depth_view = depth.create_view(&Default::default());
@@ -521,7 +525,7 @@ fn run(effects: &mut Effects, input: &Input, failures: &mut Vec<String>) -> Opti
         ));
     }
     let outcome = Outcome {
-        cpu,
+        cpu: own,
         gpu_generated,
         gpu_output,
         gpu_load_counter,

@@ -209,7 +209,7 @@ pub fn markdown(meta: &Meta, rows: &[Row]) -> String {
         for (size, added) in timestamp_cost(rows) {
             let _ = writeln!(
                 out,
-                "- Timestamps around every pass add {} to a frame at {}x{} (median, range over the configurations; the totals here are without them).",
+                "- Timing every pass (each step its own compute pass with a timestamp at both ends; those frames run after the frame-end ones) adds {} to a frame at {}x{} (median, range over the configurations; the totals here are without it).",
                 added, size[0], size[1]
             );
         }
@@ -350,7 +350,7 @@ pub fn markdown(meta: &Meta, rows: &[Row]) -> String {
             let px = t.size[0] as f64 * t.size[1] as f64;
             let _ = writeln!(
                 out,
-                "### {} {} {} {}x{}: {:.3} ms ({:.3} ms with timestamps around every pass)\n",
+                "### {} {} {} {}x{}: {:.3} ms ({:.3} ms when every pass is timed)\n",
                 r.config.preset.name,
                 normals_name(r.config.supplied_normals),
                 r.config.depth,
