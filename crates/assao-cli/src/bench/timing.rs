@@ -223,6 +223,9 @@ impl Timer {
                 frame_cost = Some(model.frame(&infos, size, config.depth, limits)?);
             }
             let steps: Vec<Pass> = infos.iter().map(|s| s.pass).collect();
+            if steps.is_empty() {
+                anyhow::bail!("{}: the frame recorded no pass to time", config.preset.name);
+            }
             // The total from frames timestamped at their first and last pass only; the
             // per-pass profile from as many other frames timestamped around every pass.
             for every_pass in [false, true] {
