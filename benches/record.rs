@@ -3,7 +3,7 @@
 //! runtime's own work plus wgpu's command recording, without submitting. Run with
 //! `cargo bench --bench record`.
 
-use assao_reference::scene::{DepthConvention, Scene};
+use assao_reference::scene::{encode_normal_unorm8, DepthConvention, Scene};
 use assao_runtime::{gpu, Effect, EffectDesc, Frame, NormalsInput, Preset};
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
 use std::time::Duration;
@@ -24,7 +24,7 @@ fn bench(c: &mut Criterion) {
         .normals_view
         .iter()
         .flat_map(|n| {
-            let [x, y, z] = n.map(|c| ((c * 0.5 + 0.5).clamp(0.0, 1.0) * 255.0).round() as u8);
+            let [x, y, z] = encode_normal_unorm8(*n);
             [x, y, z, 255]
         })
         .collect();

@@ -5,7 +5,7 @@
 mod common;
 
 use assao_model::Stage;
-use assao_reference::scene::{DepthConvention, Scene};
+use assao_reference::scene::{encode_normal_unorm8, DepthConvention, Scene};
 use assao_runtime::{Effect, EffectDesc, Frame, NormalsInput, Preset};
 use common::gpu;
 
@@ -64,7 +64,7 @@ fn steady_frames_create_nothing_and_dropping_releases_everything() {
             let bytes: Vec<[u8; 3]> = r
                 .normals_view
                 .iter()
-                .map(|n| n.map(|c| ((c * 0.5 + 0.5).clamp(0.0, 1.0) * 255.0).round() as u8))
+                .map(|n| encode_normal_unorm8(*n))
                 .collect();
             let normals = g.rgba8_texture(r.size, &bytes);
             (

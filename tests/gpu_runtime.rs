@@ -4,7 +4,7 @@
 mod common;
 
 use assao_model::Stage;
-use assao_reference::scene::{DepthConvention, Scene};
+use assao_reference::scene::{encode_normal_unorm8, DepthConvention, Scene};
 use assao_runtime::{
     Composite, CompositeMode, DepthPrecision, Effect, EffectDesc, Error, Frame, NormalsInput,
     Preset, Settings, ShaderSource,
@@ -27,7 +27,7 @@ fn inputs(scene: &str, size: [u32; 2], format: wgpu::TextureFormat) -> Inputs {
     let bytes: Vec<[u8; 3]> = render
         .normals_view
         .iter()
-        .map(|n| n.map(|c| ((c * 0.5 + 0.5).clamp(0.0, 1.0) * 255.0).round() as u8))
+        .map(|n| encode_normal_unorm8(*n))
         .collect();
     Inputs {
         depth: g
@@ -506,8 +506,7 @@ fn world_space_normals_through_the_matrix_equal_view_space_normals() {
         .iter()
         .map(|n| {
             let w = q.transpose() * glam::Vec3::from(*n);
-            w.to_array()
-                .map(|c| ((c * 0.5 + 0.5).clamp(0.0, 1.0) * 255.0).round() as u8)
+            encode_normal_unorm8(w.to_array())
         })
         .collect();
     let view: Vec<u8> = world

@@ -58,7 +58,9 @@ mod common;
 use assao_model::bindings::slice_normals_in;
 use assao_model::{NormalSource, Stage};
 use assao_reference::oracle::{self, Intermediates};
-use assao_reference::scene::{DepthConvention, FarPlane, Handedness, Scene, ZRange};
+use assao_reference::scene::{
+    encode_normal_unorm8, DepthConvention, FarPlane, Handedness, Scene, ZRange,
+};
 use assao_runtime::{Effect, EffectDesc, Frame, NormalsInput, Pass, Preset};
 use common::compare::{compare, f16_rounding, Tolerance, AO, BILINEAR, NORMALS, OUTPUT};
 use common::{gpu, read_ao, texture_of};
@@ -105,10 +107,7 @@ fn run_case(case: &Case) -> Vec<String> {
     } else {
         &render.normals_view
     };
-    let bytes: Vec<[u8; 3]> = native
-        .iter()
-        .map(|n| n.map(|c| ((c * 0.5 + 0.5).clamp(0.0, 1.0) * 255.0).round() as u8))
-        .collect();
+    let bytes: Vec<[u8; 3]> = native.iter().map(|n| encode_normal_unorm8(*n)).collect();
     let encoded: Vec<[f32; 3]> = bytes.iter().map(|b| b.map(|v| v as f32 / 255.0)).collect();
     let matrix = if rh {
         glam::Mat3::from_diagonal(glam::Vec3::new(1.0, 1.0, -1.0))

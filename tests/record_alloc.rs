@@ -6,7 +6,7 @@
 
 mod common;
 
-use assao_reference::scene::{DepthConvention, Scene};
+use assao_reference::scene::{encode_normal_unorm8, DepthConvention, Scene};
 use assao_runtime::{Effect, EffectDesc, Frame, NormalsInput, Preset};
 use common::gpu;
 use std::alloc::{GlobalAlloc, Layout, System};
@@ -64,7 +64,7 @@ fn recording_a_steady_frame_allocates_only_what_wgpu_does() {
     let bytes: Vec<[u8; 3]> = r
         .normals_view
         .iter()
-        .map(|n| n.map(|c| ((c * 0.5 + 0.5).clamp(0.0, 1.0) * 255.0).round() as u8))
+        .map(|n| encode_normal_unorm8(*n))
         .collect();
     let normals = g.rgba8_texture(size, &bytes);
     let normals = normals.create_view(&Default::default());

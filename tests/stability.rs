@@ -46,7 +46,9 @@ mod common;
 use assao_model::bindings::slice_normals_in;
 use assao_model::{Features, NormalSource, Settings};
 use assao_reference::oracle::{self, Intermediates};
-use assao_reference::scene::{DepthConvention, FarPlane, Handedness, Render, Scene, ZRange};
+use assao_reference::scene::{
+    encode_normal_unorm8, DepthConvention, FarPlane, Handedness, Render, Scene, ZRange,
+};
 use assao_runtime::{DepthPrecision, Effect, EffectDesc, Frame, NormalsInput, Pass, Preset};
 use common::compare::{
     compare, f16_rounding, Tolerance, AO, BILINEAR, IMPORTANCE, NORMALS, OUTPUT,
@@ -220,10 +222,7 @@ fn scene_input(
     } else {
         &render.normals_view
     };
-    let rgb = native
-        .iter()
-        .map(|n| n.map(|c| ((c * 0.5 + 0.5).clamp(0.0, 1.0) * 255.0).round() as u8))
-        .collect();
+    let rgb = native.iter().map(|n| encode_normal_unorm8(*n)).collect();
     let world_to_view = if rh {
         glam::Mat3::from_diagonal(glam::Vec3::new(1.0, 1.0, -1.0))
     } else {

@@ -4,7 +4,7 @@ use super::limits::Limits;
 use super::model::{FrameCost, Model};
 use super::Config;
 use anyhow::{Context as _, Result};
-use assao_reference::scene::{DepthConvention, Scene};
+use assao_reference::scene::{encode_normal_unorm8, DepthConvention, Scene};
 use assao_runtime::{gpu, Effect, EffectDesc, Frame, NormalsInput, Pass, StepInfo, Timestamps};
 use std::collections::{BTreeMap, HashMap};
 use std::time::Instant;
@@ -122,7 +122,7 @@ impl Timer {
                 .normals_view
                 .iter()
                 .flat_map(|n| {
-                    let e = n.map(|c| ((c * 0.5 + 0.5).clamp(0.0, 1.0) * 255.0).round() as u8);
+                    let e = encode_normal_unorm8(*n);
                     [e[0], e[1], e[2], 255]
                 })
                 .collect();

@@ -4,6 +4,12 @@ use super::camera::PixelRays;
 use super::{DepthConvention, FarPlane, Handedness, Scene};
 use glam::{DMat4, DVec3, Mat4};
 
+/// A normal as the rgba8unorm normal textures hold it: `n × 0.5 + 0.5`, clamped and rounded to
+/// the nearest of 255 steps (the RGB bytes the GPU tests, benchmarks and bench timing upload).
+pub fn encode_normal_unorm8(n: [f32; 3]) -> [u8; 3] {
+    n.map(|c| ((c * 0.5 + 0.5).clamp(0.0, 1.0) * 255.0).round() as u8)
+}
+
 /// A scene rendered in one depth convention. Every buffer is row-major, top row first,
 /// W × H entries.
 #[derive(Clone, Debug, PartialEq)]
