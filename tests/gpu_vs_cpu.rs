@@ -190,20 +190,7 @@ fn run_case(case: &Case) -> Vec<String> {
             g.read(i.importance.unwrap(), 0, 0),
             common::importance_of_gpu_base(&cpu, &base),
         ));
-        let want = cpu.base.as_ref().expect("oracle base");
-        for s in 0..4 {
-            for c in 0..2 {
-                let r = compare(
-                    &format!("adaptive base slice {s} channel {c}"),
-                    cpu.half_size,
-                    cpu.half_scissor,
-                    |i| base[s].data[i][c] as f32,
-                    |i| want[s].data[i][c] as f32,
-                    AO,
-                );
-                failures.extend(r.err());
-            }
-        }
+        failures.extend(common::compare_adaptive_base(&cpu, &base));
         gpu_base = Some(base);
     }
     record(&mut effect, usize::MAX);

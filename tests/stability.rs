@@ -450,21 +450,7 @@ fn run(effects: &mut Effects, input: &Input, failures: &mut Vec<String>) -> Opti
     let mut importance_generated = None;
     let mut gpu_adaptive = None;
     if let Some((map, want, base)) = adaptive_prefix {
-        if let Some(want_base) = &cpu.base {
-            for s in 0..4 {
-                for c in 0..2 {
-                    let r = compare(
-                        &format!("adaptive base slice {s} channel {c}"),
-                        cpu.half_size,
-                        [0, 0, cpu.half_size[0], cpu.half_size[1]],
-                        |i| base[s].data[i][c] as f32,
-                        |i| want_base[s].data[i][c] as f32,
-                        AO,
-                    );
-                    failures.extend(r.err());
-                }
-            }
-        }
+        failures.extend(common::compare_adaptive_base(&cpu, &base));
         gpu_adaptive = common::gpu_adaptive_inputs(&cpu, &effect.intermediates().unwrap(), base);
         importance_generated = Some((map, want));
     }

@@ -370,6 +370,32 @@ pub fn read_base(
     })
 }
 
+/// The GPU's adaptive base ([`read_base`]) against the oracle's, both channels of every
+/// slice inside the half scissor, to the AO tolerance: the failures.
+pub fn compare_adaptive_base(
+    cpu: &oracle::Intermediates,
+    base: &[oracle::Plane<[u8; 2]>; 4],
+) -> Vec<String> {
+    let Some(want) = &cpu.base else {
+        return vec!["the oracle has no adaptive base for an adaptive frame".into()];
+    };
+    let mut failures = Vec::new();
+    for s in 0..4 {
+        for c in 0..2 {
+            let r = compare::compare(
+                &format!("adaptive base slice {s} channel {c}"),
+                cpu.half_size,
+                cpu.half_scissor,
+                |i| base[s].data[i][c] as f32,
+                |i| want[s].data[i][c] as f32,
+                compare::AO,
+            );
+            failures.extend(r.err());
+        }
+    }
+    failures
+}
+
 /// The oracle's importance-generate of the GPU's own adaptive base ([`read_base`]): what the
 /// GPU's importance-generate output is compared with. Importance is `sat(2 (max − min))^0.8`
 /// of 16 base values, so a base difference the AO tolerance allows would otherwise come out

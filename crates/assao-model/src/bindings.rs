@@ -65,7 +65,8 @@ pub enum Resource {
     /// Reconstructed normals written by prepare: rgba8unorm, W×H.
     ReconstructedNormals,
     /// Compute stage, supplied normals and normal edges: the decoded view-space normals
-    /// deinterleaved into the 4 slices by prepare ([`SLICE_NORMALS_FORMAT`], 4 layers, Hw×Hh), read by the AO passes.
+    /// deinterleaved into the 4 slices by prepare ([`SLICE_NORMALS_FORMAT`], 4 layers, Hw×Hh),
+    /// read by the AO passes.
     SliceNormals,
     /// Deinterleaved depths, all 4 MIP levels, 4 layers, Hw×Hh.
     Depths,
