@@ -119,20 +119,12 @@ impl Gpu {
         }
         let d = &self.device;
         let src = self.r32_texture(size, values);
-        let target = d.create_texture(&wgpu::TextureDescriptor {
-            label: Some("test_depth"),
-            size: wgpu::Extent3d {
-                width: size[0],
-                height: size[1],
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
+        let target = d.create_texture(&gpu::texture_2d(
+            "test_depth",
+            size,
             format,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
-            view_formats: &[],
-        });
+            wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+        ));
         let module = d.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("test_depth_blit"),
             source: wgpu::ShaderSource::Wgsl(DEPTH_BLIT.into()),
@@ -204,20 +196,12 @@ impl Gpu {
     /// back: how this device rounds f32 → f16 on store.
     pub fn store_r16float(&self, value: f32) -> f32 {
         let d = &self.device;
-        let texture = d.create_texture(&wgpu::TextureDescriptor {
-            label: Some("test_f16_store"),
-            size: wgpu::Extent3d {
-                width: 1,
-                height: 1,
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: wgpu::TextureFormat::R16Float,
-            usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::COPY_SRC,
-            view_formats: &[],
-        });
+        let texture = d.create_texture(&gpu::texture_2d(
+            "test_f16_store",
+            [1, 1],
+            wgpu::TextureFormat::R16Float,
+            wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::COPY_SRC,
+        ));
         let source = format!(
             "@group(0) @binding(0) var t: texture_storage_2d<r16float, write>;\n\
              @compute @workgroup_size(1) fn main() {{ textureStore(t, vec2<i32>(0), vec4<f32>({value:e}, 0.0, 0.0, 0.0)); }}"

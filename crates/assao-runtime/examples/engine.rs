@@ -111,23 +111,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     println!("adapter: {}", gpu::summary(&adapter));
 
     // --- The engine's own frame: a depth buffer and a colour target. ---
-    let extent = wgpu::Extent3d {
-        width: SIZE[0],
-        height: SIZE[1],
-        depth_or_array_layers: 1,
-    };
-    let target = |label, format, usage| {
-        device.create_texture(&wgpu::TextureDescriptor {
-            label: Some(label),
-            size: extent,
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format,
-            usage,
-            view_formats: &[],
-        })
-    };
+    let target =
+        |label, format, usage| device.create_texture(&gpu::texture_2d(label, SIZE, format, usage));
     let depth = target(
         "engine_depth",
         wgpu::TextureFormat::Depth32Float,

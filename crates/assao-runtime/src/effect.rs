@@ -898,20 +898,12 @@ pub fn supports_f16_storage(device: &wgpu::Device) -> bool {
         return false;
     }
     let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-    let probe = device.create_texture(&wgpu::TextureDescriptor {
-        label: Some("assao_f16_storage_probe"),
-        size: wgpu::Extent3d {
-            width: 1,
-            height: 1,
-            depth_or_array_layers: 1,
-        },
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
-        format: wgpu::TextureFormat::R16Float,
-        usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::TEXTURE_BINDING,
-        view_formats: &[],
-    });
+    let probe = device.create_texture(&crate::gpu::texture_2d(
+        "assao_f16_storage_probe",
+        [1, 1],
+        wgpu::TextureFormat::R16Float,
+        wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::TEXTURE_BINDING,
+    ));
     let error = pollster::block_on(scope.pop());
     probe.destroy();
     error.is_none()

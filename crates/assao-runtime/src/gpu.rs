@@ -150,6 +150,29 @@ fn read_buffer_all(device: &wgpu::Device, buffer: &wgpu::Buffer) -> Vec<u8> {
     bytes
 }
 
+/// The descriptor of a plain 2D texture: one layer, one MIP level, one sample.
+pub fn texture_2d(
+    label: &str,
+    size: [u32; 2],
+    format: wgpu::TextureFormat,
+    usage: wgpu::TextureUsages,
+) -> wgpu::TextureDescriptor<'_> {
+    wgpu::TextureDescriptor {
+        label: Some(label),
+        size: wgpu::Extent3d {
+            width: size[0],
+            height: size[1],
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage,
+        view_formats: &[],
+    }
+}
+
 /// Uploads a 2D texture with the given texel bytes (tightly packed rows).
 pub fn upload_texture(
     device: &wgpu::Device,
@@ -163,20 +186,7 @@ pub fn upload_texture(
     use wgpu::util::DeviceExt;
     device.create_texture_with_data(
         queue,
-        &wgpu::TextureDescriptor {
-            label: Some(label),
-            size: wgpu::Extent3d {
-                width: size[0],
-                height: size[1],
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format,
-            usage: usage | wgpu::TextureUsages::COPY_DST,
-            view_formats: &[],
-        },
+        &texture_2d(label, size, format, usage | wgpu::TextureUsages::COPY_DST),
         wgpu::util::TextureDataOrder::LayerMajor,
         bytes,
     )

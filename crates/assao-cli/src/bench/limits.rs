@@ -8,6 +8,7 @@
 
 use anyhow::{Context as _, Result};
 use assao_model::kernel;
+use assao_runtime::gpu;
 use std::fmt::Write as _;
 
 /// Texel formats the passes fetch.
@@ -284,16 +285,16 @@ pub fn measure(
         height: h,
         depth_or_array_layers: 4,
     };
-    let dst = device.create_texture(&wgpu::TextureDescriptor {
-        label: Some("assao_bench_fetch_dst"),
+    // Four layers of the plain 2D texture.
+    let layers = |label, format, usage| wgpu::TextureDescriptor {
         size: extent,
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
-        format: wgpu::TextureFormat::R32Float,
-        usage: wgpu::TextureUsages::STORAGE_BINDING,
-        view_formats: &[],
-    });
+        ..gpu::texture_2d(label, fetch_size, format, usage)
+    };
+    let dst = device.create_texture(&layers(
+        "assao_bench_fetch_dst",
+        wgpu::TextureFormat::R32Float,
+        wgpu::TextureUsages::STORAGE_BINDING,
+    ));
     let mut params = Vec::new();
     params.extend_from_slice(&w.to_le_bytes());
     params.extend_from_slice(&h.to_le_bytes());
@@ -310,16 +311,11 @@ pub fn measure(
     let invocations = w as u64 * h as u64 * 4;
     let mut fetch_rates = Vec::new();
     for format in FetchFormat::ALL {
-        let src = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("assao_bench_fetch_src"),
-            size: extent,
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: format.wgpu(),
-            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
-            view_formats: &[],
-        });
+        let src = device.create_texture(&layers(
+            "assao_bench_fetch_src",
+            format.wgpu(),
+            wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+        ));
         // Deterministic, varied contents (a hash of the texel index); any values will do.
         let texel = format.bytes() as usize;
         let data: Vec<u8> = (0..invocations as usize * texel)
