@@ -285,7 +285,7 @@ pub fn measure(
         height: h,
         depth_or_array_layers: 4,
     };
-    // Four layers of the plain 2D texture.
+    // The microbenchmark textures: `fetch_size`, four layers.
     let layers = |label, format, usage| wgpu::TextureDescriptor {
         size: extent,
         ..gpu::texture_2d(label, fetch_size, format, usage)
