@@ -7,36 +7,38 @@ use assao_compiler::TemplateSet;
 use assao_model::{kernel, Features, NormalSource, Pass, PassKey, Stage};
 use std::collections::BTreeMap;
 
-fn map(entries: &[(&str, u32)]) -> BTreeMap<String, u32> {
+fn map(entries: &[(&str, f64)]) -> BTreeMap<String, f64> {
     entries
         .iter()
-        .filter(|(_, n)| *n > 0)
+        .filter(|(_, n)| *n > 0.0)
         .map(|(k, n)| (k.to_string(), *n))
         .collect()
 }
 
-/// What a pass must fetch and store per invocation, from the spec.
+/// What a pass must fetch and store per invocation (the mean over a workgroup's invocations
+/// where they share a tile's loads), from the spec. Every count is a dyadic fraction, so the
+/// comparison is exact.
 fn expected(key: &PassKey) -> Cost {
     let f = key.features;
     let compute = key.stage == Stage::Compute;
-    let slices = key.slice_count();
-    let flag = |b: bool| u32::from(b);
+    let slices = f64::from(key.slice_count());
+    let flag = |b: bool| f64::from(u8::from(b));
     // A bilinear tap: one filtered sample (compute), or four loads filtered by hand (fragment).
     let bilinear = |name: &str,
-                    taps: u32,
-                    loads: &mut Vec<(String, u32)>,
-                    samples: &mut Vec<(String, u32)>| {
+                    taps: f64,
+                    loads: &mut Vec<(String, f64)>,
+                    samples: &mut Vec<(String, f64)>| {
         if compute {
             samples.push((name.to_owned(), taps));
         } else {
-            loads.push((name.to_owned(), 4 * taps));
+            loads.push((name.to_owned(), 4.0 * taps));
         }
     };
-    let mut loads: Vec<(String, u32)> = Vec::new();
-    let mut samples: Vec<(String, u32)> = Vec::new();
-    let mut stores: Vec<(&str, u32)> = Vec::new();
-    let mut atomics = 0;
-    let out = |name: &'static str, n: u32, stores: &mut Vec<(&str, u32)>| {
+    let mut loads: Vec<(String, f64)> = Vec::new();
+    let mut samples: Vec<(String, f64)> = Vec::new();
+    let mut stores: Vec<(&str, f64)> = Vec::new();
+    let mut atomics = 0.0;
+    let out = |name: &'static str, n: f64, stores: &mut Vec<(&str, f64)>| {
         if compute {
             stores.push((name, n));
         }
@@ -49,7 +51,7 @@ fn expected(key: &PassKey) -> Cost {
         Pass::PrepareDepths => {
             // One depth per slice; the compute pass also reconstructs each slice pixel's normal
             // from its own and four neighbours' depths (§7.1).
-            let per_slice = 1 + if compute && reconstructed { 5 } else { 0 };
+            let per_slice = 1.0 + if compute && reconstructed { 5.0 } else { 0.0 };
             loads.push(("source_depth".into(), slices * per_slice));
             out("depths_out", slices, &mut stores);
             if compute && reconstructed {
@@ -62,31 +64,31 @@ fn expected(key: &PassKey) -> Cost {
                 stores.push(("slice_normals_out", slices));
             }
         }
-        Pass::PrepareNormals => loads.push(("source_depth".into(), 5)),
+        Pass::PrepareNormals => loads.push(("source_depth".into(), 5.0)),
         Pass::DepthMip => {
             // 2x2 texels of the level above for each of the four slices' texels. The compute
             // chain's deeper levels read workgroup memory: one texel of one slice of each
-            // level per invocation (level 3: a quarter of them).
-            loads.push(("mip_source".into(), 16));
-            out("mip_target", 4, &mut stores);
+            // level per invocation (level 3: one for each of a quarter of them).
+            loads.push(("mip_source".into(), 16.0));
+            out("mip_target", 4.0, &mut stores);
             if compute {
-                stores.extend([("mip_target_2", 1), ("mip_target_3", 1)]);
+                stores.extend([("mip_target_2", 1.0), ("mip_target_3", 0.25)]);
             }
         }
         Pass::AdaptiveBase | Pass::Generate => {
             let adaptive = f.contains(Features::ADAPTIVE);
-            let taps = if key.pass == Pass::AdaptiveBase {
+            let taps = f64::from(if key.pass == Pass::AdaptiveBase {
                 kernel::ADAPTIVE_BASE_TAPS
             } else if adaptive {
                 // Every extra tap (the count is for a texel that takes them all).
                 kernel::ADAPTIVE_EXTRA_TAPS
             } else {
                 key.quality.unwrap().fixed_taps()
-            };
+            });
             let neighbours = key.pass == Pass::Generate
                 && f.intersects(Features::DEPTH_EDGES | Features::DETAIL_AO);
             // Centre, the four neighbours for edges or detail (§4.5, §4.7), two sides a tap.
-            loads.push(("depths".into(), 1 + 4 * flag(neighbours) + 2 * taps));
+            loads.push(("depths".into(), 1.0 + 4.0 * flag(neighbours) + 2.0 * taps));
             let normal_edges = key.pass == Pass::Generate && f.contains(Features::NORMAL_EDGES);
             // The slice's normals that prepare decoded, where it did.
             let normals = if slice_normals {
@@ -94,64 +96,61 @@ fn expected(key: &PassKey) -> Cost {
             } else {
                 "normals"
             };
-            loads.push((normals.into(), 1 + 4 * flag(normal_edges)));
+            loads.push((normals.into(), 1.0 + 4.0 * flag(normal_edges)));
             if key.pass == Pass::Generate && adaptive {
-                loads.push(("base_ao".into(), 1));
-                bilinear("importance", 1, &mut loads, &mut samples);
+                loads.push(("base_ao".into(), 1.0));
+                bilinear("importance", 1.0, &mut loads, &mut samples);
             }
-            out("ao_out", 1, &mut stores);
+            out("ao_out", 1.0, &mut stores);
         }
         Pass::ImportanceGenerate => {
-            loads.push(("base_ao".into(), 16));
-            out("importance_out", 1, &mut stores);
+            loads.push(("base_ao".into(), 16.0));
+            out("importance_out", 1.0, &mut stores);
         }
         Pass::ImportancePostA | Pass::ImportancePostB => {
-            bilinear("importance_in", 4, &mut loads, &mut samples);
-            out("importance_out", 1, &mut stores);
+            bilinear("importance_in", 4.0, &mut loads, &mut samples);
+            out("importance_out", 1.0, &mut stores);
             atomics = flag(key.pass == Pass::ImportancePostB);
         }
         Pass::BlurSmart | Pass::BlurWide => {
-            loads.push(("ao_in".into(), 5));
-            out("ao_out", 1, &mut stores);
+            loads.push(("ao_in".into(), 5.0));
+            out("ao_out", 1.0, &mut stores);
         }
         // The compute-only pair loads its 16 x 16 texels and a two-texel border once
-        // (20 x 20 = 400 over 256 invocations: at most 2 each); both iterations read the tile.
+        // (20 x 20 = 400 over 256 invocations: 1.5625 each on average); both iterations read
+        // the tile.
         Pass::BlurSmartPair => {
-            loads.push(("ao_in".into(), (20 * 20u32).div_ceil(256)));
-            out("ao_out", 1, &mut stores);
+            loads.push(("ao_in".into(), 400.0 / 256.0));
+            out("ao_out", 1.0, &mut stores);
         }
         Pass::BlurNonSmart => {
-            loads.push(("ao_in".into(), 1));
-            bilinear("ao_in", 4, &mut loads, &mut samples);
-            out("ao_out", 1, &mut stores);
+            loads.push(("ao_in".into(), 1.0));
+            bilinear("ao_in", 4.0, &mut loads, &mut samples);
+            out("ao_out", 1.0, &mut stores);
         }
         Pass::ApplySmart => {
-            loads.push(("final_ao".into(), 1));
-            bilinear("final_ao", 3, &mut loads, &mut samples);
-            out("output", 1, &mut stores);
+            loads.push(("final_ao".into(), 1.0));
+            bilinear("final_ao", 3.0, &mut loads, &mut samples);
+            out("output", 1.0, &mut stores);
         }
         Pass::ApplyNonSmart => {
-            bilinear("final_ao", 4, &mut loads, &mut samples);
-            out("output", 1, &mut stores);
+            bilinear("final_ao", 4.0, &mut loads, &mut samples);
+            out("output", 1.0, &mut stores);
         }
         // The compute half apply loads, for its 16 x 16 pixels, 11 x 11 texels of slices 0
-        // and 3 once (242 over 256 invocations: at most 1 each) and filters by hand from
-        // there; the fragment apply filters each tap from four loads.
+        // and 3 once (242 over 256 invocations) and filters by hand from there; the fragment
+        // apply filters each tap from four loads.
         Pass::ApplyNonSmartHalf => {
-            let n = if compute {
-                (11 * 11 * 2u32).div_ceil(256)
-            } else {
-                4 * 2
-            };
+            let n = if compute { 242.0 / 256.0 } else { 4.0 * 2.0 };
             loads.push(("final_ao".into(), n));
-            out("output", 1, &mut stores);
+            out("output", 1.0, &mut stores);
         }
     }
-    let merge = |v: Vec<(String, u32)>| {
+    let merge = |v: Vec<(String, f64)>| {
         let mut m = BTreeMap::new();
         for (k, n) in v {
-            if n > 0 {
-                *m.entry(k).or_insert(0) += n;
+            if n > 0.0 {
+                *m.entry(k).or_insert(0.0) += n;
             }
         }
         m

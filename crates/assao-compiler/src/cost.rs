@@ -2,7 +2,11 @@
 //! binding, counted on naga's IR of the validated module. The templates have no loops (per-slice
 //! work is a function called once per slice), so a straight walk is exact; a branch counts its
 //! costlier side, which makes the count that of a texel that takes every branch (a non-sky
-//! texel, every adaptive tap). `assao bench` turns these counts into its cost model.
+//! texel, every adaptive tap). A branch on the invocation's index in its workgroup
+//! (`index + c < t`, how a workgroup shares a tile's loads) counts both sides weighted by the
+//! share of the workgroup's invocations that take each: the workgroup's mean, exact, so a
+//! tile of 400 entries loaded by 256 invocations counts 1.5625 loads, not the busiest
+//! invocation's 2. `assao bench` turns these counts into its cost model.
 
 use crate::compile::{parse_and_validate, render};
 use crate::Error;
@@ -12,41 +16,43 @@ use naga::{Expression, Handle, Statement};
 use serde::Serialize;
 use std::collections::BTreeMap;
 
-/// Per-invocation counts of one entry point, keyed by binding name.
-#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize)]
+/// Per-invocation counts of one entry point (the mean over a workgroup's invocations where
+/// they share work by their index), keyed by binding name.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct Cost {
     /// `textureLoad` calls per binding.
-    pub loads: BTreeMap<String, u32>,
+    pub loads: BTreeMap<String, f64>,
     /// `textureSample*` calls per binding (one filtered fetch each).
-    pub samples: BTreeMap<String, u32>,
+    pub samples: BTreeMap<String, f64>,
     /// `textureStore` calls per binding.
-    pub stores: BTreeMap<String, u32>,
+    pub stores: BTreeMap<String, f64>,
     /// Atomic operations (the load counter).
-    pub atomics: u32,
+    pub atomics: f64,
 }
 
 impl Cost {
     /// Every fetch (loads and samples).
-    pub fn fetches(&self) -> u32 {
+    pub fn fetches(&self) -> f64 {
         self.loads.values().chain(self.samples.values()).sum()
     }
 
-    fn add(&mut self, other: &Cost) {
+    /// Adds `other` times `weight`.
+    fn add(&mut self, other: &Cost, weight: f64) {
         for (into, from) in [
             (&mut self.loads, &other.loads),
             (&mut self.samples, &other.samples),
             (&mut self.stores, &other.stores),
         ] {
             for (k, v) in from {
-                *into.entry(k.clone()).or_default() += v;
+                *into.entry(k.clone()).or_default() += v * weight;
             }
         }
-        self.atomics += other.atomics;
+        self.atomics += other.atomics * weight;
     }
 
     /// The costlier of two branches (by fetches, then stores and atomics).
     fn max(a: Cost, b: Cost) -> Cost {
-        let weight = |c: &Cost| (c.fetches(), c.stores.values().sum::<u32>(), c.atomics);
+        let weight = |c: &Cost| [c.fetches(), c.stores.values().sum::<f64>(), c.atomics];
         if weight(&b) > weight(&a) {
             b
         } else {
@@ -55,9 +61,15 @@ impl Cost {
     }
 }
 
+/// Which arguments of a function hold the invocation's index in its workgroup (bit k:
+/// argument k).
+type IndexArgs = u64;
+
 struct Walker<'a> {
     module: &'a naga::Module,
-    functions: BTreeMap<Handle<naga::Function>, Cost>,
+    /// Invocations per workgroup of the entry point walked.
+    invocations: u32,
+    functions: BTreeMap<(Handle<naga::Function>, IndexArgs), Cost>,
 }
 
 impl Walker<'_> {
@@ -74,7 +86,44 @@ impl Walker<'_> {
         }
     }
 
-    fn block(&mut self, f: &naga::Function, block: &naga::Block) -> Result<Cost, String> {
+    /// Whether `e` is the invocation's index in its workgroup (possibly converted).
+    fn is_index(f: &naga::Function, index: IndexArgs, e: Handle<Expression>) -> bool {
+        match f.expressions[e] {
+            Expression::FunctionArgument(k) => k < 64 && index & (1 << k) != 0,
+            Expression::As { expr, .. } => Self::is_index(f, index, expr),
+            _ => false,
+        }
+    }
+
+    /// The share of a workgroup's invocations for which `condition` holds, where it is
+    /// `index < t` or `index + c < t` with literal `c` and `t`.
+    fn index_share(&self, f: &naga::Function, index: IndexArgs, condition: Handle<Expression>) -> Option<f64> {
+        let literal = |e: Handle<Expression>| match f.expressions[e] {
+            Expression::Literal(naga::Literal::I32(v)) => Some(i64::from(v)),
+            Expression::Literal(naga::Literal::U32(v)) => Some(i64::from(v)),
+            _ => None,
+        };
+        let Expression::Binary { op: naga::BinaryOperator::Less, left, right } = f.expressions[condition] else {
+            return None;
+        };
+        let t = literal(right)?;
+        let c = if Self::is_index(f, index, left) {
+            0
+        } else {
+            match f.expressions[left] {
+                Expression::Binary { op: naga::BinaryOperator::Add, left: a, right: b }
+                    if Self::is_index(f, index, a) =>
+                {
+                    literal(b)?
+                }
+                _ => return None,
+            }
+        };
+        let n = i64::from(self.invocations);
+        Some((t - c).clamp(0, n) as f64 / n as f64)
+    }
+
+    fn block(&mut self, f: &naga::Function, index: IndexArgs, block: &naga::Block) -> Result<Cost, String> {
         let mut cost = Cost::default();
         for s in block.iter() {
             match s {
@@ -82,34 +131,53 @@ impl Walker<'_> {
                     for e in range.clone() {
                         match f.expressions[e] {
                             Expression::ImageLoad { image, .. } => {
-                                *cost.loads.entry(self.global_name(f, image)?).or_default() += 1
+                                *cost.loads.entry(self.global_name(f, image)?).or_default() += 1.0
                             }
                             Expression::ImageSample { image, .. } => {
-                                *cost.samples.entry(self.global_name(f, image)?).or_default() += 1
+                                *cost.samples.entry(self.global_name(f, image)?).or_default() += 1.0
                             }
                             _ => {}
                         }
                     }
                 }
                 Statement::ImageStore { image, .. } => {
-                    *cost.stores.entry(self.global_name(f, *image)?).or_default() += 1
+                    *cost.stores.entry(self.global_name(f, *image)?).or_default() += 1.0
                 }
-                Statement::Atomic { .. } => cost.atomics += 1,
-                Statement::Call { function, .. } => {
-                    let callee = self.function(*function)?;
-                    cost.add(&callee);
+                Statement::Atomic { .. } => cost.atomics += 1.0,
+                Statement::Call {
+                    function,
+                    arguments,
+                    ..
+                } => {
+                    let callee_index = arguments
+                        .iter()
+                        .enumerate()
+                        .filter(|&(k, &a)| k < 64 && Self::is_index(f, index, a))
+                        .fold(0, |m, (k, _)| m | 1 << k);
+                    let callee = self.function(*function, callee_index)?;
+                    cost.add(&callee, 1.0);
                 }
-                Statement::Block(b) => cost.add(&self.block(f, b)?),
-                Statement::If { accept, reject, .. } => {
-                    let (a, r) = (self.block(f, accept)?, self.block(f, reject)?);
-                    cost.add(&Cost::max(a, r));
+                Statement::Block(b) => cost.add(&self.block(f, index, b)?, 1.0),
+                Statement::If {
+                    condition,
+                    accept,
+                    reject,
+                } => {
+                    let (a, r) = (self.block(f, index, accept)?, self.block(f, index, reject)?);
+                    match self.index_share(f, index, *condition) {
+                        Some(share) => {
+                            cost.add(&a, share);
+                            cost.add(&r, 1.0 - share);
+                        }
+                        None => cost.add(&Cost::max(a, r), 1.0),
+                    }
                 }
                 Statement::Switch { cases, .. } => {
                     let mut worst = Cost::default();
                     for c in cases {
-                        worst = Cost::max(worst, self.block(f, &c.body)?);
+                        worst = Cost::max(worst, self.block(f, index, &c.body)?);
                     }
-                    cost.add(&worst);
+                    cost.add(&worst, 1.0);
                 }
                 Statement::Loop { .. } => {
                     return Err(
@@ -122,27 +190,41 @@ impl Walker<'_> {
         Ok(cost)
     }
 
-    fn function(&mut self, h: Handle<naga::Function>) -> Result<Cost, String> {
-        if let Some(c) = self.functions.get(&h) {
+    fn function(&mut self, h: Handle<naga::Function>, index: IndexArgs) -> Result<Cost, String> {
+        if let Some(c) = self.functions.get(&(h, index)) {
             return Ok(c.clone());
         }
         let f = &self.module.functions[h];
-        let c = self.block(f, &f.body)?;
-        self.functions.insert(h, c.clone());
+        let c = self.block(f, index, &f.body)?;
+        self.functions.insert((h, index), c.clone());
         Ok(c)
     }
 }
 
 /// The cost of each entry point of a validated module, by entry point name.
 pub fn module_cost(module: &naga::Module) -> Result<BTreeMap<String, Cost>, String> {
-    let mut w = Walker {
-        module,
-        functions: BTreeMap::new(),
-    };
     module
         .entry_points
         .iter()
-        .map(|ep| Ok((ep.name.clone(), w.block(&ep.function, &ep.function.body)?)))
+        .map(|ep| {
+            let mut w = Walker {
+                module,
+                invocations: ep.workgroup_size.iter().product::<u32>().max(1),
+                functions: BTreeMap::new(),
+            };
+            let index = ep
+                .function
+                .arguments
+                .iter()
+                .enumerate()
+                .filter(|(k, a)| {
+                    *k < 64
+                        && a.binding
+                            == Some(naga::Binding::BuiltIn(naga::BuiltIn::LocalInvocationIndex))
+                })
+                .fold(0, |m, (k, _)| m | 1 << k);
+            Ok((ep.name.clone(), w.block(&ep.function, index, &ep.function.body)?))
+        })
         .collect()
 }
 

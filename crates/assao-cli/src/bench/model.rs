@@ -122,14 +122,14 @@ impl Model {
             let mut fetches = 0.0;
             let mut bytes = 0.0;
             for b in &binds {
-                let n = cost.loads.get(b.name).copied().unwrap_or(0)
-                    + cost.samples.get(b.name).copied().unwrap_or(0);
+                let n = cost.loads.get(b.name).copied().unwrap_or(0.0)
+                    + cost.samples.get(b.name).copied().unwrap_or(0.0);
                 match b.kind {
-                    BindingKind::Texture { .. } if n > 0 => {
+                    BindingKind::Texture { .. } if n > 0.0 => {
                         let (format, footprint) = read(b.resource).ok_or_else(|| {
                             anyhow!("{}: no footprint for {:?}", step.key, b.resource)
                         })?;
-                        let count = n as f64 * texels;
+                        let count = n * texels;
                         fetches += count;
                         fetch_s += count / limits.rate(format);
                         bytes += footprint;
@@ -150,7 +150,7 @@ impl Model {
                             }
                             Some(_) => 0.0,
                             None => {
-                                let stores = cost.stores.get(b.name).copied().unwrap_or(0) as f64;
+                                let stores = cost.stores.get(b.name).copied().unwrap_or(0.0);
                                 stores * texels * storage(format).bytes() as f64
                             }
                         };
