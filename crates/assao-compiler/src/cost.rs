@@ -97,13 +97,23 @@ impl Walker<'_> {
 
     /// The share of a workgroup's invocations for which `condition` holds, where it is
     /// `index < t` or `index + c < t` with literal `c` and `t`.
-    fn index_share(&self, f: &naga::Function, index: IndexArgs, condition: Handle<Expression>) -> Option<f64> {
+    fn index_share(
+        &self,
+        f: &naga::Function,
+        index: IndexArgs,
+        condition: Handle<Expression>,
+    ) -> Option<f64> {
         let literal = |e: Handle<Expression>| match f.expressions[e] {
             Expression::Literal(naga::Literal::I32(v)) => Some(i64::from(v)),
             Expression::Literal(naga::Literal::U32(v)) => Some(i64::from(v)),
             _ => None,
         };
-        let Expression::Binary { op: naga::BinaryOperator::Less, left, right } = f.expressions[condition] else {
+        let Expression::Binary {
+            op: naga::BinaryOperator::Less,
+            left,
+            right,
+        } = f.expressions[condition]
+        else {
             return None;
         };
         let t = literal(right)?;
@@ -111,11 +121,11 @@ impl Walker<'_> {
             0
         } else {
             match f.expressions[left] {
-                Expression::Binary { op: naga::BinaryOperator::Add, left: a, right: b }
-                    if Self::is_index(f, index, a) =>
-                {
-                    literal(b)?
-                }
+                Expression::Binary {
+                    op: naga::BinaryOperator::Add,
+                    left: a,
+                    right: b,
+                } if Self::is_index(f, index, a) => literal(b)?,
                 _ => return None,
             }
         };
@@ -123,7 +133,12 @@ impl Walker<'_> {
         Some((t - c).clamp(0, n) as f64 / n as f64)
     }
 
-    fn block(&mut self, f: &naga::Function, index: IndexArgs, block: &naga::Block) -> Result<Cost, String> {
+    fn block(
+        &mut self,
+        f: &naga::Function,
+        index: IndexArgs,
+        block: &naga::Block,
+    ) -> Result<Cost, String> {
         let mut cost = Cost::default();
         for s in block.iter() {
             match s {
@@ -223,7 +238,10 @@ pub fn module_cost(module: &naga::Module) -> Result<BTreeMap<String, Cost>, Stri
                             == Some(naga::Binding::BuiltIn(naga::BuiltIn::LocalInvocationIndex))
                 })
                 .fold(0, |m, (k, _)| m | 1 << k);
-            Ok((ep.name.clone(), w.block(&ep.function, index, &ep.function.body)?))
+            Ok((
+                ep.name.clone(),
+                w.block(&ep.function, index, &ep.function.body)?,
+            ))
         })
         .collect()
 }

@@ -258,7 +258,7 @@ pub fn markdown(meta: &Meta, rows: &[Row]) -> String {
         );
         let _ = writeln!(
             out,
-            "The cost model: per pass, the texture fetches (each module's static count per invocation, from its naga IR, times the texels it computes) and the bytes it must move (each texture it reads once, each texel it writes once); its lower bound is the larger of fetches / fetch rate (by format) and bytes / bandwidth, summed over the passes. The ratio is measured median / bound: 1 would be a pass running at the machine's measured limit.\n"
+            "The cost model: per pass, the texture fetches (each module's static count per invocation, from its naga IR: a texel that takes every data-dependent branch, and the workgroup's mean where invocations share a tile's loads by their index; times the texels it computes) and the bytes it must move (each texture it reads once, each texel it writes once); its lower bound is the larger of fetches / fetch rate (by format) and bytes / bandwidth, summed over the passes. The ratio is measured median / bound: 1 would be a pass running at the machine's measured limit.\n"
         );
     }
     let _ = writeln!(
