@@ -3,10 +3,11 @@
 //! work is a function called once per slice), so a straight walk is exact; a branch counts its
 //! costlier side, which makes the count that of a texel that takes every branch (a non-sky
 //! texel, every adaptive tap). A branch on the invocation's index in its workgroup
-//! (`index + c < t`, how a workgroup shares a tile's loads) counts both sides weighted by the
-//! share of the workgroup's invocations that take each: the workgroup's mean, exact, so a
-//! tile of 400 entries loaded by 256 invocations counts 1.5625 loads, not the busiest
-//! invocation's 2. `assao bench` turns these counts into its cost model.
+//! (`index + c < t` or `== t`: how a workgroup shares a tile's loads or elects one
+//! invocation) counts both sides, weighted by the share of the workgroup's invocations that
+//! take each: the workgroup's mean, exact, so a tile of 400 entries loaded by 256 invocations
+//! counts 1.5625 loads, not the busiest invocation's 2. `assao bench` turns these counts into
+//! its cost model.
 
 use crate::compile::{parse_and_validate, render};
 use crate::Error;
@@ -96,24 +97,20 @@ impl Walker<'_> {
     }
 
     /// The share of a workgroup's invocations for which `condition` holds, where it is
-    /// `index < t` or `index + c < t` with literal `c` and `t`.
+    /// `index + c < t` or `index + c == t` (`+ c` optional) with literal `c` and `t`.
     fn index_share(
         &self,
         f: &naga::Function,
         index: IndexArgs,
         condition: Handle<Expression>,
     ) -> Option<f64> {
+        use naga::BinaryOperator::{Add, Equal, Less};
         let literal = |e: Handle<Expression>| match f.expressions[e] {
             Expression::Literal(naga::Literal::I32(v)) => Some(i64::from(v)),
             Expression::Literal(naga::Literal::U32(v)) => Some(i64::from(v)),
             _ => None,
         };
-        let Expression::Binary {
-            op: naga::BinaryOperator::Less,
-            left,
-            right,
-        } = f.expressions[condition]
-        else {
+        let Expression::Binary { op, left, right } = f.expressions[condition] else {
             return None;
         };
         let t = literal(right)?;
@@ -122,15 +119,21 @@ impl Walker<'_> {
         } else {
             match f.expressions[left] {
                 Expression::Binary {
-                    op: naga::BinaryOperator::Add,
+                    op: Add,
                     left: a,
                     right: b,
                 } if Self::is_index(f, index, a) => literal(b)?,
                 _ => return None,
             }
         };
+        // Invocations 0..n hold index + c in c..c + n.
         let n = i64::from(self.invocations);
-        Some((t - c).clamp(0, n) as f64 / n as f64)
+        let taking = match op {
+            Less => (t - c).clamp(0, n),
+            Equal => i64::from((c..c + n).contains(&t)),
+            _ => return None,
+        };
+        Some(taking as f64 / n as f64)
     }
 
     fn block(
