@@ -88,7 +88,10 @@ fn expected(key: &PassKey) -> Cost {
             let neighbours = key.pass == Pass::Generate
                 && f.intersects(Features::DEPTH_EDGES | Features::DETAIL_AO);
             // Centre, the four neighbours for edges or detail (§4.5, §4.7), two sides a tap.
-            loads.push(("depths".into(), 1.0 + 4.0 * flag(neighbours) + 2.0 * taps));
+            loads.push((
+                "depths".into(),
+                1.0 + 4.0 * flag(neighbours) + f64::from(kernel::TAP_DEPTH_LOADS) * taps,
+            ));
             let normal_edges = key.pass == Pass::Generate && f.contains(Features::NORMAL_EDGES);
             // The slice's normals that prepare decoded, where it did.
             let normals = if slice_normals {

@@ -49,6 +49,27 @@ pub const ADAPTIVE_EXTRA_TAPS: u32 = MAX_TAPS - ADAPTIVE_BASE_TAPS;
 /// masked fetches. Not in the spec; the result is unchanged. Measured on an NVIDIA H200
 /// (`docs/bench/h200-6b41688`): Highest 1.4–3.3 % faster with 4, no faster with 8.
 pub const ADAPTIVE_TAP_GROUP: u32 = 4;
+
+/// The extra taps the adaptive generate evaluates (fetches) for a pixel whose tap count is
+/// `last` (spec §6.4 step 5: `min(32, 5 + n)`): every tap of each group of
+/// [`ADAPTIVE_TAP_GROUP`] that starts below `last`.
+pub const fn adaptive_taps_evaluated(last: u32) -> u32 {
+    let mut evaluated = 0;
+    let mut start = ADAPTIVE_BASE_TAPS;
+    while start < MAX_TAPS && start < last {
+        let end = if start + ADAPTIVE_TAP_GROUP < MAX_TAPS {
+            start + ADAPTIVE_TAP_GROUP
+        } else {
+            MAX_TAPS
+        };
+        evaluated += end - start;
+        start = end;
+    }
+    evaluated
+}
+
+/// Depth loads of one tap: the two samples mirrored about the pixel (spec §4.4).
+pub const TAP_DEPTH_LOADS: u32 = 2;
 /// The base pass stores its weight sum divided by this, to fit UNORM8 (spec §4.9).
 pub const ADAPTIVE_BASE_WEIGHT_SCALE: f32 = 20.0;
 /// Depth MIP levels including level 0 (spec §1.1).
@@ -105,6 +126,24 @@ mod tests {
         for (a, b) in m.iter().zip(want) {
             assert!((a - b).abs() < 6e-5, "{m:?}");
         }
+    }
+
+    #[test]
+    fn adaptive_taps_evaluated_by_whole_groups() {
+        // Groups 5..9, 9..13, ..., 25..29, 29..32 (27 taps: six of 4 and one of 3).
+        let cases = [
+            (5, 0),
+            (6, 4),
+            (9, 4),
+            (10, 8),
+            (29, 24),
+            (30, 27),
+            (32, 27),
+        ];
+        for (last, want) in cases {
+            assert_eq!(adaptive_taps_evaluated(last), want, "last {last}");
+        }
+        assert_eq!(adaptive_taps_evaluated(MAX_TAPS), ADAPTIVE_EXTRA_TAPS);
     }
 
     #[test]

@@ -3,6 +3,11 @@
 //! must move at least (every texture it reads once, every texel it writes once), and from the
 //! measured [`Limits`] the lower bound of its GPU time: the larger of fetches / fetch rate and
 //! bytes / bandwidth. The sum over the steps bounds the frame.
+//!
+//! The static count is that of a texel taking every branch; where the generate passes branch
+//! on the scene, the model takes the scene's own [`TexelMix`] instead: a sky texel loads its
+//! depth and returns, and an adaptive texel evaluates the extra taps its importance asks for
+//! (in whole groups), not all 27.
 
 use super::limits::{FetchFormat, Limits};
 use anyhow::{anyhow, Result};
@@ -10,7 +15,7 @@ use assao_compiler::cost::{key_cost, Cost};
 use assao_compiler::TemplateSet;
 use assao_model::bindings::{self, BindingKind, Resource, StorageFormat};
 use assao_model::uniforms::{depth_mip_levels, sizes};
-use assao_model::{DepthPrecision, Pass, PassKey};
+use assao_model::{kernel, DepthPrecision, Features, Pass, PassKey};
 use assao_runtime::{StepInfo, Written};
 use std::collections::HashMap;
 
@@ -34,6 +39,56 @@ pub struct FrameCost {
     pub fetches: f64,
     pub bytes: f64,
     pub bound_s: f64,
+    /// The texel mix the frame was modelled with.
+    pub mix: TexelMix,
+}
+
+impl FrameCost {
+    /// The mean of frames with the same passes (one per scene), or `None` for no frame.
+    pub fn mean(frames: &[FrameCost]) -> Option<FrameCost> {
+        let first = frames.first()?;
+        let n = frames.len() as f64;
+        let mut mean = FrameCost {
+            passes: first
+                .passes
+                .iter()
+                .map(|(p, _)| (*p, PassCost::default()))
+                .collect(),
+            mix: TexelMix {
+                non_sky: 0.0,
+                extra_taps: first.mix.extra_taps.map(|_| 0.0),
+            },
+            ..FrameCost::default()
+        };
+        for f in frames {
+            mean.mix.non_sky += f.mix.non_sky / n;
+            if let (Some(m), Some(e)) = (&mut mean.mix.extra_taps, f.mix.extra_taps) {
+                *m += e / n;
+            }
+            mean.fetches += f.fetches / n;
+            mean.bytes += f.bytes / n;
+            mean.bound_s += f.bound_s / n;
+            for ((_, into), (_, c)) in mean.passes.iter_mut().zip(&f.passes) {
+                into.fetches += c.fetches / n;
+                into.bytes += c.bytes / n;
+                into.fetch_s += c.fetch_s / n;
+                into.bytes_s += c.bytes_s / n;
+                into.bound_s += c.bound_s / n;
+            }
+        }
+        Some(mean)
+    }
+}
+
+/// What a scene's texels do where the generate passes branch on data.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct TexelMix {
+    /// The share of texels that are not sky (a sky texel loads its depth and returns).
+    pub non_sky: f64,
+    /// The adaptive generate: the mean extra taps a non-sky texel evaluates
+    /// (`kernel::adaptive_taps_evaluated` of its tap count), from the frame's own importance
+    /// map and load counter.
+    pub extra_taps: Option<f64>,
 }
 
 /// Static costs per module, computed once.
@@ -76,6 +131,7 @@ impl Model {
         viewport: [u32; 2],
         depth: DepthPrecision,
         limits: &Limits,
+        mix: TexelMix,
     ) -> Result<FrameCost> {
         let [full, half, quarter] = sizes(viewport);
         let area = |s: [u32; 2]| s[0] as f64 * s[1] as f64;
@@ -85,9 +141,15 @@ impl Model {
         };
         let levels = depth_mip_levels(viewport);
         let level_area = |k: u32| area([(half[0] >> k).max(1), (half[1] >> k).max(1)]);
-        let mut frame = FrameCost::default();
+        let mut frame = FrameCost {
+            mix,
+            ..FrameCost::default()
+        };
         for step in steps {
-            let cost = self.cost(&step.key)?.clone();
+            let mut cost = self.cost(&step.key)?.clone();
+            if matches!(step.pass, Pass::Generate | Pass::AdaptiveBase) {
+                apply_mix(&mut cost, &step.key, mix);
+            }
             let binds = bindings::bindings(&step.key);
             let texels = step.texels as f64;
             let mip = match step.writes {
@@ -187,5 +249,102 @@ impl Model {
             frame.bound_s += bound_s;
         }
         Ok(frame)
+    }
+}
+
+/// Turns the static count of a generate pass (a non-sky texel, every adaptive tap) into the
+/// mean over the scene's texels.
+fn apply_mix(cost: &mut Cost, key: &PassKey, mix: TexelMix) {
+    let depths = bindings::bindings(key)
+        .into_iter()
+        .find(|b| matches!(b.resource, Resource::Depths | Resource::DepthsLevel0))
+        .map(|b| b.name);
+    if let (Pass::Generate, Some(extra), Some(name)) = (key.pass, mix.extra_taps, depths) {
+        if key.features.contains(Features::ADAPTIVE) {
+            let skipped = f64::from(kernel::ADAPTIVE_EXTRA_TAPS) - extra;
+            if let Some(n) = cost.loads.get_mut(name) {
+                *n -= f64::from(kernel::TAP_DEPTH_LOADS) * skipped;
+            }
+        }
+    }
+    for (name, n) in cost.loads.iter_mut().chain(cost.samples.iter_mut()) {
+        // A sky texel's one fetch: its own depth.
+        let sky = if Some(name.as_str()) == depths {
+            1.0
+        } else {
+            0.0
+        };
+        *n = mix.non_sky * *n + (1.0 - mix.non_sky) * sky;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use assao_model::{Quality, Stage};
+
+    fn highest_generate() -> PassKey {
+        PassKey::all_in(Stage::Compute)
+            .into_iter()
+            .find(|k| {
+                k.pass == Pass::Generate
+                    && k.quality == Some(Quality::Highest)
+                    && k.features.contains(Features::ADAPTIVE)
+            })
+            .expect("an adaptive generate key")
+    }
+
+    #[test]
+    fn the_mix_scales_the_static_count() {
+        let key = highest_generate();
+        let cost = key_cost(&TemplateSet::embedded().unwrap(), &key).unwrap();
+        let depths = |c: &Cost| c.loads["depths"];
+        // Every texel non-sky and every extra tap: the static count.
+        let mut all = cost.clone();
+        let every = f64::from(kernel::ADAPTIVE_EXTRA_TAPS);
+        apply_mix(
+            &mut all,
+            &key,
+            TexelMix {
+                non_sky: 1.0,
+                extra_taps: Some(every),
+            },
+        );
+        assert_eq!(all, cost);
+        // No extra tap: two depth loads fewer a tap, nothing else changes.
+        let mut none = cost.clone();
+        apply_mix(
+            &mut none,
+            &key,
+            TexelMix {
+                non_sky: 1.0,
+                extra_taps: Some(0.0),
+            },
+        );
+        assert_eq!(depths(&none), depths(&cost) - 2.0 * every);
+        assert_eq!(none.fetches(), cost.fetches() - 2.0 * every);
+        // All sky: one depth load a texel and no other fetch.
+        let mut sky = cost.clone();
+        apply_mix(
+            &mut sky,
+            &key,
+            TexelMix {
+                non_sky: 0.0,
+                extra_taps: Some(every),
+            },
+        );
+        assert_eq!(sky.fetches(), 1.0);
+        assert_eq!(depths(&sky), 1.0);
+        // Half sky, half taking every branch: the mean.
+        let mut half = cost.clone();
+        apply_mix(
+            &mut half,
+            &key,
+            TexelMix {
+                non_sky: 0.5,
+                extra_taps: Some(every),
+            },
+        );
+        assert_eq!(half.fetches(), 0.5 * cost.fetches() + 0.5);
     }
 }

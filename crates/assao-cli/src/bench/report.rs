@@ -258,7 +258,7 @@ pub fn markdown(meta: &Meta, rows: &[Row]) -> String {
         );
         let _ = writeln!(
             out,
-            "The cost model: per pass, the texture fetches (each module's static count per invocation, from its naga IR: a texel that takes every data-dependent branch, and the workgroup's mean where invocations share a tile's loads by their index; times the texels it computes) and the bytes it must move (each texture it reads once, each texel it writes once); its lower bound is the larger of fetches / fetch rate (by format) and bytes / bandwidth, summed over the passes. The ratio is measured median / bound: 1 would be a pass running at the machine's measured limit.\n"
+            "The cost model: per pass, the texture fetches (each module's static count per invocation, from its naga IR: a texel that takes every data-dependent branch, and the workgroup's mean where invocations share a tile's loads by their index; times the texels it computes; in the generate passes the mean over the scenes' texels instead, a sky texel loading only its depth and an adaptive texel only the extra taps its importance map and the load counter of the timed frames gave it) and the bytes it must move (each texture it reads once, each texel it writes once); its lower bound is the larger of fetches / fetch rate (by format) and bytes / bandwidth, summed over the passes. The ratio is measured median / bound: 1 would be a pass running at the machine's measured limit.\n"
         );
     }
     let _ = writeln!(
@@ -359,6 +359,19 @@ pub fn markdown(meta: &Meta, rows: &[Row]) -> String {
                 t.total.median_ms,
                 t.total_every_pass.median_ms
             );
+            if let Some(m) = &t.model {
+                let taps = m.mix.extra_taps.map_or(String::new(), |e| {
+                    format!(
+                        "; a non-sky texel of the adaptive generate evaluated {e:.2} of its {} extra taps on average",
+                        assao_model::kernel::ADAPTIVE_EXTRA_TAPS
+                    )
+                });
+                let _ = writeln!(
+                    out,
+                    "Modelled with the scenes' texels: {:.1} % not sky{taps}.\n",
+                    100.0 * m.mix.non_sky
+                );
+            }
             let _ = writeln!(
                 out,
                 "| pass | GPU ms (median) | fetches / px | bytes / px | fetch bound ms | byte bound ms | bound ms | × bound |\n|---|---|---|---|---|---|---|---|"

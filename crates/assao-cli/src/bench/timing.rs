@@ -1,7 +1,7 @@
 //! GPU time from timestamp queries (per pass and in total), CPU recording time and memory.
 
 use super::limits::Limits;
-use super::model::{FrameCost, Model};
+use super::model::{FrameCost, Model, TexelMix};
 use super::Config;
 use anyhow::{Context as _, Result};
 use assao_reference::scene::{encode_normal_unorm8, DepthConvention, Scene};
@@ -55,6 +55,8 @@ struct SceneTextures {
     depth: wgpu::TextureView,
     normals: wgpu::TextureView,
     projection: glam::Mat4,
+    /// Per full-resolution pixel, row-major: whether it shows sky (the cost model's texel mix).
+    sky: Vec<bool>,
 }
 
 /// Keeps one effect per size and the scenes' input textures across configurations.
@@ -149,6 +151,9 @@ impl Timer {
                 depth: depth.create_view(&Default::default()),
                 normals: normals.create_view(&Default::default()),
                 projection: render.projection,
+                sky: (0..render.device_depth.len())
+                    .map(|i| render.is_sky(i))
+                    .collect(),
             }
         })
     }
@@ -165,7 +170,7 @@ impl Timer {
         model: &mut Model,
         limits: &Limits,
     ) -> Result<Timing> {
-        let mut frame_cost = None;
+        let mut frame_costs = Vec::new();
         let mut totals = Vec::new();
         let mut totals_every_pass = Vec::new();
         let mut per_pass: BTreeMap<usize, (Pass, Vec<f64>)> = BTreeMap::new();
@@ -219,9 +224,6 @@ impl Timer {
                 }
             }
             let infos: Vec<StepInfo> = effect.steps().collect();
-            if frame_cost.is_none() {
-                frame_cost = Some(model.frame(&infos, size, config.depth, limits)?);
-            }
             let steps: Vec<Pass> = infos.iter().map(|s| s.pass).collect();
             if steps.is_empty() {
                 anyhow::bail!("{}: the frame recorded no pass to time", config.preset.name);
@@ -289,6 +291,18 @@ impl Timer {
                     done += count;
                 }
             }
+            // After the timed frames (a readback idles the GPU): the model of this scene's
+            // frame, with its texels' mix from the last frame's own importance.
+            let adaptive = infos.iter().any(|s| s.pass == Pass::ImportancePostB);
+            let mix = texel_mix(
+                &self.device,
+                &self.queue,
+                effect,
+                &textures.sky,
+                size,
+                adaptive.then_some(config.settings.adaptive_quality_limit),
+            )?;
+            frame_costs.push(model.frame(&infos, size, config.depth, limits, mix)?);
         }
         let memory_bytes = self.effects[&(size, config.depth)].allocated_bytes();
         let frames_measured = totals.len();
@@ -303,9 +317,65 @@ impl Timer {
             record_us: Spread::of(record_us).median_ms,
             memory_bytes,
             frames: frames_measured,
-            model: frame_cost,
+            model: FrameCost::mean(&frame_costs),
         })
     }
+}
+
+/// The share of non-sky texels and, where `adaptive_limit` is given (the adaptive generate
+/// ran), the mean extra taps a non-sky texel evaluated, from the last frame's importance map
+/// and load counter read back (spec §6.3, §6.4: the texel of slice s at half-resolution p
+/// samples the importance at the centre of full-resolution pixel 2p + (s mod 2, s / 2), so
+/// the full-resolution pixels enumerate every slice's texels once).
+fn texel_mix(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    effect: &Effect,
+    sky: &[bool],
+    size: [u32; 2],
+    adaptive_limit: Option<f32>,
+) -> Result<TexelMix> {
+    use assao_model::kernel;
+    use assao_reference::oracle::{bilinear, limiter, mean_importance};
+    let non_sky_count = sky.iter().filter(|s| !**s).count();
+    let non_sky = non_sky_count as f64 / sky.len().max(1) as f64;
+    let Some(limit) = adaptive_limit else {
+        return Ok(TexelMix {
+            non_sky,
+            extra_taps: None,
+        });
+    };
+    let inter = effect
+        .intermediates()
+        .context("no intermediates after a frame")?;
+    let importance = inter
+        .importance
+        .context("an adaptive frame without an importance map")?;
+    let quarter = [importance.width(), importance.height()];
+    let map = gpu::read_texture(device, queue, importance, 0, 0);
+    let counter = gpu::read_buffer(device, queue, inter.load_counter);
+    let counter = u32::from_le_bytes(counter[..4].try_into().context("the load counter")?);
+    let limiter = limiter(limit, mean_importance(counter, quarter));
+    let [w, h] = size;
+    let mut evaluated = 0u64;
+    for y in 0..h {
+        for x in 0..w {
+            if sky[(y * w + x) as usize] {
+                continue;
+            }
+            let uv = glam::Vec2::new((x as f32 + 0.5) / w as f32, (y as f32 + 0.5) / h as f32);
+            let wanted = bilinear(quarter, uv, |ix, iy| {
+                f32::from(map[(iy * quarter[0] + ix) as usize]) / 255.0
+            });
+            let n = (kernel::ADAPTIVE_EXTRA_TAPS as f32 * wanted * limiter + 0.5) as u32;
+            let last = kernel::MAX_TAPS.min(kernel::ADAPTIVE_BASE_TAPS + n);
+            evaluated += u64::from(kernel::adaptive_taps_evaluated(last));
+        }
+    }
+    Ok(TexelMix {
+        non_sky,
+        extra_taps: Some(evaluated as f64 / non_sky_count.max(1) as f64),
+    })
 }
 
 fn read_queries(
