@@ -171,6 +171,7 @@ impl Timer {
         limits: &Limits,
     ) -> Result<Timing> {
         let mut frame_costs = Vec::new();
+        let mut pending = Vec::new();
         let mut totals = Vec::new();
         let mut totals_every_pass = Vec::new();
         let mut per_pass: BTreeMap<usize, (Pass, Vec<f64>)> = BTreeMap::new();
@@ -291,17 +292,20 @@ impl Timer {
                     done += count;
                 }
             }
-            // After the timed frames (a readback idles the GPU): the model of this scene's
-            // frame, with its texels' mix from the last frame's own importance.
-            let adaptive = infos.iter().any(|s| s.pass == Pass::ImportancePostB);
-            let mix = texel_mix(
-                &self.device,
-                &self.queue,
-                effect,
-                &textures.sky,
-                size,
-                adaptive.then_some(config.settings.adaptive_quality_limit),
-            )?;
+            // After the timed frames: the last frame's importance map and load counter (a
+            // short readback; the texel mix they imply is computed after the last scene, so
+            // the CPU work does not idle the GPU between scenes).
+            let adaptive = infos
+                .iter()
+                .any(|s| s.pass == Pass::ImportancePostB)
+                .then(|| read_importance(&self.device, &self.queue, effect))
+                .transpose()?;
+            pending.push((scene.name.clone(), infos, adaptive));
+        }
+        for (name, infos, adaptive) in pending {
+            let sky = &self.inputs[&(name, size)].sky;
+            let limit = config.settings.adaptive_quality_limit;
+            let mix = texel_mix(sky, size, adaptive.as_ref().map(|a| (a, limit)));
             frame_costs.push(model.frame(&infos, size, config.depth, limits, mix)?);
         }
         let memory_bytes = self.effects[&(size, config.depth)].allocated_bytes();
@@ -322,60 +326,66 @@ impl Timer {
     }
 }
 
-/// The share of non-sky texels and, where `adaptive_limit` is given (the adaptive generate
-/// ran), the mean extra taps a non-sky texel evaluated, from the last frame's importance map
-/// and load counter read back (spec §6.3, §6.4: the texel of slice s at half-resolution p
-/// samples the importance at the centre of full-resolution pixel 2p + (s mod 2, s / 2), so
-/// the full-resolution pixels enumerate every slice's texels once).
-fn texel_mix(
+/// The adaptive frame's importance map (after the smoothings), its size and the load counter.
+struct Importance {
+    map: Vec<u8>,
+    size: [u32; 2],
+    counter: u32,
+}
+
+fn read_importance(
     device: &wgpu::Device,
     queue: &wgpu::Queue,
     effect: &Effect,
-    sky: &[bool],
-    size: [u32; 2],
-    adaptive_limit: Option<f32>,
-) -> Result<TexelMix> {
+) -> Result<Importance> {
+    let inter = effect
+        .intermediates()
+        .context("no intermediates after a frame")?;
+    let texture = inter
+        .importance
+        .context("an adaptive frame without an importance map")?;
+    let counter = gpu::read_buffer(device, queue, inter.load_counter);
+    Ok(Importance {
+        map: gpu::read_texture(device, queue, texture, 0, 0),
+        size: [texture.width(), texture.height()],
+        counter: u32::from_le_bytes(counter[..4].try_into().context("the load counter")?),
+    })
+}
+
+/// The share of non-sky texels and, for an adaptive frame (its importance and adaptive
+/// limit), the mean extra taps a non-sky texel evaluated (spec §6.3, §6.4: the texel of slice
+/// s at half-resolution p samples the importance at the centre of full-resolution pixel
+/// 2p + (s mod 2, s / 2), so the full-resolution pixels enumerate every slice's texels once).
+fn texel_mix(sky: &[bool], size: [u32; 2], adaptive: Option<(&Importance, f32)>) -> TexelMix {
     use assao_model::kernel;
     use assao_reference::oracle::{bilinear, limiter, mean_importance};
     let non_sky_count = sky.iter().filter(|s| !**s).count();
     let non_sky = non_sky_count as f64 / sky.len().max(1) as f64;
-    let Some(limit) = adaptive_limit else {
-        return Ok(TexelMix {
-            non_sky,
-            extra_taps: None,
-        });
-    };
-    let inter = effect
-        .intermediates()
-        .context("no intermediates after a frame")?;
-    let importance = inter
-        .importance
-        .context("an adaptive frame without an importance map")?;
-    let quarter = [importance.width(), importance.height()];
-    let map = gpu::read_texture(device, queue, importance, 0, 0);
-    let counter = gpu::read_buffer(device, queue, inter.load_counter);
-    let counter = u32::from_le_bytes(counter[..4].try_into().context("the load counter")?);
-    let limiter = limiter(limit, mean_importance(counter, quarter));
-    let [w, h] = size;
-    let mut evaluated = 0u64;
-    for y in 0..h {
-        for x in 0..w {
-            if sky[(y * w + x) as usize] {
-                continue;
+    let extra_taps = adaptive.map(|(importance, limit)| {
+        let q = importance.size;
+        let limiter = limiter(limit, mean_importance(importance.counter, q));
+        let [w, h] = size;
+        let mut evaluated = 0u64;
+        for y in 0..h {
+            for x in 0..w {
+                if sky[(y * w + x) as usize] {
+                    continue;
+                }
+                let uv = glam::Vec2::new((x as f32 + 0.5) / w as f32, (y as f32 + 0.5) / h as f32);
+                let wanted = bilinear(q, uv, |ix, iy| {
+                    f32::from(importance.map[(iy * q[0] + ix) as usize]) / 255.0
+                });
+                let n = (kernel::ADAPTIVE_EXTRA_TAPS as f32 * wanted * limiter + 0.5) as u32;
+                let last = kernel::MAX_TAPS.min(kernel::ADAPTIVE_BASE_TAPS + n);
+                evaluated += u64::from(kernel::adaptive_taps_evaluated(last));
             }
-            let uv = glam::Vec2::new((x as f32 + 0.5) / w as f32, (y as f32 + 0.5) / h as f32);
-            let wanted = bilinear(quarter, uv, |ix, iy| {
-                f32::from(map[(iy * quarter[0] + ix) as usize]) / 255.0
-            });
-            let n = (kernel::ADAPTIVE_EXTRA_TAPS as f32 * wanted * limiter + 0.5) as u32;
-            let last = kernel::MAX_TAPS.min(kernel::ADAPTIVE_BASE_TAPS + n);
-            evaluated += u64::from(kernel::adaptive_taps_evaluated(last));
         }
-    }
-    Ok(TexelMix {
+        evaluated as f64 / non_sky_count.max(1) as f64
+    });
+    TexelMix {
         non_sky,
-        extra_taps: Some(evaluated as f64 / non_sky_count.max(1) as f64),
-    })
+        extra_taps,
+    }
 }
 
 fn read_queries(
