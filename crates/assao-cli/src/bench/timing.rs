@@ -365,21 +365,38 @@ fn texel_mix(sky: &[bool], size: [u32; 2], adaptive: Option<(&Importance, f32)>)
         let q = importance.size;
         let limiter = limiter(limit, mean_importance(importance.counter, q));
         let [w, h] = size;
-        let mut evaluated = 0u64;
-        for y in 0..h {
-            for x in 0..w {
-                if sky[(y * w + x) as usize] {
-                    continue;
+        let rows = |ys: std::ops::Range<u32>| {
+            let mut evaluated = 0u64;
+            for y in ys {
+                for x in 0..w {
+                    if sky[(y * w + x) as usize] {
+                        continue;
+                    }
+                    let uv =
+                        glam::Vec2::new((x as f32 + 0.5) / w as f32, (y as f32 + 0.5) / h as f32);
+                    let wanted = bilinear(q, uv, |ix, iy| {
+                        f32::from(importance.map[(iy * q[0] + ix) as usize]) / 255.0
+                    });
+                    let n = (kernel::ADAPTIVE_EXTRA_TAPS as f32 * wanted * limiter + 0.5) as u32;
+                    let last = kernel::MAX_TAPS.min(kernel::ADAPTIVE_BASE_TAPS + n);
+                    evaluated += u64::from(kernel::adaptive_taps_evaluated(last));
                 }
-                let uv = glam::Vec2::new((x as f32 + 0.5) / w as f32, (y as f32 + 0.5) / h as f32);
-                let wanted = bilinear(q, uv, |ix, iy| {
-                    f32::from(importance.map[(iy * q[0] + ix) as usize]) / 255.0
-                });
-                let n = (kernel::ADAPTIVE_EXTRA_TAPS as f32 * wanted * limiter + 0.5) as u32;
-                let last = kernel::MAX_TAPS.min(kernel::ADAPTIVE_BASE_TAPS + n);
-                evaluated += u64::from(kernel::adaptive_taps_evaluated(last));
             }
-        }
+            evaluated
+        };
+        // Rows split over the CPU's threads: the GPU waits for this between configurations.
+        let threads = std::thread::available_parallelism().map_or(1, |n| n.get() as u32);
+        let chunk = h.div_ceil(threads.max(1)).max(1);
+        let evaluated: u64 = std::thread::scope(|scope| {
+            let workers: Vec<_> = (0..h)
+                .step_by(chunk as usize)
+                .map(|y0| scope.spawn(move || rows(y0..(y0 + chunk).min(h))))
+                .collect();
+            workers
+                .into_iter()
+                .map(|t| t.join().expect("a texel-mix worker (no panic path)"))
+                .sum()
+        });
         evaluated as f64 / non_sky_count.max(1) as f64
     });
     TexelMix {
