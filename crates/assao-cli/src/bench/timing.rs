@@ -431,3 +431,40 @@ fn read_queries(
     readback.unmap();
     Ok(ticks)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A uniform importance map of `value` and the counter post B would leave for it.
+    fn uniform(size: [u32; 2], value: u8) -> Importance {
+        let quarter = [size[0] / 4, size[1] / 4];
+        let s = assao_model::kernel::LOAD_COUNTER_STRIDE;
+        let counted = quarter[0].div_ceil(s) * quarter[1].div_ceil(s);
+        Importance {
+            map: vec![value; (quarter[0] * quarter[1]) as usize],
+            size: quarter,
+            counter: counted * u32::from(value),
+        }
+    }
+
+    #[test]
+    fn texel_mix_counts_non_sky_texels_and_whole_groups() {
+        let size = [48, 24];
+        let mut sky = vec![false; 48 * 24];
+        sky[..48 * 6].fill(true);
+        // No importance: no extra tap.
+        let none = texel_mix(&sky, size, Some((&uniform(size, 0), 0.45)));
+        assert_eq!(none.non_sky, 0.75);
+        assert_eq!(none.extra_taps, Some(0.0));
+        // Importance 1 everywhere at limit 0.45: the limiter 0.45 gives 27 · 0.45 + 0.5 →
+        // 12 taps, three whole groups of 4.
+        let full = texel_mix(&sky, size, Some((&uniform(size, 255), 0.45)));
+        assert_eq!(full.extra_taps, Some(12.0));
+        // Limit 1: every tap.
+        let all = texel_mix(&sky, size, Some((&uniform(size, 255), 1.0)));
+        assert_eq!(all.extra_taps, Some(27.0));
+        // Not adaptive: the sky share only.
+        assert_eq!(texel_mix(&sky, size, None).extra_taps, None);
+    }
+}
