@@ -50,6 +50,13 @@ pub const ADAPTIVE_EXTRA_TAPS: u32 = MAX_TAPS - ADAPTIVE_BASE_TAPS;
 /// (`docs/bench/h200-6b41688`): Highest 1.4–3.3 % faster with 4, no faster with 8.
 pub const ADAPTIVE_TAP_GROUP: u32 = 4;
 
+/// The tap count of an adaptive pixel (spec §6.4 step 5): `min(32, 5 + ⌊27 · importance′ +
+/// 0.5⌋)`, importance′ being its sampled importance times the frame's limiter (§6.3).
+pub fn adaptive_tap_count(importance: f32, limiter: f32) -> u32 {
+    let n = (ADAPTIVE_EXTRA_TAPS as f32 * (importance * limiter) + 0.5).floor() as u32;
+    MAX_TAPS.min(ADAPTIVE_BASE_TAPS + n)
+}
+
 /// The extra taps the adaptive generate evaluates (fetches) for a pixel whose tap count is
 /// `last` (spec §6.4 step 5: `min(32, 5 + n)`): every tap of each group of
 /// [`ADAPTIVE_TAP_GROUP`] that starts below `last`.

@@ -146,11 +146,11 @@ impl Model {
             ..FrameCost::default()
         };
         for step in steps {
+            let binds = bindings::bindings(&step.key);
             let mut cost = self.cost(&step.key)?.clone();
             if matches!(step.pass, Pass::Generate | Pass::AdaptiveBase) {
-                apply_mix(&mut cost, &step.key, mix);
+                apply_mix(&mut cost, &step.key, &binds, mix);
             }
-            let binds = bindings::bindings(&step.key);
             let texels = step.texels as f64;
             let mip = match step.writes {
                 Written::Depths(k) => k,
@@ -254,9 +254,9 @@ impl Model {
 
 /// Turns the static count of a generate pass (a non-sky texel, every adaptive tap) into the
 /// mean over the scene's texels.
-fn apply_mix(cost: &mut Cost, key: &PassKey, mix: TexelMix) {
-    let depths = bindings::bindings(key)
-        .into_iter()
+fn apply_mix(cost: &mut Cost, key: &PassKey, binds: &[bindings::Binding], mix: TexelMix) {
+    let depths = binds
+        .iter()
         .find(|b| matches!(b.resource, Resource::Depths | Resource::DepthsLevel0))
         .map(|b| b.name);
     if let (Pass::Generate, Some(extra), Some(name)) = (key.pass, mix.extra_taps, depths) {
@@ -298,6 +298,7 @@ mod tests {
     fn the_mix_scales_the_static_count() {
         let key = highest_generate();
         let cost = key_cost(&TemplateSet::embedded().unwrap(), &key).unwrap();
+        let binds = bindings::bindings(&key);
         let depths = |c: &Cost| c.loads["depths"];
         // Every texel non-sky and every extra tap: the static count.
         let mut all = cost.clone();
@@ -305,6 +306,7 @@ mod tests {
         apply_mix(
             &mut all,
             &key,
+            &binds,
             TexelMix {
                 non_sky: 1.0,
                 extra_taps: Some(every),
@@ -316,6 +318,7 @@ mod tests {
         apply_mix(
             &mut none,
             &key,
+            &binds,
             TexelMix {
                 non_sky: 1.0,
                 extra_taps: Some(0.0),
@@ -328,6 +331,7 @@ mod tests {
         apply_mix(
             &mut sky,
             &key,
+            &binds,
             TexelMix {
                 non_sky: 0.0,
                 extra_taps: Some(every),
@@ -340,6 +344,7 @@ mod tests {
         apply_mix(
             &mut half,
             &key,
+            &binds,
             TexelMix {
                 non_sky: 0.5,
                 extra_taps: Some(every),

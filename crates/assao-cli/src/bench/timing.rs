@@ -170,7 +170,6 @@ impl Timer {
         model: &mut Model,
         limits: &Limits,
     ) -> Result<Timing> {
-        let mut frame_costs = Vec::new();
         let mut pending = Vec::new();
         let mut totals = Vec::new();
         let mut totals_every_pass = Vec::new();
@@ -302,12 +301,15 @@ impl Timer {
                 .transpose()?;
             pending.push((scene.name.clone(), infos, adaptive));
         }
-        for (name, infos, adaptive) in pending {
-            let sky = &self.inputs[&(name, size)].sky;
-            let limit = config.settings.adaptive_quality_limit;
-            let mix = texel_mix(sky, size, adaptive.as_ref().map(|a| (a, limit)));
-            frame_costs.push(model.frame(&infos, size, config.depth, limits, mix)?);
-        }
+        let limit = config.settings.adaptive_quality_limit;
+        let frame_costs = pending
+            .into_iter()
+            .map(|(name, infos, adaptive)| {
+                let sky = &self.inputs[&(name, size)].sky;
+                let mix = texel_mix(sky, size, adaptive.as_ref().map(|a| (a, limit)));
+                model.frame(&infos, size, config.depth, limits, mix)
+            })
+            .collect::<Result<Vec<_>>>()?;
         let memory_bytes = self.effects[&(size, config.depth)].allocated_bytes();
         let frames_measured = totals.len();
         Ok(Timing {
@@ -358,7 +360,7 @@ fn read_importance(
 /// 2p + (s mod 2, s / 2), so the full-resolution pixels enumerate every slice's texels once).
 fn texel_mix(sky: &[bool], size: [u32; 2], adaptive: Option<(&Importance, f32)>) -> TexelMix {
     use assao_model::kernel;
-    use assao_reference::oracle::{bilinear, limiter, mean_importance};
+    use assao_reference::oracle::{bilinear, from_unorm8, limiter, mean_importance};
     let non_sky_count = sky.iter().filter(|s| !**s).count();
     let non_sky = non_sky_count as f64 / sky.len().max(1) as f64;
     let extra_taps = adaptive.map(|(importance, limit)| {
@@ -375,10 +377,9 @@ fn texel_mix(sky: &[bool], size: [u32; 2], adaptive: Option<(&Importance, f32)>)
                     let uv =
                         glam::Vec2::new((x as f32 + 0.5) / w as f32, (y as f32 + 0.5) / h as f32);
                     let wanted = bilinear(q, uv, |ix, iy| {
-                        f32::from(importance.map[(iy * q[0] + ix) as usize]) / 255.0
+                        from_unorm8(importance.map[(iy * q[0] + ix) as usize])
                     });
-                    let n = (kernel::ADAPTIVE_EXTRA_TAPS as f32 * wanted * limiter + 0.5) as u32;
-                    let last = kernel::MAX_TAPS.min(kernel::ADAPTIVE_BASE_TAPS + n);
+                    let last = kernel::adaptive_tap_count(wanted, limiter);
                     evaluated += u64::from(kernel::adaptive_taps_evaluated(last));
                 }
             }

@@ -196,8 +196,7 @@ fn texel(ctx: &Ctx, slice: &Slice, mode: Mode, x: u32, y: u32) -> [u8; 2] {
             sum_w += bw;
             numerator += from_unorm8(ab) * bw;
             let mut nf = extra_taps * (imp * limiter) + 0.5;
-            let last = (kernel::MAX_TAPS as usize)
-                .min(kernel::ADAPTIVE_BASE_TAPS as usize + nf.floor() as usize);
+            let last = kernel::adaptive_tap_count(imp, limiter) as usize;
             for i in kernel::ADAPTIVE_BASE_TAPS as usize..last {
                 nf -= 1.0;
                 tap(i, sat(nf / 3.0), &mut numerator, &mut sum_w);
