@@ -36,6 +36,7 @@ pub const BUILTIN_SOURCES: &[(&str, &str)] = &[
         "ball_on_floor",
         include_str!("../../../../scenes/ball_on_floor.ron"),
     ),
+    ("clutter", include_str!("../../../../scenes/clutter.ron")),
     (
         "oblique_plane",
         include_str!("../../../../scenes/oblique_plane.ron"),
