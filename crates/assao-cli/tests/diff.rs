@@ -28,7 +28,7 @@ fn s(p: &Path) -> &str {
 const LINE: &str = "    let ao = 0.5 * (sample_slice(uv, 0) + sample_slice(uv, 3));";
 const CHANGED: &str = "    let ao = 0.45 * (sample_slice(uv, 0) + sample_slice(uv, 3));";
 const MODULE: &str = "apply-non-smart-half.any.none.any.any";
-/// Small frames keep the 2 × 30 renders fast on lavapipe.
+/// Small frames keep the 2 × 5 × (scenes) renders fast on lavapipe.
 const SIZE: &str = "32x18";
 
 /// The render lines: (preset, scene) → RMSE.
@@ -107,7 +107,8 @@ fn one_changed_template_line_shows_in_its_modules_and_the_presets_that_run_them(
     );
     // Only Lowest runs the non-smart half apply.
     let renders = rmse_lines(&full);
-    assert_eq!(renders.len(), 30, "{full}");
+    let scenes = assao_reference::scene::Scene::builtin().len();
+    assert_eq!(renders.len(), 5 * scenes, "{full}");
     for (preset, scene, rmse) in &renders {
         if preset == "lowest" {
             assert!(*rmse > 1.0, "{preset} {scene}: {rmse}");
@@ -115,7 +116,8 @@ fn one_changed_template_line_shows_in_its_modules_and_the_presets_that_run_them(
             assert_eq!(*rmse, 0.0, "{preset} {scene}");
         }
     }
-    assert!(full.contains(": 6 differ"), "{full}");
+    // Lowest differs in every scene.
+    assert!(full.contains(&format!(": {scenes} differ")), "{full}");
     assert!(full.contains("the bundles differ"), "{full}");
     // Difference images: black where nothing changed, bright for Lowest (0.9 × AO: up to
     // 26 steps, × 8 clamps to 255).
@@ -136,8 +138,8 @@ fn one_changed_template_line_shows_in_its_modules_and_the_presets_that_run_them(
     let summary = run(&["diff", s(&a), s(&b), "--size", SIZE, "--summary"], 1);
     let stdout = summary.split("\n--- stderr").next().unwrap();
     assert!(!stdout.contains("@@"), "{stdout}");
-    // 17 changed files, 6 differing renders and the counts.
-    assert!(stdout.lines().count() <= 30, "{stdout}");
+    // 17 changed files, a differing render per scene and the counts.
+    assert!(stdout.lines().count() <= 24 + scenes, "{stdout}");
     assert!(stdout.contains(&format!("changed  modules/{MODULE}.wgsl\n")));
     assert!(stdout.contains("changed  manifest.ron\n"), "{stdout}");
 
