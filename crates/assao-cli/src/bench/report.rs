@@ -283,6 +283,9 @@ pub fn markdown(meta: &Meta, rows: &[Row]) -> String {
         .first()
         .map(|r| r.timings.iter().map(|t| t.size).collect())
         .unwrap_or_default();
+    if !sizes.is_empty() {
+        defaults_table(&mut out, rows, &sizes);
+    }
     let _ = writeln!(out, "\n## Every configuration\n");
     let mut header = String::from("| preset | normals | depth | blur (runs) | limit |");
     let mut rule = String::from("|---|---|---|---|---|");
@@ -413,6 +416,88 @@ pub fn markdown(meta: &Meta, rows: &[Row]) -> String {
     out
 }
 
+/// "At each preset's defaults": the f32 rows at the preset's own settings, with the f16 row
+/// of the same preset and normal source in brackets, the ratio to the bound, the smallest
+/// size's time as a share of the largest's and the recording time: the summary a
+/// performance table quotes.
+fn defaults_table(out: &mut String, rows: &[Row], sizes: &[[u32; 2]]) {
+    let at_defaults = |r: &&Row| r.config.settings == r.config.preset.settings;
+    let (first, last) = (sizes[0], sizes[sizes.len() - 1]);
+    let _ = writeln!(out, "\n## At each preset's defaults\n");
+    let _ = writeln!(
+        out,
+        "GPU ms median with f32 depth storage (f16 in brackets), the f32 time as a multiple of its lower bound, the {}x{} time as a share of the {}x{} one, and the CPU time to record a frame (at {}x{}).\n",
+        first[0], first[1], last[0], last[1], last[0], last[1]
+    );
+    let mut header = String::from("| preset | normals |");
+    let mut rule = String::from("|---|---|");
+    for s in sizes {
+        let _ = write!(header, " GPU ms {}x{} |", s[0], s[1]);
+        rule.push_str("---|");
+    }
+    for s in sizes {
+        let _ = write!(header, " × bound {}x{} |", s[0], s[1]);
+        rule.push_str("---|");
+    }
+    let _ = writeln!(
+        out,
+        "{header} {}x{} / {}x{} | record µs |\n{rule}---|---|",
+        first[0], first[1], last[0], last[1]
+    );
+    for r in rows
+        .iter()
+        .filter(at_defaults)
+        .filter(|r| r.config.depth == assao_runtime::DepthPrecision::F32)
+    {
+        let c = &r.config;
+        let f16 = rows.iter().filter(at_defaults).find(|o| {
+            o.config.depth == assao_runtime::DepthPrecision::F16
+                && o.config.preset.name == c.preset.name
+                && o.config.supplied_normals == c.supplied_normals
+        });
+        let at = |row: &Row, size: [u32; 2]| {
+            row.timings
+                .iter()
+                .find(|t| t.size == size)
+                .map(|t| t.total.median_ms)
+        };
+        let mut line = format!(
+            "| {} | {} |",
+            c.preset.name,
+            normals_name(c.supplied_normals)
+        );
+        for &size in sizes {
+            let ms = at(r, size).map_or("–".into(), |ms| format!("{ms:.3}"));
+            match f16.and_then(|o| at(o, size)) {
+                Some(h) => {
+                    let _ = write!(line, " {ms} ({h:.3}) |");
+                }
+                None => {
+                    let _ = write!(line, " {ms} |");
+                }
+            }
+        }
+        for &size in sizes {
+            match r.timings.iter().find(|t| t.size == size).and_then(bound) {
+                Some((_, ratio)) => {
+                    let _ = write!(line, " {ratio:.2} |");
+                }
+                None => line.push_str(" – |"),
+            }
+        }
+        let share = match (at(r, first), at(r, last)) {
+            (Some(a), Some(b)) if b > 0.0 => format!("{:.0} %", 100.0 * a / b),
+            _ => "–".into(),
+        };
+        let record = r
+            .timings
+            .iter()
+            .find(|t| t.size == last)
+            .map_or("–".into(), |t| format!("{:.1}", t.record_us));
+        let _ = writeln!(out, "{line} {share} | {record} |");
+    }
+}
+
 pub fn write(dir: &Path, meta: &Meta, rows: &[Row]) -> Result<()> {
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     let files = [
@@ -454,5 +539,62 @@ mod tests {
             timing_columns(&timing).matches(',').count(),
             TIMING_HEADER.matches(',').count()
         );
+    }
+
+    #[test]
+    fn the_defaults_table_pairs_each_f32_row_with_its_f16_row() {
+        let stats = Stats {
+            rmse: 0.0,
+            max_abs: 0.0,
+            psnr_db: 0.0,
+            mean_signed: 0.0,
+            pixels: 0,
+            nan_excluded: 0,
+        };
+        let sizes = [[64, 32], [128, 64]];
+        // f32 takes 1 ms at the small size and 4 at the large one, f16 half of that.
+        let rows: Vec<Row> = super::super::configs::all(true, true)
+            .into_iter()
+            .map(|config| {
+                let scale = match config.depth {
+                    assao_runtime::DepthPrecision::F16 => 0.5,
+                    _ => 1.0,
+                };
+                let timings = sizes
+                    .iter()
+                    .map(|&size| Timing {
+                        size,
+                        total: Spread {
+                            median_ms: scale * f64::from(size[0]) / 64.0 * 2.0 - scale,
+                            ..Spread::default()
+                        },
+                        total_every_pass: Spread::default(),
+                        passes: Vec::new(),
+                        record_us: 7.0,
+                        memory_bytes: 0,
+                        frames: 1,
+                        model: None,
+                    })
+                    .collect();
+                Row {
+                    config,
+                    timings,
+                    errors: Errors {
+                        vs_converged: stats,
+                        vs_truth: stats,
+                    },
+                }
+            })
+            .collect();
+        let mut out = String::new();
+        defaults_table(&mut out, &rows, &sizes);
+        let lines: Vec<&str> = out.lines().filter(|l| l.starts_with("| ")).collect();
+        // The header and one line per preset and normal source.
+        assert_eq!(lines.len(), 1 + 5 * 2, "{out}");
+        assert_eq!(
+            lines[1],
+            "| lowest | supplied | 1.000 (0.500) | 3.000 (1.500) | – | – | 33 % | 7.0 |"
+        );
+        assert!(lines[0].contains("64x32 / 128x64"), "{}", lines[0]);
     }
 }
