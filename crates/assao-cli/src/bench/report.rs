@@ -552,7 +552,7 @@ mod tests {
             nan_excluded: 0,
         };
         let sizes = [[64, 32], [128, 64]];
-        // f32 takes 1 ms at the small size and 4 at the large one, f16 half of that.
+        // f32 takes 1 ms at the small size and 3 at the large one, f16 half of that.
         let rows: Vec<Row> = super::super::configs::all(true, true)
             .into_iter()
             .map(|config| {
@@ -565,7 +565,7 @@ mod tests {
                     .map(|&size| Timing {
                         size,
                         total: Spread {
-                            median_ms: scale * f64::from(size[0]) / 64.0 * 2.0 - scale,
+                            median_ms: scale * if size == sizes[0] { 1.0 } else { 3.0 },
                             ..Spread::default()
                         },
                         total_every_pass: Spread::default(),
