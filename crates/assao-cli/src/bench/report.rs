@@ -33,6 +33,17 @@ pub struct Meta {
     pub seconds: f64,
 }
 
+/// Whether the row runs its preset's own settings (the per-pass profile and the defaults
+/// table report these).
+fn at_defaults(r: &&Row) -> bool {
+    r.config.settings == r.config.preset.settings
+}
+
+/// The row's timing at `size`.
+fn timing_at(r: &Row, size: [u32; 2]) -> Option<&Timing> {
+    r.timings.iter().find(|t| t.size == size)
+}
+
 /// Bound in ms and measured / bound of a timing.
 fn bound(t: &Timing) -> Option<(f64, f64)> {
     let m: &FrameCost = t.model.as_ref()?;
@@ -345,10 +356,7 @@ pub fn markdown(meta: &Meta, rows: &[Row]) -> String {
         out,
         "\n## Per pass at the defaults: measured and modelled\n"
     );
-    for r in rows
-        .iter()
-        .filter(|r| r.config.settings == r.config.preset.settings)
-    {
+    for r in rows.iter().filter(at_defaults) {
         for t in &r.timings {
             let px = t.size[0] as f64 * t.size[1] as f64;
             let _ = writeln!(
@@ -421,7 +429,6 @@ pub fn markdown(meta: &Meta, rows: &[Row]) -> String {
 /// size's time as a share of the largest's and the recording time: the summary a
 /// performance table quotes.
 fn defaults_table(out: &mut String, rows: &[Row], sizes: &[[u32; 2]]) {
-    let at_defaults = |r: &&Row| r.config.settings == r.config.preset.settings;
     let (first, last) = (sizes[0], sizes[sizes.len() - 1]);
     let _ = writeln!(out, "\n## At each preset's defaults\n");
     let _ = writeln!(
@@ -455,12 +462,7 @@ fn defaults_table(out: &mut String, rows: &[Row], sizes: &[[u32; 2]]) {
                 && o.config.preset.name == c.preset.name
                 && o.config.supplied_normals == c.supplied_normals
         });
-        let at = |row: &Row, size: [u32; 2]| {
-            row.timings
-                .iter()
-                .find(|t| t.size == size)
-                .map(|t| t.total.median_ms)
-        };
+        let at = |row: &Row, size| timing_at(row, size).map(|t| t.total.median_ms);
         let mut line = format!(
             "| {} | {} |",
             c.preset.name,
@@ -478,7 +480,7 @@ fn defaults_table(out: &mut String, rows: &[Row], sizes: &[[u32; 2]]) {
             }
         }
         for &size in sizes {
-            match r.timings.iter().find(|t| t.size == size).and_then(bound) {
+            match timing_at(r, size).and_then(bound) {
                 Some((_, ratio)) => {
                     let _ = write!(line, " {ratio:.2} |");
                 }
@@ -489,11 +491,7 @@ fn defaults_table(out: &mut String, rows: &[Row], sizes: &[[u32; 2]]) {
             (Some(a), Some(b)) if b > 0.0 => format!("{:.0} %", 100.0 * a / b),
             _ => "–".into(),
         };
-        let record = r
-            .timings
-            .iter()
-            .find(|t| t.size == last)
-            .map_or("–".into(), |t| format!("{:.1}", t.record_us));
+        let record = timing_at(r, last).map_or("–".into(), |t| format!("{:.1}", t.record_us));
         let _ = writeln!(out, "{line} {share} | {record} |");
     }
 }
