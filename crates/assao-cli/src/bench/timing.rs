@@ -55,8 +55,22 @@ struct SceneTextures {
     depth: wgpu::TextureView,
     normals: wgpu::TextureView,
     projection: glam::Mat4,
-    /// Per full-resolution pixel, row-major: whether it shows sky (the cost model's texel mix).
+    /// Which pixels show sky (the cost model's texel mix).
+    sky: SkyMask,
+}
+
+/// Per full-resolution pixel, row-major: whether it shows sky; and how many do not, counted
+/// once per scene and size rather than for every configuration.
+struct SkyMask {
     sky: Vec<bool>,
+    non_sky: usize,
+}
+
+impl SkyMask {
+    fn new(sky: Vec<bool>) -> SkyMask {
+        let non_sky = sky.iter().filter(|s| !**s).count();
+        SkyMask { sky, non_sky }
+    }
 }
 
 /// Keeps one effect per size and the scenes' input textures across configurations.
@@ -151,9 +165,11 @@ impl Timer {
                 depth: depth.create_view(&Default::default()),
                 normals: normals.create_view(&Default::default()),
                 projection: render.projection,
-                sky: (0..render.device_depth.len())
-                    .map(|i| render.is_sky(i))
-                    .collect(),
+                sky: SkyMask::new(
+                    (0..render.device_depth.len())
+                        .map(|i| render.is_sky(i))
+                        .collect(),
+                ),
             }
         })
     }
@@ -358,10 +374,10 @@ fn read_importance(
 /// limit), the mean extra taps a non-sky texel evaluated (spec §6.3, §6.4: the texel of slice
 /// s at half-resolution p samples the importance at the centre of full-resolution pixel
 /// 2p + (s mod 2, s / 2), so the full-resolution pixels enumerate every slice's texels once).
-fn texel_mix(sky: &[bool], size: [u32; 2], adaptive: Option<(&Importance, f32)>) -> TexelMix {
+fn texel_mix(mask: &SkyMask, size: [u32; 2], adaptive: Option<(&Importance, f32)>) -> TexelMix {
     use assao_model::kernel;
     use assao_reference::oracle::{bilinear, from_unorm8, limiter, mean_importance};
-    let non_sky_count = sky.iter().filter(|s| !**s).count();
+    let (sky, non_sky_count) = (&mask.sky, mask.non_sky);
     let non_sky = non_sky_count as f64 / sky.len().max(1) as f64;
     let extra_taps = adaptive.map(|(importance, limit)| {
         let q = importance.size;
@@ -452,8 +468,9 @@ mod tests {
     #[test]
     fn texel_mix_counts_non_sky_texels_and_whole_groups() {
         let size = [48, 24];
-        let mut sky = vec![false; 48 * 24];
-        sky[..48 * 6].fill(true);
+        let mut pixels = vec![false; 48 * 24];
+        pixels[..48 * 6].fill(true);
+        let sky = SkyMask::new(pixels);
         // No importance: no extra tap.
         let none = texel_mix(&sky, size, Some((&uniform(size, 0), 0.45)));
         assert_eq!(none.non_sky, 0.75);
