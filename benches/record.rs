@@ -1,7 +1,7 @@
 //! CPU time of `Effect::record` for a steady frame of each preset's defaults (supplied
 //! normals, 320×180, compute stage) on whatever adapter `wgpu` picks (lavapipe here): the
-//! runtime's own work plus wgpu's command recording, without submitting. Run with
-//! `cargo bench --bench record`.
+//! runtime's own work plus wgpu's command recording, without submitting; also with debug
+//! groups and with constants that change every frame. Run with `cargo bench --bench record`.
 
 use assao_reference::scene::{encode_normal_unorm8, DepthConvention, Scene};
 use assao_runtime::{gpu, Effect, EffectDesc, Frame, NormalsInput, Preset};
@@ -61,32 +61,51 @@ fn bench(c: &mut Criterion) {
     let mut group = c.benchmark_group("record");
     group
         .sample_size(50)
-        .measurement_time(Duration::from_secs(3));
+        .measurement_time(Duration::from_secs(2));
+    // Each preset three ways: the default (no debug groups in a release build; a steady
+    // frame's constants equal the last upload, so none is written), with debug groups, and
+    // with constants that change every frame (two radii in turn: the upload each frame costs).
+    let variants = [
+        ("", false, false),
+        (", debug groups", true, false),
+        (", new constants", false, true),
+    ];
     for preset in Preset::builtin() {
-        let mut effect = Effect::new(&device, &queue, EffectDesc::default()).expect("effect");
-        // The first frames create the plan, pipelines and resources.
-        for _ in 0..3 {
-            let mut encoder = device.create_command_encoder(&Default::default());
-            effect
-                .record(&mut encoder, &preset, &preset.settings, &frame)
-                .expect("record");
-            queue.submit([encoder.finish()]);
+        for (suffix, debug_groups, changing) in variants {
+            let desc = EffectDesc {
+                debug_groups,
+                ..Default::default()
+            };
+            let mut effect = Effect::new(&device, &queue, desc).expect("effect");
+            let mut other = preset.settings;
+            other.radius *= 1.5;
+            let settings = [preset.settings, other];
+            // The first frames create the plan, pipelines and resources.
+            for _ in 0..3 {
+                let mut encoder = device.create_command_encoder(&Default::default());
+                effect
+                    .record(&mut encoder, &preset, &preset.settings, &frame)
+                    .expect("record");
+                queue.submit([encoder.finish()]);
+            }
+            let steps = effect.steps().count();
+            let mut frame_index = 0usize;
+            group.bench_function(format!("{} ({steps} steps{suffix})", preset.name), |b| {
+                b.iter_batched_ref(
+                    || device.create_command_encoder(&Default::default()),
+                    |encoder| {
+                        frame_index += usize::from(changing);
+                        effect
+                            .record(encoder, &preset, &settings[frame_index % 2], &frame)
+                            .expect("record")
+                    },
+                    BatchSize::SmallInput,
+                )
+            });
+            device
+                .poll(wgpu::PollType::wait_indefinitely())
+                .expect("poll");
         }
-        let steps = effect.steps().count();
-        group.bench_function(format!("{} ({steps} steps)", preset.name), |b| {
-            b.iter_batched_ref(
-                || device.create_command_encoder(&Default::default()),
-                |encoder| {
-                    effect
-                        .record(encoder, &preset, &preset.settings, &frame)
-                        .expect("record")
-                },
-                BatchSize::SmallInput,
-            )
-        });
-        device
-            .poll(wgpu::PollType::wait_indefinitely())
-            .expect("poll");
     }
     group.finish();
 }

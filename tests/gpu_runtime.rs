@@ -426,6 +426,53 @@ fn a_steady_frame_creates_nothing() {
     }
 }
 
+/// A frame whose constants equal the last frame's uploads nothing; one that changes only a
+/// constant (radius, projection) must still upload it: the AO equals a fresh effect's, and
+/// returning to the first settings gives the first AO again.
+#[test]
+fn changing_only_constants_between_frames_gives_a_fresh_effects_ao() {
+    let near = inputs("pillars", [40, 28], wgpu::TextureFormat::R32Float);
+    let mut far = inputs("pillars", [40, 28], wgpu::TextureFormat::R32Float);
+    far.projection.x_axis.x *= 0.8;
+    let preset = Preset::builtin_named("medium").unwrap();
+    let mut wide = preset.settings;
+    wide.radius *= 2.0;
+    let frames = [
+        (&preset.settings, &near),
+        (&wide, &near),
+        (&wide, &far),
+        (&preset.settings, &near),
+    ];
+    for stage in Stage::ALL {
+        let fresh = |settings: &Settings, input: &Inputs| {
+            let mut e = new_effect(EffectDesc {
+                stage: *stage,
+                ..Default::default()
+            });
+            record(&mut e, &preset, settings, &input.frame(true));
+            ao_bytes(&e)
+        };
+        let expected: Vec<Vec<u8>> = frames.iter().map(|(s, i)| fresh(s, i)).collect();
+        assert_ne!(
+            expected[0], expected[1],
+            "{stage}: the radius changes the AO"
+        );
+        assert_ne!(
+            expected[1], expected[2],
+            "{stage}: the projection changes the AO"
+        );
+        let mut effect = new_effect(EffectDesc {
+            stage: *stage,
+            ..Default::default()
+        });
+        for (k, (settings, input)) in frames.iter().enumerate() {
+            record(&mut effect, &preset, settings, &input.frame(true));
+            record(&mut effect, &preset, settings, &input.frame(true));
+            assert_eq!(ao_bytes(&effect), expected[k], "{stage}: frame {k}");
+        }
+    }
+}
+
 #[test]
 fn timed_frames_write_the_queries_they_report_and_the_same_ao() {
     // Timestamps around every pass (two per step) or at the frame's ends only (two): each

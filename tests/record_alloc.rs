@@ -1,8 +1,10 @@
 //! Recording a steady frame allocates nothing of the runtime's own: the heap allocations made
-//! while `Effect::record` runs equal those of the same wgpu calls made directly (the constants
-//! upload, one compute pass holding every dispatch, each with a pipeline per pass key, its own
-//! bind group and a debug group of the step's label), which are wgpu's. Counted on this thread with a counting global allocator, so this
-//! file is its own test binary.
+//! while `Effect::record` runs are at most those of the same wgpu calls made directly (one
+//! compute pass holding every dispatch, each with a pipeline per pass key and its own bind
+//! group, with or without the debug groups of the frame and each step's label; no constants
+//! upload, since a steady frame's constants equal the last ones written), which are wgpu's.
+//! Counted on this thread with a counting global allocator, so this file is its own test
+//! binary.
 
 mod common;
 
@@ -85,14 +87,12 @@ fn recording_a_steady_frame_allocates_only_what_wgpu_does() {
         usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
         mapped_at_creation: false,
     });
-    let upload = vec![0u8; assao_model::constants::constants_size() as usize];
     let module = g.device.create_shader_module(wgpu::ShaderModuleDescriptor {
         label: Some("test_empty"),
         source: wgpu::ShaderSource::Wgsl(EMPTY.into()),
     });
     // Pipelines to stand for the effect's: one per pass key (below).
-    let max_steps = 16;
-    let pipelines: Vec<wgpu::ComputePipeline> = (0..max_steps)
+    let pipelines: Vec<wgpu::ComputePipeline> = (0..16)
         .map(|_| {
             g.device
                 .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
@@ -107,87 +107,119 @@ fn recording_a_steady_frame_allocates_only_what_wgpu_does() {
         .collect();
 
     for preset in Preset::builtin() {
-        let mut effect = Effect::new(&g.device, &g.queue, EffectDesc::default()).unwrap();
-        let record_effect = |effect: &mut Effect| {
-            let mut encoder = g.device.create_command_encoder(&Default::default());
-            let n = allocations(|| {
-                effect
-                    .record(&mut encoder, &preset, &preset.settings, &frame)
-                    .unwrap()
-            });
-            g.queue.submit([encoder.finish()]);
-            n
-        };
-        let steps = {
-            record_effect(&mut effect);
-            effect.steps().count()
-        };
-        // Debug-group labels as long as the runtime's (wgpu copies them into the pass), and
-        // the same pipeline wherever the effect's steps share a pass key (wgpu skips setting
-        // the pipeline that is already set).
-        let labels: Vec<String> = effect
-            .steps()
-            .map(|s| format!("assao_{}", s.pass.name().replace('-', "_")))
-            .collect();
-        let infos: Vec<_> = effect.steps().collect();
-        let pipeline_of: Vec<usize> = infos
-            .iter()
-            .map(|s| infos.iter().position(|t| t.key == s.key).expect("present"))
-            .collect();
-        assert!(steps <= max_steps, "{} has {steps} steps", preset.name);
-        // A bind group per step, as the effect has (each step binds its own views).
-        let bind_groups: Vec<wgpu::BindGroup> = pipeline_of
-            .iter()
-            .map(|&p| {
-                g.device.create_bind_group(&wgpu::BindGroupDescriptor {
-                    label: Some("test_empty"),
-                    layout: &pipelines[p].get_bind_group_layout(0),
-                    entries: &[wgpu::BindGroupEntry {
-                        binding: 0,
-                        resource: uniform.as_entire_binding(),
-                    }],
-                })
+        for debug_groups in [false, true] {
+            steady_frame_allocations(g, &preset, &frame, debug_groups, &pipelines, &uniform);
+        }
+    }
+}
+
+/// Compares the allocations of `Effect::record` for a steady frame of `preset` with those of
+/// the same wgpu calls made directly.
+fn steady_frame_allocations(
+    g: &common::Gpu,
+    preset: &Preset,
+    frame: &Frame,
+    debug_groups: bool,
+    pipelines: &[wgpu::ComputePipeline],
+    uniform: &wgpu::Buffer,
+) {
+    let desc = EffectDesc {
+        debug_groups,
+        ..Default::default()
+    };
+    let mut effect = Effect::new(&g.device, &g.queue, desc).unwrap();
+    let record_effect = |effect: &mut Effect| {
+        let mut encoder = g.device.create_command_encoder(&Default::default());
+        let n = allocations(|| {
+            effect
+                .record(&mut encoder, preset, &preset.settings, frame)
+                .unwrap()
+        });
+        g.queue.submit([encoder.finish()]);
+        n
+    };
+    let steps = {
+        record_effect(&mut effect);
+        effect.steps().count()
+    };
+    // Debug-group labels as long as the runtime's (wgpu copies them into the pass), and
+    // the same pipeline wherever the effect's steps share a pass key (wgpu skips setting
+    // the pipeline that is already set).
+    let labels: Vec<String> = effect
+        .steps()
+        .map(|s| format!("assao_{}", s.pass.name().replace('-', "_")))
+        .collect();
+    let infos: Vec<_> = effect.steps().collect();
+    let pipeline_of: Vec<usize> = infos
+        .iter()
+        .map(|s| infos.iter().position(|t| t.key == s.key).expect("present"))
+        .collect();
+    assert!(
+        steps <= pipelines.len(),
+        "{} has {steps} steps",
+        preset.name
+    );
+    // A bind group per step, as the effect has (each step binds its own views).
+    let bind_groups: Vec<wgpu::BindGroup> = pipeline_of
+        .iter()
+        .map(|&p| {
+            g.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("test_empty"),
+                layout: &pipelines[p].get_bind_group_layout(0),
+                entries: &[wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: uniform.as_entire_binding(),
+                }],
             })
-            .collect();
-        let record_direct = || {
-            let mut encoder = g.device.create_command_encoder(&Default::default());
-            let n = allocations(|| {
-                g.queue.write_buffer(&uniform, 0, &upload);
+        })
+        .collect();
+    let record_direct = || {
+        let mut encoder = g.device.create_command_encoder(&Default::default());
+        let n = allocations(|| {
+            if debug_groups {
                 encoder.push_debug_group("assao");
-                let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                    label: Some("assao"),
-                    timestamp_writes: None,
-                });
-                for (k, label) in labels.iter().enumerate() {
+            }
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("assao"),
+                timestamp_writes: None,
+            });
+            for (k, label) in labels.iter().enumerate() {
+                if debug_groups {
                     pass.push_debug_group(label);
-                    pass.set_pipeline(&pipelines[pipeline_of[k]]);
-                    pass.set_bind_group(0, &bind_groups[k], &[]);
-                    pass.dispatch_workgroups(1, 1, 1);
+                }
+                pass.set_pipeline(&pipelines[pipeline_of[k]]);
+                pass.set_bind_group(0, &bind_groups[k], &[]);
+                pass.dispatch_workgroups(1, 1, 1);
+                if debug_groups {
                     pass.pop_debug_group();
                 }
-                drop(pass);
+            }
+            drop(pass);
+            if debug_groups {
                 encoder.pop_debug_group();
-            });
-            g.queue.submit([encoder.finish()]);
-            n
-        };
-        // Warm both up (first frames create the plan and grow wgpu's internal vectors), then
-        // take the fewest allocations over several frames of each.
-        for _ in 0..5 {
-            record_effect(&mut effect);
-            record_direct();
-        }
-        let effect_min = (0..10).map(|_| record_effect(&mut effect)).min().unwrap();
-        let direct_min = (0..10).map(|_| record_direct()).min().unwrap();
-        eprintln!(
-            "{}: {steps} steps, {effect_min} allocations recording, {direct_min} for the same wgpu calls",
-            preset.name
-        );
-        assert!(
-            effect_min <= direct_min,
-            "{}: the effect allocates {effect_min} times per frame, the wgpu calls alone {direct_min}",
-            preset.name
-        );
-        g.device.poll(wgpu::PollType::wait_indefinitely()).unwrap();
+            }
+        });
+        g.queue.submit([encoder.finish()]);
+        n
+    };
+    // Warm both up (first frames create the plan and grow wgpu's internal vectors), then
+    // take the fewest allocations over several frames of each.
+    for _ in 0..5 {
+        record_effect(&mut effect);
+        record_direct();
     }
+    let effect_min = (0..10).map(|_| record_effect(&mut effect)).min().unwrap();
+    let direct_min = (0..10).map(|_| record_direct()).min().unwrap();
+    eprintln!(
+        "{} (debug groups {debug_groups}): {steps} steps, {effect_min} allocations recording, \
+         {direct_min} for the same wgpu calls",
+        preset.name
+    );
+    assert!(
+        effect_min <= direct_min,
+        "{} (debug groups {debug_groups}): the effect allocates {effect_min} times per frame, \
+         the wgpu calls alone {direct_min}",
+        preset.name
+    );
+    g.device.poll(wgpu::PollType::wait_indefinitely()).unwrap();
 }

@@ -15,7 +15,7 @@ use assao_model::{
 use std::num::NonZeroU64;
 
 /// How the effect is created.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug)]
 pub struct EffectDesc {
     /// Storage of the deinterleaved depths: f32 (default, portable) or f16 (half the memory;
     /// needs R16Float storage textures, see [`Error::F16Unsupported`]).
@@ -26,6 +26,23 @@ pub struct EffectDesc {
     /// triangles writing render targets, as the original did (for comparison with what a
     /// WebGL2 or D3D11 port runs; f16 depths then need no storage-format feature).
     pub stage: Stage,
+    /// Wrap the frame and each pass in a debug group (`assao`, `assao_<pass>`), which GPU
+    /// captures show. wgpu copies every label into the pass, which costs heap allocations each
+    /// frame, and emits them only when its instance has `InstanceFlags::DEBUG` (which
+    /// `InstanceFlags::from_build_config` sets in debug builds only, `WGPU_DEBUG=1` in any).
+    /// Default: on in debug builds, off in release builds, the same rule.
+    pub debug_groups: bool,
+}
+
+impl Default for EffectDesc {
+    fn default() -> Self {
+        EffectDesc {
+            depth_precision: DepthPrecision::default(),
+            shaders: ShaderSource::default(),
+            stage: Stage::default(),
+            debug_groups: cfg!(debug_assertions),
+        }
+    }
 }
 
 /// Supplied view-space normals.
@@ -170,6 +187,9 @@ pub struct Effect {
     pipelines: PipelineCache,
     uniforms: wgpu::Buffer,
     uniform_bytes: Vec<u8>,
+    /// The constants last written to `uniforms` (empty before the first frame): a frame whose
+    /// constants equal them uploads nothing, since the queue applies writes in order.
+    uploaded: Vec<u8>,
     counter: wgpu::Buffer,
     /// Fragment stage: `DrawParams` of slices 0..3, one per uniform-offset-aligned block.
     draw_params: Option<(wgpu::Buffer, u64)>,
@@ -240,6 +260,7 @@ impl Effect {
             pipelines: PipelineCache::default(),
             uniforms,
             uniform_bytes: vec![0; constants_size() as usize],
+            uploaded: Vec::with_capacity(constants_size() as usize),
             counter,
             draw_params,
             sampler,
@@ -376,11 +397,18 @@ impl Effect {
             let steps = self.build_steps(&key);
             self.plan = Some(Plan { key, steps });
         }
-        self.queue
-            .write_buffer(&self.uniforms, 0, &self.uniform_bytes);
+        if self.uploaded != self.uniform_bytes {
+            self.queue
+                .write_buffer(&self.uniforms, 0, &self.uniform_bytes);
+            self.uploaded.clear();
+            self.uploaded.extend_from_slice(&self.uniform_bytes);
+        }
 
         let resources = self.resources.as_ref().expect("created above");
-        encoder.push_debug_group("assao");
+        let groups = self.desc.debug_groups;
+        if groups {
+            encoder.push_debug_group("assao");
+        }
         if self.cleared_scissor != Some(scissors.0) {
             resources.record_clear(encoder);
             self.cleared_scissor = Some(scissors.0);
@@ -437,11 +465,15 @@ impl Effect {
                         else {
                             unreachable!("a dispatch step has a compute pipeline");
                         };
-                        pass.push_debug_group(step.label);
+                        if groups {
+                            pass.push_debug_group(step.label);
+                        }
                         pass.set_pipeline(p);
                         pass.set_bind_group(0, &step.bind_group, &[]);
                         pass.dispatch_workgroups(x, y, z);
-                        pass.pop_debug_group();
+                        if groups {
+                            pass.pop_debug_group();
+                        }
                     }
                 }
                 Work::Draw { scissor, .. } => {
@@ -478,13 +510,17 @@ impl Effect {
                         occlusion_query_set: None,
                         multiview_mask: None,
                     });
-                    pass.push_debug_group(step.label);
+                    if groups {
+                        pass.push_debug_group(step.label);
+                    }
                     pass.set_pipeline(p);
                     pass.set_bind_group(0, &step.bind_group, &[]);
                     let [l, t, r, b] = scissor;
                     pass.set_scissor_rect(l, t, r - l, b - t);
                     pass.draw(0..3, 0..1);
-                    pass.pop_debug_group();
+                    if groups {
+                        pass.pop_debug_group();
+                    }
                 }
             }
             i += dispatches;
@@ -501,7 +537,9 @@ impl Effect {
                 )?;
             }
         }
-        encoder.pop_debug_group();
+        if groups {
+            encoder.pop_debug_group();
+        }
         Ok(())
     }
 

@@ -29,8 +29,10 @@
 //! - A pipeline is created once per pass key; textures only when the viewport size, the depth
 //!   storage, the normal source or the adaptive path change; bind groups only when those, the
 //!   caller's views, the scissor or the blur count change. A steady frame creates no GPU object
-//!   and the runtime's own code allocates no memory.
-//! - Every GPU object has an `assao_` label; every pass runs in a debug group.
+//!   and the runtime's own code allocates no memory; the constants are uploaded only when their
+//!   bytes differ from the last upload.
+//! - Every GPU object has an `assao_` label; with `EffectDesc::debug_groups` (debug builds'
+//!   default) every pass runs in a debug group.
 //! - No handlebars at run time: WGSL is embedded by the build script or read from a bundle.
 
 mod composite;
