@@ -50,10 +50,18 @@ pub const ADAPTIVE_EXTRA_TAPS: u32 = MAX_TAPS - ADAPTIVE_BASE_TAPS;
 /// (`docs/bench/h200-6b41688`): Highest 1.4–3.3 % faster with 4, no faster with 8.
 pub const ADAPTIVE_TAP_GROUP: u32 = 4;
 
+/// `27 · importance′ + 0.5` of an adaptive pixel (spec §6.4 step 5), importance′ being its
+/// sampled importance times the frame's limiter (§6.3), multiplied in that order (as the
+/// shader does): its floor is the extra tap count, and what is left of it after each extra tap
+/// fades that tap's weight.
+pub fn adaptive_remaining(importance: f32, limiter: f32) -> f32 {
+    ADAPTIVE_EXTRA_TAPS as f32 * (importance * limiter) + 0.5
+}
+
 /// The tap count of an adaptive pixel (spec §6.4 step 5): `min(32, 5 + ⌊27 · importance′ +
-/// 0.5⌋)`, importance′ being its sampled importance times the frame's limiter (§6.3).
+/// 0.5⌋)` ([`adaptive_remaining`]).
 pub fn adaptive_tap_count(importance: f32, limiter: f32) -> u32 {
-    let n = (ADAPTIVE_EXTRA_TAPS as f32 * (importance * limiter) + 0.5).floor() as u32;
+    let n = adaptive_remaining(importance, limiter).floor() as u32;
     MAX_TAPS.min(ADAPTIVE_BASE_TAPS + n)
 }
 

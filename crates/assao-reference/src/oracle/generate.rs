@@ -195,7 +195,7 @@ fn texel(ctx: &Ctx, slice: &Slice, mode: Mode, x: u32, y: u32) -> [u8; 2] {
             let bw = from_unorm8(gb) * kernel::ADAPTIVE_BASE_WEIGHT_SCALE;
             sum_w += bw;
             numerator += from_unorm8(ab) * bw;
-            let mut nf = extra_taps * (imp * limiter) + 0.5;
+            let mut nf = kernel::adaptive_remaining(imp, limiter);
             let last = kernel::adaptive_tap_count(imp, limiter) as usize;
             for i in kernel::ADAPTIVE_BASE_TAPS as usize..last {
                 nf -= 1.0;
