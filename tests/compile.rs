@@ -97,11 +97,12 @@ fn wgsl_errors_point_at_the_template_line() {
         let templates = TemplateSet::from_dir(dir.path()).unwrap();
         let err = compile(&templates, &high_generate()).expect_err(kind);
         let Error::Wgsl { file, line, slug, .. } = &err else { panic!("{kind}: {err}") };
-        assert_eq!(file, "templates/generate.wgsl.hbs", "{kind}: {err}");
+        let want = format!("{}/generate.wgsl.hbs", dir.path().display());
+        assert_eq!(file, &want, "{kind}: {err}");
         assert_eq!(*line, want_line, "{kind}: {err}");
         assert_eq!(slug, &high_generate().slug());
         let text = err.to_string();
-        assert!(text.starts_with(&format!("templates/generate.wgsl.hbs:{want_line}:")), "{text}");
+        assert!(text.starts_with(&format!("{want}:{want_line}:")), "{text}");
     }
 }
 
@@ -120,8 +121,10 @@ fn errors_in_partials_point_at_the_partial() {
     let templates = TemplateSet::from_dir(dir.path()).unwrap();
     let err = compile(&templates, &high_generate()).unwrap_err();
     assert!(
-        err.to_string()
-            .starts_with(&format!("templates/edges.wgsl.hbs:{want_line}:")),
+        err.to_string().starts_with(&format!(
+            "{}/edges.wgsl.hbs:{want_line}:",
+            dir.path().display()
+        )),
         "{err}"
     );
 }
@@ -136,7 +139,8 @@ fn template_errors_name_the_file_and_strict_mode_rejects_unknown_names() {
     let err = compile(&templates, &high_generate()).unwrap_err();
     let text = err.to_string();
     assert!(
-        text.starts_with("generate.wgsl.hbs:") && text.contains("radius_shrinkk"),
+        text.starts_with(&format!("{}/generate.wgsl.hbs:", dir.path().display()))
+            && text.contains("radius_shrinkk"),
         "{text}"
     );
 
@@ -147,7 +151,31 @@ fn template_errors_name_the_file_and_strict_mode_rejects_unknown_names() {
     let err = TemplateSet::from_dir(dir.path())
         .err()
         .expect("unclosed block");
-    assert!(err.to_string().starts_with("blur.wgsl.hbs:"), "{err}");
+    assert!(
+        err.to_string()
+            .starts_with(&format!("{}/blur.wgsl.hbs:", dir.path().display())),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_partial_that_includes_itself_is_an_error_not_a_stack_overflow() {
+    // Directly, and through another partial (generate includes edges).
+    for (file, include) in [
+        ("generate.wgsl.hbs", "{{> generate}}"),
+        ("edges.wgsl.hbs", "{{~> generate }}"),
+    ] {
+        let dir = broken_templates(|t| format!("{t}\n{include}\n"), file);
+        let err = TemplateSet::from_dir(dir.path())
+            .err()
+            .unwrap_or_else(|| panic!("{file}: a recursive partial was accepted"));
+        let text = err.to_string();
+        assert!(
+            text.starts_with(&format!("{}/", dir.path().display()))
+                && text.contains("includes itself"),
+            "{text}"
+        );
+    }
 }
 
 #[test]

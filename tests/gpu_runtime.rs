@@ -660,6 +660,125 @@ fn bad_inputs_are_errors_that_name_the_problem() {
     let mut f = input.frame(false);
     f.depth = &wrong;
     assert!(try_record(&preset.settings, &f).contains("Rgba8Unorm"));
+    let mut f = input.frame(false);
+    f.scissor = Some([20, 10, 5, 12]);
+    let e = try_record(&preset.settings, &f);
+    assert!(e.contains("scissor") && e.contains("left > right"), "{e}");
+}
+
+/// What a caller can hand the runtime that wgpu itself would reject (an array view, a
+/// multisampled composite target, a preset built in code with impossible features, a
+/// viewport over the device's limit, a bundle module that does not compile) is an error
+/// from `record`, never wgpu's uncaptured-error panic; and the effect still works after.
+#[test]
+fn inputs_wgpu_would_reject_are_errors_and_the_effect_recovers() {
+    let g = gpu();
+    let input = inputs("pillars", [32, 16], wgpu::TextureFormat::R32Float);
+    let low = Preset::builtin_named("low").unwrap();
+    let mut effect = new_effect(EffectDesc::default());
+    let try_record = |effect: &mut Effect, preset: &Preset, frame: &Frame| {
+        g.checked("a refused frame", || {
+            let mut enc = g.device.create_command_encoder(&Default::default());
+            effect
+                .record(&mut enc, preset, &preset.settings, frame)
+                .unwrap_err()
+                .to_string()
+        })
+    };
+    let mut adaptive_low = low.clone();
+    adaptive_low.features |= assao_model::Features::ADAPTIVE;
+    let e = try_record(&mut effect, &adaptive_low, &input.frame(false));
+    assert!(e.contains("preset `low`") && e.contains("adaptive"), "{e}");
+    let mut shrunk = low.clone();
+    shrunk.radius_multiplier = f32::NAN;
+    let e = try_record(&mut effect, &shrunk, &input.frame(false));
+    assert!(e.contains("radius_multiplier"), "{e}");
+
+    let array = input
+        .depth
+        .texture()
+        .create_view(&wgpu::TextureViewDescriptor {
+            dimension: Some(wgpu::TextureViewDimension::D2Array),
+            ..Default::default()
+        });
+    let mut f = input.frame(false);
+    f.depth = &array;
+    let e = try_record(&mut effect, &low, &f);
+    assert!(e.contains("depth") && e.contains("wgpu rejected"), "{e}");
+
+    let msaa = g.device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("test_msaa_target"),
+        size: wgpu::Extent3d {
+            width: 32,
+            height: 16,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 4,
+        dimension: wgpu::TextureDimension::D2,
+        format: wgpu::TextureFormat::Rgba8Unorm,
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+        view_formats: &[],
+    });
+    let msaa_view = msaa.create_view(&Default::default());
+    let mut f = input.frame(false);
+    f.composite = Some(Composite {
+        target: &msaa_view,
+        mode: CompositeMode::Multiply,
+    });
+    let e = try_record(&mut effect, &low, &f);
+    assert!(
+        e.contains("composite target") && e.contains("4 samples"),
+        "{e}"
+    );
+
+    // A device with wgpu's default limits (8192 a side) refuses a wider viewport up front.
+    let (small_device, small_queue) =
+        pollster::block_on(g.adapter.request_device(&wgpu::DeviceDescriptor {
+            required_limits: wgpu::Limits::default(),
+            ..Default::default()
+        }))
+        .unwrap();
+    let mut small = Effect::new(&small_device, &small_queue, EffectDesc::default()).unwrap();
+    let mut f = input.frame(false);
+    f.viewport = [9000, 16];
+    let mut enc = small_device.create_command_encoder(&Default::default());
+    let e = small
+        .record(&mut enc, &low, &low.settings, &f)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("max_texture_dimension_2d of 8192"), "{e}");
+
+    // After all that, the same effect renders what a fresh one does.
+    record(&mut effect, &low, &low.settings, &input.frame(false));
+    let mut fresh = new_effect(EffectDesc::default());
+    record(&mut fresh, &low, &low.settings, &input.frame(false));
+    assert_eq!(ao_bytes(&effect), ao_bytes(&fresh));
+
+    // A bundle whose module does not compile.
+    let dir = tempfile::tempdir().unwrap();
+    let bundle_dir = dir.path().join("bundle");
+    let inputs_ = assao_compiler::BundleInputs::builtin().unwrap();
+    assao_compiler::Bundle::build(&inputs_, &|| {})
+        .unwrap()
+        .write(&bundle_dir)
+        .unwrap();
+    for entry in std::fs::read_dir(bundle_dir.join("modules")).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "wgsl") {
+            let text = std::fs::read_to_string(&path).unwrap();
+            std::fs::write(&path, format!("{text}\ngarbage\n")).unwrap();
+        }
+    }
+    let mut broken = new_effect(EffectDesc {
+        shaders: ShaderSource::Bundle(bundle_dir),
+        ..Default::default()
+    });
+    let e = try_record(&mut broken, &low, &input.frame(false));
+    assert!(
+        e.contains("shader module") && e.contains("wgpu rejected"),
+        "{e}"
+    );
 }
 
 #[test]

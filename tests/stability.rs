@@ -1895,13 +1895,13 @@ fn settings_at_range_ends() {
                     if spec.name == "fade_out_from" {
                         let label = format!("fade_out_from=fade_out_to={end}");
                         v.push(base.clone().with(&label, |s| {
-                            s.set("fade_out_from", value);
-                            s.set("fade_out_to", value);
+                            s.set("fade_out_from", value).unwrap();
+                            s.set("fade_out_to", value).unwrap();
                         }));
                     } else {
                         let label = format!("{}={end}", spec.name);
                         v.push(base.clone().with(&label, |s| {
-                            s.set(spec.name, value);
+                            s.set(spec.name, value).unwrap();
                         }));
                     }
                 }

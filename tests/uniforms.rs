@@ -208,6 +208,15 @@ fn zero_radius_is_floored_and_bad_inputs_are_named() {
         pack_constants(&high, &Settings::default(), &big),
         Err(InputError::Viewport(20000, 10))
     );
+    let mut reversed = inputs(NormalSource::Supplied);
+    reversed.scissor = Some([50, 30, 10, 5]);
+    assert_eq!(
+        pack_constants(&high, &Settings::default(), &reversed),
+        Err(InputError::Scissor([50, 30, 10, 5]))
+    );
+    // Right or bottom 0 is the whole viewport, whatever left and top are (spec §2.2).
+    reversed.scissor = Some([50, 30, 0, 5]);
+    assert!(pack_constants(&high, &Settings::default(), &reversed).is_ok());
 }
 
 #[test]

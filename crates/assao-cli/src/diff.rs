@@ -24,6 +24,7 @@ use crate::render::parse_size;
 use anyhow::{anyhow, bail, Context as _, Result};
 use assao_compiler::bundle::{FORMAT, MANIFEST, MODULES_DIR};
 use assao_compiler::Target;
+use assao_model::settings::SetError;
 use assao_model::{Features, Quality, Settings};
 use assao_reference::scene::{DepthConvention, Scene};
 use assao_runtime::offline::{self, OfflineInput};
@@ -493,21 +494,27 @@ impl<'a> Fields<'a> {
             let Value::String(key) = key else {
                 return Err(self.error("settings", "has a key that is not a name"));
             };
-            if !settings.set(key, s.number(table, key)?) {
-                return Err(s.error(key, "is not a setting"));
+            match settings.set(key, s.number(table, key)?) {
+                Ok(()) => {}
+                Err(SetError::Unknown(_)) => return Err(s.error(key, "is not a setting")),
+                Err(SetError::Value(e)) => return Err(s.error(key, &e.to_string())),
             }
         }
         settings
             .validate()
             .map_err(|e| anyhow!("{}: preset `{name}`: {e}", self.path.display()))?;
-        Ok(Preset {
+        let preset = Preset {
             name,
             quality,
             features,
             radius_multiplier: self.number(p, "radius_multiplier")? as f32,
             near_limit_multiplier: self.number(p, "near_limit_multiplier")? as f32,
             settings,
-        })
+        };
+        preset
+            .check()
+            .map_err(|e| anyhow!("{}: {e}", self.path.display()))?;
+        Ok(preset)
     }
 }
 

@@ -2,10 +2,16 @@
 //! preset and setting options every rendering command shares.
 
 use anyhow::{bail, Context as _, Result};
+use assao_model::settings::SetError;
+use assao_model::{NormalSource, Stage};
 use assao_reference::oracle;
 use assao_runtime::offline::{self, OfflineInput};
-use assao_runtime::{gpu, Effect, Preset, Settings};
+use assao_runtime::{
+    gpu, shaders, DepthPrecision, Effect, EffectDesc, Preset, Settings, ShaderSource,
+};
+use std::collections::BTreeMap;
 use std::path::Path;
+use std::sync::Arc;
 
 /// `--preset` and `--set` of a rendering command.
 #[derive(clap::Args, Clone, Debug)]
@@ -38,12 +44,16 @@ impl EffectArgs {
                 .trim()
                 .parse()
                 .with_context(|| format!("--set {item}: `{}` is not a number", value.trim()))?;
-            if !settings.set(name, value) {
-                let names: Vec<_> = Settings::TABLE.iter().map(|s| s.name).collect();
-                bail!(
-                    "--set {item}: unknown setting `{name}`; settings are {}",
-                    names.join(", ")
-                );
+            match settings.set(name, value) {
+                Ok(()) => {}
+                Err(SetError::Unknown(_)) => {
+                    let names: Vec<_> = Settings::TABLE.iter().map(|s| s.name).collect();
+                    bail!(
+                        "--set {item}: unknown setting `{name}`; settings are {}",
+                        names.join(", ")
+                    );
+                }
+                Err(SetError::Value(e)) => bail!("--set {item}: {e}"),
             }
         }
         settings.validate().context("--set")?;
@@ -74,8 +84,36 @@ pub enum Engine {
         device: wgpu::Device,
         queue: wgpu::Queue,
         effect: Box<Effect>,
+        /// Where `effect`'s modules come from.
+        shaders: ShaderSource,
     },
     Cpu,
+}
+
+/// The modules a preset needs on the GPU engine (compute stage, f32 depths, either normal
+/// source): the embedded ones where they cover it (the built-in presets), else every module
+/// of the preset rendered from the built-in templates and validated by naga, so that a
+/// custom preset runs without a bundle.
+fn shaders_for(preset: &Preset) -> Result<ShaderSource> {
+    let mut keys = Vec::new();
+    for normals in [NormalSource::Supplied, NormalSource::Reconstructed] {
+        let permutation = preset.try_permutation(normals, DepthPrecision::F32)?;
+        keys.extend(permutation.pass_keys(Stage::Compute));
+    }
+    if keys
+        .iter()
+        .all(|k| shaders::embedded_wgsl(&k.slug()).is_some())
+    {
+        return Ok(ShaderSource::Embedded);
+    }
+    let templates = assao_compiler::TemplateSet::embedded()?;
+    let mut modules = BTreeMap::new();
+    for key in keys {
+        let rendered = assao_compiler::render(&templates, &key)?;
+        assao_compiler::parse_and_validate(&key, &rendered)?;
+        modules.insert(key.slug(), rendered.text);
+    }
+    Ok(ShaderSource::Modules(Arc::new(modules)))
 }
 
 impl Engine {
@@ -91,6 +129,7 @@ impl Engine {
             device,
             queue,
             effect,
+            shaders: ShaderSource::Embedded,
         })
     }
 
@@ -106,9 +145,21 @@ impl Engine {
                 device,
                 queue,
                 effect,
-            } => Ok(offline::run(
-                device, queue, effect, input, preset, settings,
-            )?),
+                shaders,
+            } => {
+                let wanted = shaders_for(preset)?;
+                if *shaders != wanted {
+                    let desc = EffectDesc {
+                        shaders: wanted.clone(),
+                        ..Default::default()
+                    };
+                    **effect = Effect::new(device, queue, desc)?;
+                    *shaders = wanted;
+                }
+                Ok(offline::run(
+                    device, queue, effect, input, preset, settings,
+                )?)
+            }
             Engine::Cpu => {
                 let matrix = input
                     .normals_world_to_view

@@ -58,7 +58,7 @@ pub fn load_normals(path: &Path) -> Result<(Vec<[f32; 3]>, [u32; 2])> {
 }
 
 /// Writes one byte per pixel as greyscale: PNG, or EXR (float) by extension. Written to a
-/// temporary file first and renamed, so a failed write leaves nothing half-written.
+/// temporary file first and renamed ([`crate::output`]).
 pub fn save_grey(path: &Path, size: [u32; 2], bytes: &[u8]) -> Result<()> {
     let exr = path
         .extension()
@@ -78,39 +78,46 @@ pub fn save_grey(path: &Path, size: [u32; 2], bytes: &[u8]) -> Result<()> {
     } else {
         image::ImageFormat::Png
     };
-    let dir = path
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    let name = path
-        .file_name()
-        .with_context(|| format!("{}: not a file name", path.display()))?;
-    let temp = dir.join(format!(".{}.partial", name.to_string_lossy()));
-    img.save_with_format(&temp, format)
-        .with_context(|| format!("writing {}", path.display()))?;
-    std::fs::rename(&temp, path).with_context(|| format!("writing {}", path.display()))?;
-    Ok(())
+    crate::output::write_with(path, |temp| {
+        img.save_with_format(temp, format)
+            .with_context(|| format!("writing {}", path.display()))
+    })
+}
+
+const GUTTER: u32 = 2;
+/// The largest sheet [`grid`] lays out: 2²⁸ pixels (a 256 MiB greyscale image).
+const MAX_SHEET_PIXELS: u64 = 1 << 28;
+
+/// The size of the grid [`grid`] makes of `count` tiles of `tile` in `columns` columns, or an
+/// error naming `--size` when the sheet would exceed [`MAX_SHEET_PIXELS`].
+pub fn grid_size(tile: [u32; 2], count: usize, columns: u32) -> Result<[u32; 2]> {
+    let columns = u64::from(columns.max(1));
+    let rows = (count as u64).div_ceil(columns);
+    let side = |n: u64, t: u32| n * u64::from(t) + (n + 1) * u64::from(GUTTER);
+    let (w, h) = (side(columns, tile[0]), side(rows, tile[1]));
+    if w * h > MAX_SHEET_PIXELS {
+        bail!(
+            "--size {}x{}: the sheet of {columns}×{rows} tiles would be {w}x{h} pixels, over {MAX_SHEET_PIXELS}; use a smaller --size",
+            tile[0],
+            tile[1]
+        );
+    }
+    Ok([w as u32, h as u32])
 }
 
 /// Lays tiles (all `tile` sized, row-major) out in a grid with a 2-pixel grey gutter.
-pub fn grid(tiles: &[Vec<u8>], tile: [u32; 2], columns: u32) -> (Vec<u8>, [u32; 2]) {
-    const GUTTER: u32 = 2;
-    let rows = (tiles.len() as u32).div_ceil(columns);
-    let size = [
-        columns * tile[0] + (columns + 1) * GUTTER,
-        rows * tile[1] + (rows + 1) * GUTTER,
-    ];
-    let mut out = vec![96u8; (size[0] * size[1]) as usize];
-    for (i, t) in tiles.iter().enumerate() {
-        let (c, r) = (i as u32 % columns, i as u32 / columns);
-        let x0 = GUTTER + c * (tile[0] + GUTTER);
-        let y0 = GUTTER + r * (tile[1] + GUTTER);
-        for y in 0..tile[1] {
-            let src = &t[(y * tile[0]) as usize..((y + 1) * tile[0]) as usize];
-            let at = ((y0 + y) * size[0] + x0) as usize;
-            out[at..at + tile[0] as usize].copy_from_slice(src);
+pub fn grid(tiles: &[Vec<u8>], tile: [u32; 2], columns: u32) -> Result<(Vec<u8>, [u32; 2])> {
+    let size = grid_size(tile, tiles.len(), columns)?;
+    let [w, t] = [size[0] as usize, tile[0] as usize];
+    let mut out = vec![96u8; w * size[1] as usize];
+    for (i, tile_bytes) in tiles.iter().enumerate() {
+        let (c, r) = (i % columns as usize, i / columns as usize);
+        let x0 = (GUTTER as usize) + c * (t + GUTTER as usize);
+        let y0 = (GUTTER as usize) + r * (tile[1] as usize + GUTTER as usize);
+        for (y, src) in tile_bytes.chunks_exact(t).enumerate() {
+            let at = (y0 + y) * w + x0;
+            out[at..at + t].copy_from_slice(src);
         }
     }
-    (out, size)
+    Ok((out, size))
 }

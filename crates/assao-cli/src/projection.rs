@@ -55,7 +55,8 @@ impl ProjectionArgs {
             let Ok(rows) = <[f32; 16]>::try_from(values.as_slice()) else {
                 bail!("--matrix: expected 16 numbers, got {}", values.len());
             };
-            return Ok((Mat4::from_cols_array(&rows).transpose(), clip));
+            let m = Mat4::from_cols_array(&rows).transpose();
+            return checked(m, clip, "--matrix");
         }
         let (Some(fov), Some(near)) = (self.fov_y, self.near) else {
             bail!("give the projection: --fov-y and --near (and --far), or --matrix");
@@ -99,6 +100,13 @@ impl ProjectionArgs {
                 rh::proj::directx::perspective_infinite_reverse(fov, aspect, near)
             }
         };
-        Ok((m, clip))
+        checked(m, clip, "--fov-y/--near/--far")
     }
+}
+
+/// `m` if the effect accepts it as a projection, else an error naming the options `what`.
+fn checked(m: Mat4, clip: ClipDepth, what: &str) -> Result<(Mat4, ClipDepth)> {
+    assao_model::uniforms::Projection::from_columns_clip(m.to_cols_array_2d(), clip)
+        .map_err(|e| anyhow::anyhow!("{what}: {e}"))?;
+    Ok((m, clip))
 }

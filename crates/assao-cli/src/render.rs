@@ -171,6 +171,7 @@ pub fn sheet(args: SheetArgs) -> Result<()> {
     let mut engine = Engine::new(args.cpu)?;
     let presets = Preset::builtin();
     let scenes = Scene::builtin();
+    images::grid_size(size, presets.len() * scenes.len(), presets.len() as u32)?;
     let mut tiles = Vec::new();
     for scene in &scenes {
         let frame = scene.render(size, args.scene_args.convention());
@@ -190,7 +191,7 @@ pub fn sheet(args: SheetArgs) -> Result<()> {
             )?);
         }
     }
-    let (bytes, sheet) = images::grid(&tiles, size, presets.len() as u32);
+    let (bytes, sheet) = images::grid(&tiles, size, presets.len() as u32)?;
     images::save_grey(&args.out, sheet, &bytes)?;
     let names: Vec<&str> = scenes.iter().map(|s| s.name.as_str()).collect();
     println!(

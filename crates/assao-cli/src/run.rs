@@ -3,7 +3,7 @@
 use crate::engine::{EffectArgs, Engine};
 use crate::images;
 use crate::projection::ProjectionArgs;
-use anyhow::{bail, Context as _, Result};
+use anyhow::{bail, Result};
 use assao_runtime::offline::OfflineInput;
 use std::path::PathBuf;
 
@@ -34,15 +34,20 @@ pub struct RunArgs {
     pub out: PathBuf,
 }
 
-fn numbers<const N: usize>(what: &str, text: &str) -> Result<[f32; N]> {
-    let values: Vec<f32> = text
+/// `N` comma-separated values of option `what` (`kind` names them in errors).
+fn numbers<T: std::str::FromStr, const N: usize>(
+    what: &str,
+    text: &str,
+    kind: &str,
+) -> Result<[T; N]> {
+    let values: Vec<T> = text
         .split(',')
-        .map(|v| v.trim().parse::<f32>())
+        .map(|v| v.trim().parse::<T>())
         .collect::<Result<_, _>>()
-        .with_context(|| format!("{what} {text}: expected {N} comma-separated numbers"))?;
-    values.try_into().map_err(|v: Vec<f32>| {
-        anyhow::anyhow!("{what} {text}: expected {N} numbers, got {}", v.len())
-    })
+        .map_err(|_| anyhow::anyhow!("{what} {text}: expected {N} comma-separated {kind}"))?;
+    values
+        .try_into()
+        .map_err(|v: Vec<T>| anyhow::anyhow!("{what} {text}: expected {N} {kind}, got {}", v.len()))
 }
 
 pub fn run(args: RunArgs) -> Result<()> {
@@ -66,9 +71,20 @@ pub fn run(args: RunArgs) -> Result<()> {
         }
         None => None,
     };
-    let unpack: [f32; 2] = numbers("--normals-unpack", &args.normals_unpack)?;
+    let unpack: [f32; 2] = numbers("--normals-unpack", &args.normals_unpack, "numbers")?;
+    if unpack.iter().any(|v| !v.is_finite()) {
+        bail!(
+            "--normals-unpack {}: both numbers must be finite",
+            args.normals_unpack
+        );
+    }
     let scissor = match &args.scissor {
-        Some(s) => Some(numbers::<4>("--scissor", s)?.map(|v| v.max(0.0) as u32)),
+        // The effect checks the order (spec §2.2).
+        Some(s) => Some(numbers(
+            "--scissor",
+            s,
+            "whole numbers of pixels (0 or more)",
+        )?),
         None => None,
     };
     let (projection, clip_depth) = args.projection.build(size)?;

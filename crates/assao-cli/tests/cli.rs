@@ -105,6 +105,35 @@ fn refuses_to_overwrite_a_directory_that_is_not_a_bundle() {
 }
 
 #[test]
+fn a_killed_builds_leftovers_are_removed_by_the_next_build() {
+    // What `assao build` leaves when killed mid-write: its temporary bundle and, while
+    // swapping, the previous one, each tagged with its process id (here one that cannot run:
+    // Linux's largest pid is 2^22). Another bundle's and a running process's stay.
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("b");
+    let dead = 4_194_305 + 7;
+    let stale = [
+        format!(".b.assao-tmp-{dead}"),
+        format!(".b.assao-old-{dead}"),
+    ];
+    let kept = [
+        format!(".other.assao-tmp-{dead}"),
+        format!(".b.assao-tmp-{}", std::process::id()),
+    ];
+    for name in stale.iter().chain(&kept) {
+        std::fs::create_dir_all(tmp.path().join(name).join("modules")).unwrap();
+    }
+    ok(&assao(&["build", "--out", out.to_str().unwrap()]));
+    for name in &stale {
+        assert!(!tmp.path().join(name).exists(), "{name} was left");
+    }
+    for name in &kept {
+        assert!(tmp.path().join(name).exists(), "{name} was removed");
+    }
+    assert!(out.join("manifest.ron").is_file());
+}
+
+#[test]
 fn a_bad_preset_fails_with_file_line_and_field_and_writes_nothing() {
     let tmp = tempfile::tempdir().unwrap();
     let presets = tmp.path().join("presets");

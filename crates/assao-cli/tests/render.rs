@@ -50,6 +50,41 @@ fn render_on_gpu_and_cpu_agree() {
 }
 
 #[test]
+fn a_custom_preset_renders_on_the_gpu_as_on_the_cpu() {
+    // Its modules are not embedded: the tool renders and validates them itself.
+    let dir = tempfile::tempdir().unwrap();
+    let preset = dir.path().join("nomips.ron");
+    std::fs::write(&preset, r#"(base: "high", features: (depth_mips: false))"#).unwrap();
+    let (gpu, cpu) = (dir.path().join("gpu.png"), dir.path().join("cpu.png"));
+    let args = [
+        "render",
+        "--scene",
+        "pillars",
+        "--preset",
+        preset.to_str().unwrap(),
+        "--size",
+        "80x45",
+    ];
+    ok(&assao(
+        &[&args[..], &["--out", gpu.to_str().unwrap()]].concat(),
+    ));
+    ok(&assao(
+        &[&args[..], &["--cpu", "--out", cpu.to_str().unwrap()]].concat(),
+    ));
+    let (g, c) = (grey(&gpu), grey(&cpu));
+    let close = g
+        .pixels()
+        .zip(c.pixels())
+        .filter(|(a, b)| a.0[0].abs_diff(b.0[0]) <= 1)
+        .count();
+    assert!(
+        close * 1000 >= 999 * 80 * 45,
+        "{close} of {} within 1",
+        80 * 45
+    );
+}
+
+#[test]
 fn run_reads_exr_and_16_bit_png_depth() {
     let dir = tempfile::tempdir().unwrap();
     // A floor-and-ball frame from the scene module, written as an engine would dump it.
@@ -248,7 +283,53 @@ fn user_errors_name_their_input() {
         ]),
         "(0, 180)",
     );
+    let run = |extra: &[&str]| {
+        let base = ["run", "--depth", exr.to_str().unwrap(), "--out", o];
+        assao(&[&base[..], extra].concat())
+    };
+    let fov = ["--fov-y", "60", "--near", "0.1"];
+    fails(
+        &run(&["--matrix", "1,0,0,0,0,1,0,0,0,0,1,-0.1,0,0,1,nan"]),
+        "--matrix: the projection matrix has a non-finite element",
+    );
+    fails(
+        &run(&[&fov[..], &["--normals-unpack", "nan,0"]].concat()),
+        "--normals-unpack nan,0",
+    );
+    fails(
+        &run(&[&fov[..], &["--scissor=-5,0,4,4"]].concat()),
+        "--scissor -5,0,4,4",
+    );
+    fails(
+        &run(&[&fov[..], &["--scissor", "6,0,2,4"]].concat()),
+        "left > right",
+    );
+    fails(
+        &run(&[&fov[..], &["--set", "blur_pass_count=2.5"]].concat()),
+        "whole number",
+    );
+    fails(
+        &run(&[&fov[..], &["--set", "blur_pass_count=1e12"]].concat()),
+        "1000000000000 is outside its valid range [0, 6]",
+    );
     assert!(!out.exists(), "nothing written on failure");
+    // An existing directory as the output, and a path without a file name: refused before
+    // anything is written or created.
+    let outdir = dir.path().join("outdir");
+    std::fs::create_dir(&outdir).unwrap();
+    let unnamed = dir.path().join("made").join("..");
+    for (target, message) in [(&outdir, "is a directory"), (&unnamed, "not a file name")] {
+        let base = [
+            "run",
+            "--depth",
+            exr.to_str().unwrap(),
+            "--out",
+            target.to_str().unwrap(),
+        ];
+        fails(&assao(&[&base[..], &fov[..]].concat()), message);
+    }
+    assert_eq!(std::fs::read_dir(&outdir).unwrap().count(), 0);
+    assert!(!dir.path().join("made").exists());
 }
 
 #[test]

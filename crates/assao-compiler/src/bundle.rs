@@ -806,15 +806,20 @@ impl Bundle {
             });
         }
         std::fs::create_dir_all(&parent).map_err(|e| Error::io(&parent, e))?;
-        let tmp = parent.join(format!(".{name}.assao-tmp-{}", std::process::id()));
+        remove_stale_siblings(&parent, &name);
+        let tmp = parent.join(format!(".{name}.{TMP_TAG}-{}", std::process::id()));
         if tmp.exists() {
             std::fs::remove_dir_all(&tmp).map_err(|e| Error::io(&tmp, e))?;
         }
         let result = self.write_into(&tmp).and_then(|()| {
             if replacing {
-                let old = parent.join(format!(".{name}.assao-old-{}", std::process::id()));
+                let old = parent.join(format!(".{name}.{OLD_TAG}-{}", std::process::id()));
                 std::fs::rename(dir, &old).map_err(|e| Error::io(dir, e))?;
-                std::fs::rename(&tmp, dir).map_err(|e| Error::io(dir, e))?;
+                if let Err(e) = std::fs::rename(&tmp, dir) {
+                    // Put the previous bundle back rather than leave nothing under `dir`.
+                    let _ = std::fs::rename(&old, dir);
+                    return Err(Error::io(dir, e));
+                }
                 std::fs::remove_dir_all(&old).map_err(|e| Error::io(&old, e))
             } else {
                 std::fs::rename(&tmp, dir).map_err(|e| Error::io(dir, e))
@@ -877,6 +882,50 @@ impl Bundle {
             }
         }
         Ok(diffs)
+    }
+}
+
+/// The tags of [`Bundle::write`]'s sibling directories, `.NAME.TAG-PID`: the bundle being
+/// written, and the previous bundle while it is swapped out.
+const TMP_TAG: &str = "assao-tmp";
+const OLD_TAG: &str = "assao-old";
+
+/// Removes the sibling directories a killed write of bundle `name` left in `parent`: those
+/// whose process no longer runs. (Where that cannot be told, on systems without `/proc`,
+/// they are kept.)
+fn remove_stale_siblings(parent: &Path, name: &str) {
+    let Ok(entries) = std::fs::read_dir(parent) else {
+        return;
+    };
+    for entry in entries.flatten() {
+        let file = entry.file_name();
+        let Some(rest) = file
+            .to_str()
+            .and_then(|f| f.strip_prefix(&format!(".{name}.")))
+        else {
+            continue;
+        };
+        let pid = [TMP_TAG, OLD_TAG].iter().find_map(|tag| {
+            rest.strip_prefix(tag)?
+                .strip_prefix('-')?
+                .parse::<u32>()
+                .ok()
+        });
+        if pid.is_some_and(|pid| !running(pid)) {
+            let _ = std::fs::remove_dir_all(entry.path());
+        }
+    }
+}
+
+/// Whether process `pid` runs (true where that cannot be told).
+fn running(pid: u32) -> bool {
+    if pid == std::process::id() {
+        return true;
+    }
+    if cfg!(target_os = "linux") {
+        Path::new("/proc").join(pid.to_string()).exists()
+    } else {
+        true
     }
 }
 

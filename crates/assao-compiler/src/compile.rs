@@ -49,10 +49,10 @@ fn wgsl_error(
     let (file, line) = rendered
         .location(generated_line)
         .map_or(("<generated>".to_owned(), 0), |l| {
-            (l.file.to_owned(), l.line)
+            (format!("{}/{}", rendered.dir, l.file), l.line)
         });
     Error::Wgsl {
-        file: format!("templates/{file}"),
+        file,
         line,
         slug: key.slug(),
         generated_line,

@@ -32,11 +32,11 @@ pub enum Error {
     #[error(transparent)]
     Preset(#[from] assao_model::PresetError),
     /// Reading or writing a file failed.
-    #[error("{path}: {source}")]
+    #[error("{path}: {error}")]
     Io {
         path: String,
-        #[source]
-        source: std::io::Error,
+        /// The cause, shown in the message (and so not also a `source()`).
+        error: std::io::Error,
     },
     /// A bundle directory cannot be used as asked.
     #[error("{path}: {message}")]
@@ -58,16 +58,16 @@ impl From<assao_templates::Error> for Error {
                 line,
                 message,
             },
-            assao_templates::Error::Io { path, source } => Error::Io { path, source },
+            assao_templates::Error::Io { path, error } => Error::Io { path, error },
         }
     }
 }
 
 impl Error {
-    pub(crate) fn io(path: &std::path::Path, source: std::io::Error) -> Error {
+    pub(crate) fn io(path: &std::path::Path, error: std::io::Error) -> Error {
         Error::Io {
             path: path.display().to_string(),
-            source,
+            error,
         }
     }
 }

@@ -39,5 +39,5 @@ pub use key::{Key, KeyError, PassKey, Permutation};
 pub use pass::{
     Dispatch, Extent, Layers, Pass, Reads, COMPUTE_ENTRY, FRAGMENT_ENTRY, VERTEX_ENTRY,
 };
-pub use preset::{Preset, PresetError, BUILTIN_SOURCES};
+pub use preset::{Preset, PresetError, PresetFieldError, BUILTIN_SOURCES};
 pub use settings::{SettingError, SettingSpec, Settings};

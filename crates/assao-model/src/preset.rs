@@ -11,7 +11,7 @@
 //! Every error names the file, line, column and field.
 
 use crate::locate::SpanIndex;
-use crate::settings::{check_value, Settings};
+use crate::settings::{SettingError, Settings};
 use crate::{DepthPrecision, Features, KeyError, NormalSource, Permutation, Quality};
 use serde::de::{self, Deserializer, MapAccess, Visitor};
 use serde::{Deserialize, Serialize};
@@ -43,6 +43,26 @@ pub struct PresetError {
     pub message: String,
 }
 
+/// The valid range of `radius_multiplier` and `near_limit_multiplier`: (0, 10].
+pub fn multiplier_in_range(v: f32) -> bool {
+    v.is_finite() && v > 0.0 && v <= 10.0
+}
+
+/// Why a [`Preset`] built in code (its fields are public) cannot be used.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum PresetFieldError {
+    #[error("preset `{name}`: features: {error}")]
+    Features { name: String, error: KeyError },
+    #[error("preset `{name}`: {field} = {value} is outside its valid range (0, 10]")]
+    Multiplier {
+        name: String,
+        field: &'static str,
+        value: f32,
+    },
+    #[error("preset `{name}`: {error}")]
+    Setting { name: String, error: SettingError },
+}
+
 /// The built-in presets, compiled in from the repository's `presets/` directory.
 pub const BUILTIN_SOURCES: &[(&str, &str)] = &[
     ("lowest", include_str!("../../../presets/lowest.ron")),
@@ -69,11 +89,51 @@ impl Preset {
         Preset::builtin().into_iter().find(|p| p.name == name)
     }
 
-    /// The permutation this preset selects for the given inputs.
+    /// The permutation this preset selects for the given inputs. For a preset from
+    /// [`Preset::parse`] or [`Preset::builtin`]; one built in code may be invalid: use
+    /// [`Preset::try_permutation`].
     pub fn permutation(&self, normals: NormalSource, depth: DepthPrecision) -> Permutation {
-        // Validated in `parse`, so construction cannot fail.
-        Permutation::new(self.quality, self.features, normals, depth)
-            .unwrap_or_else(|e| panic!("validated preset {} became invalid: {e}", self.name))
+        self.try_permutation(normals, depth)
+            .unwrap_or_else(|e| panic!("validated preset became invalid: {e}"))
+    }
+
+    /// The permutation this preset selects, or why it cannot: a multiplier out of range or
+    /// features that make no permutation (the preset's own settings are not looked at: the
+    /// effect takes its settings separately). Allocates only on error.
+    pub fn try_permutation(
+        &self,
+        normals: NormalSource,
+        depth: DepthPrecision,
+    ) -> Result<Permutation, PresetFieldError> {
+        let multipliers = [
+            ("radius_multiplier", self.radius_multiplier),
+            ("near_limit_multiplier", self.near_limit_multiplier),
+        ];
+        if let Some(&(field, value)) = multipliers.iter().find(|(_, v)| !multiplier_in_range(*v)) {
+            return Err(PresetFieldError::Multiplier {
+                name: self.name.clone(),
+                field,
+                value,
+            });
+        }
+        Permutation::new(self.quality, self.features, normals, depth).map_err(|error| {
+            PresetFieldError::Features {
+                name: self.name.clone(),
+                error,
+            }
+        })
+    }
+
+    /// Checks what [`Preset::parse`] checks of the fields (for a preset built in code): the
+    /// multipliers' range, that the features make a permutation, and the settings.
+    pub fn check(&self) -> Result<(), PresetFieldError> {
+        self.try_permutation(NormalSource::Supplied, DepthPrecision::F32)?;
+        self.settings
+            .validate()
+            .map_err(|error| PresetFieldError::Setting {
+                name: self.name.clone(),
+                error,
+            })
     }
 
     /// Parses and validates a preset. `file` is how errors name the file.
@@ -157,10 +217,9 @@ impl Preset {
 
         let mut settings = base.as_ref().map_or_else(Settings::default, |b| b.settings);
         for (field, value) in raw.settings.unwrap_or_default().0 {
-            let spec = Settings::spec(&field).expect("field names were checked while parsing");
-            check_value(spec, value)
+            settings
+                .set(&field, value)
                 .map_err(|e| located(&format!("settings.{field}"), format!("{e}")))?;
-            settings.set(&field, value);
         }
         settings
             .validate()
@@ -168,7 +227,7 @@ impl Preset {
 
         let multiplier = |field: &str, value: Option<f32>, base: Option<f32>| {
             let v = value.or(base).unwrap_or(1.0);
-            if v.is_finite() && v > 0.0 && v <= 10.0 {
+            if multiplier_in_range(v) {
                 Ok(v)
             } else {
                 Err(located(

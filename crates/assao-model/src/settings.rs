@@ -25,6 +25,15 @@ pub struct SettingError {
     pub extra: String,
 }
 
+/// Why [`Settings::set`] refused a value.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum SetError {
+    #[error("unknown setting `{0}`")]
+    Unknown(String),
+    #[error(transparent)]
+    Value(SettingError),
+}
+
 macro_rules! define_settings {
     ($($name:ident : $ty:ty = $default:expr, [$min:expr, $max:expr], $doc:literal;)+) => {
         /// ASSAO settings. Parameters that do not change code: they go to the uniform buffer.
@@ -55,9 +64,16 @@ macro_rules! define_settings {
                 match name { $(stringify!($name) => Some(self.$name as f64),)+ _ => None }
             }
 
-            /// Sets a setting by name. The caller validates afterwards.
-            pub fn set(&mut self, name: &str, value: f64) -> bool {
-                match name { $(stringify!($name) => { self.$name = value as $ty; true })+ _ => false }
+            /// Sets a setting by name, after checking the value against its own range (finite,
+            /// whole for integers; [`Settings::validate`] checks the settings together).
+            pub fn set(&mut self, name: &str, value: f64) -> Result<(), SetError> {
+                let spec = Self::spec(name).ok_or_else(|| SetError::Unknown(name.to_owned()))?;
+                check_value(spec, value).map_err(SetError::Value)?;
+                match name {
+                    $(stringify!($name) => self.$name = value as $ty,)+
+                    _ => unreachable!("`{name}` is in Settings::TABLE"),
+                }
+                Ok(())
             }
         }
     };

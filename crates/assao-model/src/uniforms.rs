@@ -130,6 +130,8 @@ pub enum InputError {
     Setting(#[from] SettingError),
     #[error("viewport {0}x{1} is outside the supported range 1..={MAX_VIEWPORT} on each side")]
     Viewport(u32, u32),
+    #[error("scissor {0:?} (left, top, right, bottom) has left > right or top > bottom; right or bottom 0 means the whole viewport (spec §2.2)")]
+    Scissor([u32; 4]),
 }
 
 /// Sizes derived from the viewport: full, half (⌈/2⌉) and quarter (⌈half/2⌉).
@@ -261,6 +263,11 @@ pub fn pack_constants_into(
     let [w, h] = inputs.viewport;
     if !(1..=MAX_VIEWPORT).contains(&w) || !(1..=MAX_VIEWPORT).contains(&h) {
         return Err(InputError::Viewport(w, h));
+    }
+    if let Some(s @ [l, t, r, b]) = inputs.scissor {
+        if r != 0 && b != 0 && (l > r || t > b) {
+            return Err(InputError::Scissor(s));
+        }
     }
     let [full, half, quarter] = sizes(inputs.viewport);
     let (full_scissor, half_scissor) = scissors(inputs.viewport, inputs.scissor);

@@ -685,6 +685,10 @@ fov_y_degrees: 60.0 | fov_y_degrees: 0.0 | 6 | fov_y_degrees | camera.fov_y_degr
 near: 0.1 | near: 0.0 | 7 | near | camera.near | outside
 near: 0.1 | near: -1.0 | 7 | near | camera.near | outside
 near: 0.1 | near: inf | 7 | near | camera.near | outside
+near: 0.1 | near: 1e300 | 7 | near | camera.near | f32
+near: 0.1 | near: 1e-300 | 7 | near | camera.near | f32
+near: 0.1, | near: 0.1, far: 1e39, | 7 | far | camera.far | f32
+fov_y_degrees: 60.0 | fov_y_degrees: 1e-300 | 6 | fov_y_degrees | camera.fov_y_degrees | f32
 near: 0.1, | near: 0.1, far: 0.1, | 7 | far | camera.far | greater than near
 look_at: (0.0, 1.0, 0.0) | look_at: (0.0, 1.0, 5.0) | 5 | look_at | camera.look_at | position
 near: 0.1, | near: 0.1, up: (0.0, 0.0, -3.0), | 7 | up | camera.up | parallel

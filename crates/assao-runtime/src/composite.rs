@@ -17,7 +17,10 @@ pub enum CompositeMode {
 /// A colour target to composite into, inside the scissor only.
 #[derive(Clone, Copy, Debug)]
 pub struct Composite<'a> {
-    /// W×H or larger; a float (unorm/float) colour format with RENDER_ATTACHMENT usage.
+    /// W×H or larger; a float (unorm/float) colour format with RENDER_ATTACHMENT usage, one
+    /// sample. A single-layer 2D view in the texture's own format: wgpu 30 does not tell a
+    /// view's format or dimension, so the effect checks the texture and renders with its
+    /// format (a view of another format or of several layers fails in wgpu's validation).
     pub target: &'a wgpu::TextureView,
     pub mode: CompositeMode,
 }
@@ -36,6 +39,13 @@ impl Composite<'_> {
         if !t.usage().contains(wgpu::TextureUsages::RENDER_ATTACHMENT) {
             return Err(Error::Usage {
                 what: "composite target",
+                usage: "RENDER_ATTACHMENT",
+            });
+        }
+        if t.sample_count() != 1 {
+            return Err(Error::Multisampled {
+                what: "composite target",
+                samples: t.sample_count(),
             });
         }
         if t.width() < viewport[0] || t.height() < viewport[1] {

@@ -92,14 +92,19 @@ pub struct Frame<'a> {
     pub composite: Option<Composite<'a>>,
 }
 
-/// What the settings and the frame select (spec §1.4, §2).
-pub fn select(preset: &Preset, frame_has_normals: bool, depth: DepthPrecision) -> Permutation {
+/// What the preset and the frame select (spec §1.4, §2), or why the preset cannot be used
+/// (its fields are public, so one built in code may be invalid).
+pub fn select(
+    preset: &Preset,
+    frame_has_normals: bool,
+    depth: DepthPrecision,
+) -> Result<Permutation, Error> {
     let normals = if frame_has_normals {
         NormalSource::Supplied
     } else {
         NormalSource::Reconstructed
     };
-    preset.permutation(normals, depth)
+    Ok(preset.try_permutation(normals, depth)?)
 }
 
 /// Where [`Effect::record_timed`] writes its timestamps.
@@ -336,7 +341,8 @@ impl Effect {
         count: usize,
         timestamps: Option<Timestamps>,
     ) -> Result<(), Error> {
-        let permutation = select(preset, frame.normals.is_some(), self.desc.depth_precision);
+        let permutation = select(preset, frame.normals.is_some(), self.desc.depth_precision)?;
+        check_viewport(&self.device, frame.viewport)?;
         check_frame(frame)?;
         let projection =
             Projection::from_columns_clip(frame.projection.to_cols_array_2d(), frame.clip_depth)?;
@@ -376,7 +382,12 @@ impl Effect {
             stage: self.desc.stage,
         };
         if self.resources.as_ref().map(|r| r.shape) != Some(shape) {
-            self.resources = Some(Resources::new(&self.device, shape));
+            let resources = crate::gpu::scoped(
+                &self.device,
+                || "the effect's textures".into(),
+                || Resources::new(&self.device, shape),
+            )?;
+            self.resources = Some(resources);
             self.generation += 1;
             self.cleared_scissor = None;
         }
@@ -394,7 +405,13 @@ impl Effect {
                 self.pipelines
                     .get_or_create(&self.device, &self.desc.shaders, &key)?;
             }
-            let steps = self.build_steps(&key);
+            // The caller's views go into bind groups here: a view wgpu cannot bind (an array
+            // view, a format the layout does not take) is an error, not a panic.
+            let steps = crate::gpu::scoped(
+                &self.device,
+                || "binding the frame's depth and normals views".into(),
+                || self.build_steps(&key),
+            )?;
             self.plan = Some(Plan { key, steps });
         }
         if self.uploaded != self.uniform_bytes {
@@ -953,7 +970,10 @@ fn size2(t: &wgpu::Texture) -> [u32; 2] {
 
 fn check_input(what: &'static str, t: &wgpu::Texture, viewport: [u32; 2]) -> Result<(), Error> {
     if !t.usage().contains(wgpu::TextureUsages::TEXTURE_BINDING) {
-        return Err(Error::Usage { what });
+        return Err(Error::Usage {
+            what,
+            usage: "TEXTURE_BINDING",
+        });
     }
     if t.sample_count() != 1 {
         return Err(Error::Multisampled {
@@ -972,12 +992,22 @@ fn check_input(what: &'static str, t: &wgpu::Texture, viewport: [u32; 2]) -> Res
     Ok(())
 }
 
-fn check_frame(frame: &Frame) -> Result<(), Error> {
-    let [w, h] = frame.viewport;
+/// The viewport is one the effect supports and its textures fit the device's
+/// `max_texture_dimension_2d`.
+pub(crate) fn check_viewport(device: &wgpu::Device, viewport: [u32; 2]) -> Result<(), Error> {
+    let [w, h] = viewport;
     let max = uniforms::MAX_VIEWPORT;
     if !(1..=max).contains(&w) || !(1..=max).contains(&h) {
         return Err(uniforms::InputError::Viewport(w, h).into());
     }
+    let limit = device.limits().max_texture_dimension_2d;
+    if w.max(h) > limit {
+        return Err(Error::DeviceLimit { viewport, limit });
+    }
+    Ok(())
+}
+
+fn check_frame(frame: &Frame) -> Result<(), Error> {
     let depth = frame.depth.texture();
     match depth.format() {
         wgpu::TextureFormat::Depth32Float
@@ -985,7 +1015,7 @@ fn check_frame(frame: &Frame) -> Result<(), Error> {
         | wgpu::TextureFormat::R32Float => {}
         other => return Err(Error::DepthFormat(other)),
     }
-    check_input("depth", depth, frame.viewport)?;
+    check_input("depth input", depth, frame.viewport)?;
     if let Some(n) = &frame.normals {
         let matrix = n.world_to_view.unwrap_or(glam::Mat3::IDENTITY);
         let values = [
@@ -1005,7 +1035,7 @@ fn check_frame(frame: &Frame) -> Result<(), Error> {
             Some(wgpu::TextureSampleType::Float { .. }) => {}
             _ => return Err(Error::NormalsFormat(t.format())),
         }
-        check_input("normals", t, frame.viewport)?;
+        check_input("normals input", t, frame.viewport)?;
     }
     Ok(())
 }

@@ -44,13 +44,43 @@ pub fn request_device() -> Result<(wgpu::Adapter, wgpu::Device, wgpu::Queue), De
     let wanted = wgpu::Features::TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES
         | wgpu::Features::TIMESTAMP_QUERY
         | wgpu::Features::TIMESTAMP_QUERY_INSIDE_ENCODERS;
+    // Textures up to the effect's largest viewport, and read-back buffers to match, where the
+    // adapter allows them (the defaults stop at 8192 and 256 MiB).
+    let most = adapter.limits();
+    let limits = wgpu::Limits {
+        max_texture_dimension_2d: most
+            .max_texture_dimension_2d
+            .min(assao_model::uniforms::MAX_VIEWPORT),
+        max_buffer_size: most.max_buffer_size.min(1 << 31),
+        ..wgpu::Limits::default()
+    };
     let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
         label: Some("assao"),
         required_features: adapter.features() & wanted,
-        required_limits: wgpu::Limits::default(),
+        required_limits: limits,
         ..Default::default()
     }))?;
     Ok((adapter, device, queue))
+}
+
+/// Runs `f` inside a validation error scope, so that a validation error wgpu raises while it
+/// runs becomes [`crate::Error::Wgpu`] (named by `what`) instead of reaching the device's
+/// uncaptured-error handler, which panics by default. For calls whose inputs come from the
+/// caller (views, bundle shaders, sizes); native wgpu reports such errors at once.
+pub(crate) fn scoped<T>(
+    device: &wgpu::Device,
+    what: impl FnOnce() -> String,
+    f: impl FnOnce() -> T,
+) -> Result<T, crate::Error> {
+    let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+    let out = f();
+    match pollster::block_on(scope.pop()) {
+        None => Ok(out),
+        Some(e) => Err(crate::Error::Wgpu {
+            what: what(),
+            message: e.to_string(),
+        }),
+    }
 }
 
 /// Name, driver and backend of an adapter.

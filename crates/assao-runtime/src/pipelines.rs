@@ -94,7 +94,12 @@ impl PipelineCache {
         key: &PassKey,
     ) -> Result<&PassPipeline, Error> {
         if !self.pipelines.contains_key(key) {
-            let pipeline = create(device, source, key)?;
+            // A module from a bundle may not compile: wgpu's error becomes ours.
+            let pipeline = crate::gpu::scoped(
+                device,
+                || format!("shader module `{}`", key.slug()),
+                || create(device, source, key),
+            )??;
             self.created += 1;
             self.pipelines.insert(*key, pipeline);
         }

@@ -3,7 +3,9 @@
 use crate::Error;
 use assao_model::PassKey;
 use std::borrow::Cow;
+use std::collections::BTreeMap;
 use std::path::PathBuf;
+use std::sync::Arc;
 
 mod embedded {
     include!(concat!(env!("OUT_DIR"), "/embedded.rs"));
@@ -18,6 +20,9 @@ pub enum ShaderSource {
     Embedded,
     /// A bundle directory written by `assao build` (its `modules/<slug>.wgsl` files).
     Bundle(PathBuf),
+    /// WGSL held in memory, by module slug: rendered at run time (the `assao` tool does this
+    /// for a custom preset) or loaded from an engine's own asset packs.
+    Modules(Arc<BTreeMap<String, String>>),
 }
 
 /// The slugs of every embedded module, sorted.
@@ -54,6 +59,10 @@ impl ShaderSource {
                         },
                     })
             }
+            ShaderSource::Modules(modules) => modules
+                .get(&slug)
+                .map(|wgsl| Cow::Owned(wgsl.clone()))
+                .ok_or(Error::MissingModule { slug }),
         }
     }
 }

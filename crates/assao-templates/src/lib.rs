@@ -36,11 +36,11 @@ pub enum Error {
         message: String,
     },
     /// A template file could not be read.
-    #[error("{path}: {source}")]
+    #[error("{path}: {error}")]
     Io {
         path: String,
-        #[source]
-        source: std::io::Error,
+        /// The cause, shown in the message (and so not also a `source()`).
+        error: std::io::Error,
     },
 }
 

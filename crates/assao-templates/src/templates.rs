@@ -59,6 +59,9 @@ pub struct SourceLocation {
 pub struct Rendered {
     pub text: String,
     pub lines: Vec<SourceLocation>,
+    /// The directory the templates came from (`templates` for the embedded ones), for
+    /// naming a line's file in errors.
+    pub dir: String,
 }
 
 impl Rendered {
@@ -73,12 +76,15 @@ pub struct TemplateSet {
     registry: handlebars::Handlebars<'static>,
     /// Raw sources, by file name, for hashing (`--check`).
     sources: BTreeMap<&'static str, String>,
+    /// Where the files came from, as errors name it.
+    dir: String,
 }
 
 impl TemplateSet {
     /// The templates compiled into this crate from the repository's `templates/`.
     pub fn embedded() -> Result<Self, Error> {
         Self::from_sources(
+            "templates",
             TEMPLATE_FILES
                 .iter()
                 .copied()
@@ -93,16 +99,18 @@ impl TemplateSet {
             let path = dir.join(name);
             let text = std::fs::read_to_string(&path).map_err(|e| Error::Io {
                 path: path.display().to_string(),
-                source: e,
+                error: e,
             })?;
             sources.push((*name, text));
         }
-        Self::from_sources(sources)
+        Self::from_sources(&dir.display().to_string(), sources)
     }
 
     fn from_sources(
+        dir: &str,
         sources: impl IntoIterator<Item = (&'static str, String)>,
     ) -> Result<Self, Error> {
+        let in_dir = |name: &str| format!("{dir}/{name}");
         let mut registry = handlebars::Handlebars::new();
         registry.set_strict_mode(true);
         registry.register_escape_fn(handlebars::no_escape);
@@ -112,15 +120,23 @@ impl TemplateSet {
             registry
                 .register_template_string(partial, instrument(index, &text))
                 .map_err(|e| Error::Template {
-                    file: name.to_owned(),
+                    file: in_dir(name),
                     line: e.pos().map_or(0, |(line, _)| line),
                     message: e.reason().to_string(),
                 })?;
             raw.insert(name, text);
         }
+        if let Some((name, line, message)) = partial_cycle(&raw) {
+            return Err(Error::Template {
+                file: in_dir(name),
+                line,
+                message,
+            });
+        }
         Ok(TemplateSet {
             registry,
             sources: raw,
+            dir: dir.to_owned(),
         })
     }
 
@@ -143,13 +159,80 @@ impl TemplateSet {
                 },
             );
             Error::Template {
-                file,
+                file: format!("{}/{file}", self.dir),
                 line: e.line_no.unwrap_or(0),
                 message: e.reason().to_string(),
             }
         })?;
-        Ok(strip_markers(&text))
+        Ok(strip_markers(&text, &self.dir))
     }
+}
+
+/// The partials a template includes (`{{> name}}`, `{{~> name}}`), with their 1-based lines.
+fn includes(text: &str) -> Vec<(&str, usize)> {
+    let mut out = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        let mut rest = line;
+        while let Some(at) = rest.find("{{") {
+            rest = rest[at + 2..].trim_start_matches('~').trim_start();
+            if let Some(after) = rest.strip_prefix('>') {
+                let after = after.trim_start();
+                let end = after
+                    .find(|c: char| !(c.is_ascii_alphanumeric() || c == '_' || c == '-'))
+                    .unwrap_or(after.len());
+                out.push((&after[..end], i + 1));
+            }
+        }
+    }
+    out
+}
+
+/// A template that includes itself through its partials (handlebars would recurse until the
+/// stack overflows): the file, the line of the include that closes the cycle, and a message.
+fn partial_cycle(
+    sources: &BTreeMap<&'static str, String>,
+) -> Option<(&'static str, usize, String)> {
+    let stem = |file: &str| file.split('.').next().unwrap_or(file).to_owned();
+    let file_of = |partial: &str| sources.keys().copied().find(|f| stem(f) == partial);
+    // Depth-first from every file, with the current path on a stack.
+    fn visit<'a>(
+        file: &'static str,
+        sources: &'a BTreeMap<&'static str, String>,
+        file_of: &dyn Fn(&str) -> Option<&'static str>,
+        path: &mut Vec<&'static str>,
+        done: &mut Vec<&'static str>,
+    ) -> Option<(&'static str, usize, String)> {
+        if done.contains(&file) {
+            return None;
+        }
+        path.push(file);
+        for (partial, line) in includes(&sources[file]) {
+            let Some(next) = file_of(partial) else {
+                continue;
+            };
+            if let Some(start) = path.iter().position(|f| *f == next) {
+                let cycle: Vec<&str> = path[start..].iter().copied().chain([next]).collect();
+                return Some((
+                    file,
+                    line,
+                    format!(
+                        "partial `{partial}` includes itself ({}); recursive partials are not supported",
+                        cycle.join(" -> ")
+                    ),
+                ));
+            }
+            if let Some(found) = visit(next, sources, file_of, path, done) {
+                return Some(found);
+            }
+        }
+        path.pop();
+        done.push(file);
+        None
+    }
+    let (mut path, mut done) = (Vec::new(), Vec::new());
+    sources
+        .keys()
+        .find_map(|f| visit(f, sources, &file_of, &mut path, &mut done))
 }
 
 /// A line that only holds block-level handlebars tags (and so must stay standalone).
@@ -183,7 +266,7 @@ fn instrument(file_index: usize, text: &str) -> String {
     out
 }
 
-fn strip_markers(text: &str) -> Rendered {
+fn strip_markers(text: &str, dir: &str) -> Rendered {
     let mut clean = String::with_capacity(text.len());
     let mut lines = Vec::new();
     let mut last = SourceLocation {
@@ -208,7 +291,11 @@ fn strip_markers(text: &str) -> Rendered {
         }
         lines.push(last.clone());
     }
-    Rendered { text: clean, lines }
+    Rendered {
+        text: clean,
+        lines,
+        dir: dir.to_owned(),
+    }
 }
 
 fn parse_marker(text: &str) -> Option<SourceLocation> {
@@ -225,7 +312,7 @@ mod tests {
 
     #[test]
     fn markers_round_trip() {
-        let r = strip_markers("\u{1}3:7\u{2}fn a() {}\n  more\n\u{1}4:2\u{2}x\n");
+        let r = strip_markers("\u{1}3:7\u{2}fn a() {}\n  more\n\u{1}4:2\u{2}x\n", "templates");
         assert_eq!(r.text, "fn a() {}\n  more\nx\n");
         assert_eq!(r.lines[0].line, 7);
         assert_eq!(r.lines[1].line, 7);

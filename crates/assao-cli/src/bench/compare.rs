@@ -284,15 +284,7 @@ pub fn compare(args: CompareArgs) -> Result<()> {
     let before = Table::read(&args.before)?;
     let after = Table::read(&args.after)?;
     let text = markdown(&before, &after)?;
-    let name = args
-        .out
-        .file_name()
-        .with_context(|| format!("--out {}: not a file name", args.out.display()))?;
-    let temp = args
-        .out
-        .with_file_name(format!(".{}.partial", name.to_string_lossy()));
-    std::fs::write(&temp, text).with_context(|| format!("writing {}", temp.display()))?;
-    std::fs::rename(&temp, &args.out).with_context(|| format!("writing {}", args.out.display()))?;
+    crate::output::write_bytes(&args.out, text)?;
     println!("wrote {}", args.out.display());
     Ok(())
 }

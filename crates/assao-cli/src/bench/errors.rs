@@ -3,7 +3,7 @@
 
 use super::{BenchArgs, Config};
 use crate::render::{encoded, scene_input};
-use anyhow::{Context as _, Result};
+use anyhow::Result;
 use assao_reference::metrics::{self, Stats};
 use assao_reference::oracle;
 use assao_reference::scene::{DepthConvention, Render, Scene};
@@ -79,12 +79,8 @@ fn load_cached(path: &Path, len: usize) -> Option<Vec<f32>> {
 }
 
 fn store_cached(path: &Path, values: &[f32]) -> Result<()> {
-    let dir = path.parent().context("cache path")?;
-    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     let bytes: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
-    let temp = path.with_extension("partial");
-    std::fs::write(&temp, bytes).with_context(|| format!("writing {}", temp.display()))?;
-    std::fs::rename(&temp, path).with_context(|| format!("writing {}", path.display()))
+    crate::output::write_bytes(path, bytes)
 }
 
 impl References {

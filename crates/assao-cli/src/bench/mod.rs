@@ -45,7 +45,7 @@ pub struct BenchArgs {
     #[arg(long, default_value = "1920x1080,3840x2160", value_delimiter = ',')]
     pub sizes: Vec<String>,
     /// Timed frames per configuration, scene and size (after the warm-up).
-    #[arg(long, default_value_t = 100)]
+    #[arg(long, default_value_t = 100, value_parser = clap::value_parser!(u32).range(1..))]
     pub frames: u32,
     #[arg(long, default_value_t = 10)]
     pub warmup: u32,
@@ -53,7 +53,7 @@ pub struct BenchArgs {
     #[arg(long, default_value = "256x144", value_name = "WxH")]
     pub error_size: String,
     /// Rays per pixel of the ray-traced reference.
-    #[arg(long, default_value_t = 1024)]
+    #[arg(long, default_value_t = 1024, value_parser = clap::value_parser!(u32).range(1..))]
     pub rays: u32,
     /// Taps of the converged estimator.
     #[arg(long, default_value_t = 512)]
@@ -79,7 +79,7 @@ pub struct BenchArgs {
     pub settle_seconds: f64,
     /// Timed runs of each limit microbenchmark (fetch rate per format, bandwidth); the median
     /// is kept.
-    #[arg(long, default_value_t = 20)]
+    #[arg(long, default_value_t = 20, value_parser = clap::value_parser!(u32).range(1..))]
     pub limit_runs: u32,
     /// Where the references are cached.
     #[arg(long, default_value = ".assao-cache")]
@@ -100,6 +100,21 @@ pub fn bench(args: BenchArgs) -> Result<()> {
             .collect::<Result<_>>()?
     };
     let error_size = crate::render::parse_size(&args.error_size)?;
+    if 2 * u64::from(args.border) >= u64::from(error_size[0].min(error_size[1])) {
+        anyhow::bail!(
+            "--border {}: leaves no pixel of the {}x{} error images to count; it must be below {}",
+            args.border,
+            error_size[0],
+            error_size[1],
+            error_size[0].min(error_size[1]).div_ceil(2)
+        );
+    }
+    if !(args.settle_seconds.is_finite() && args.settle_seconds >= 0.0) {
+        anyhow::bail!(
+            "--settle-seconds {}: must be 0 or more",
+            args.settle_seconds
+        );
+    }
     let scenes: Vec<Scene> = if args.scenes.is_empty() {
         Scene::builtin()
     } else {
@@ -113,6 +128,14 @@ pub fn bench(args: BenchArgs) -> Result<()> {
     eprintln!("GPU: {summary}");
     if !args.errors_only && !device.features().contains(wgpu::Features::TIMESTAMP_QUERY) {
         anyhow::bail!("the adapter has no timestamp queries ({summary}); `assao bench` needs them");
+    }
+    let limit = device.limits().max_texture_dimension_2d;
+    if let Some(s) = sizes.iter().find(|s| s[0].max(s[1]) > limit) {
+        anyhow::bail!(
+            "--sizes {}x{}: this device's textures stop at {limit} a side ({summary})",
+            s[0],
+            s[1]
+        );
     }
     // The f16 axis needs r16float storage textures.
     let f16 = assao_runtime::supports_f16_storage(&device);

@@ -504,10 +504,7 @@ pub fn write(dir: &Path, meta: &Meta, rows: &[Row]) -> Result<()> {
         ("bench.svg", super::plot::svg(meta, rows)),
     ];
     for (name, text) in files {
-        let path = dir.join(name);
-        let temp = dir.join(format!(".{name}.partial"));
-        std::fs::write(&temp, text).with_context(|| format!("writing {}", temp.display()))?;
-        std::fs::rename(&temp, &path).with_context(|| format!("writing {}", path.display()))?;
+        crate::output::write_bytes(&dir.join(name), text)?;
     }
     Ok(())
 }

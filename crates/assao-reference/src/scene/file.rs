@@ -214,6 +214,47 @@ fn check_camera(c: &Camera) -> Result<(), Problem> {
             ),
         ));
     }
+    check_camera_in_f32(c)
+}
+
+/// The renders and the effect work in f32: the view depths from `near` to the far plane and
+/// the projection of every depth convention must be finite and non-degenerate there.
+fn check_camera_in_f32(c: &Camera) -> Result<(), Problem> {
+    let p11 = (1.0 / (c.fov_y_degrees.to_radians() / 2.0).tan()) as f32;
+    if !(p11.is_finite() && p11 > 0.0) {
+        return Err((
+            "fov_y_degrees",
+            format!("{} is too small for f32 arithmetic", c.fov_y_degrees),
+        ));
+    }
+    let field = if c.far.is_some() { "far" } else { "near" };
+    let (near, far) = (c.near as f32, c.far_plane() as f32);
+    if !(near >= f32::MIN_POSITIVE && far.is_finite()) {
+        return Err((
+            field,
+            format!(
+                "near {} to far {}: view depths outside f32's normal range ({:e} to {:e})",
+                c.near,
+                c.far_plane(),
+                f32::MIN_POSITIVE,
+                f32::MAX
+            ),
+        ));
+    }
+    for conv in super::DepthConvention::ALL {
+        let m = c.projection([1, 1], conv).to_cols_array_2d();
+        if let Err(e) = assao_model::uniforms::Projection::from_columns(m) {
+            return Err((
+                field,
+                format!(
+                    "near {} to far {}: in f32 the {} projection fails: {e}",
+                    c.near,
+                    c.far_plane(),
+                    conv.name()
+                ),
+            ));
+        }
+    }
     Ok(())
 }
 
