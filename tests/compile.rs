@@ -197,3 +197,19 @@ fn entry_point_names_come_from_the_back_ends() {
         String::from_utf8_lossy(bytes).contains(&format!("kernel void {}", name(Target::Msl21)))
     );
 }
+
+#[test]
+fn a_template_that_changes_the_interface_is_a_user_error_naming_the_module() {
+    let dir = broken_templates(
+        |t| format!("{t}\n@group(0) @binding(99) var<uniform> extra: vec4<f32>;\n"),
+        "generate.wgsl.hbs",
+    );
+    let templates = TemplateSet::from_dir(dir.path()).unwrap();
+    let err = compile(&templates, &high_generate()).unwrap_err();
+    assert!(matches!(err, Error::Interface { .. }), "{err}");
+    let text = err.to_string();
+    assert!(
+        text.contains(&high_generate().slug()) && text.contains("extra") && !text.contains("bug"),
+        "{text}"
+    );
+}

@@ -41,6 +41,10 @@ pub enum Error {
     /// A bundle directory cannot be used as asked.
     #[error("{path}: {message}")]
     Bundle { path: String, message: String },
+    /// A module's interface (bindings, entry points, workgroup size, fragment outputs, uniform
+    /// layout) differs from the model's tables: templates may change code, not the interface.
+    #[error("module `{slug}`: {message} (templates may change a module's code, not its interface, which comes from assao-model's tables)")]
+    Interface { slug: String, message: String },
     /// An invariant of the tool itself broke: a bug to report, not a user mistake.
     #[error("internal error (a bug in assao-compiler, please report it): {0}")]
     Internal(String),
@@ -64,6 +68,13 @@ impl From<assao_templates::Error> for Error {
 }
 
 impl Error {
+    pub(crate) fn interface(slug: &str, message: String) -> Error {
+        Error::Interface {
+            slug: slug.to_owned(),
+            message,
+        }
+    }
+
     pub(crate) fn io(path: &std::path::Path, error: std::io::Error) -> Error {
         Error::Io {
             path: path.display().to_string(),

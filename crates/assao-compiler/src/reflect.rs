@@ -204,7 +204,7 @@ impl Layout {
                 naga::TypeInner::Struct { members, .. } => Some(members),
                 _ => None,
             })
-            .ok_or_else(|| Error::Internal(format!("{slug}: fragment output is not a struct")))?;
+            .ok_or_else(|| Error::interface(&slug, "fragment output is not a struct".into()))?;
         let got: Vec<(String, Option<u32>)> = members
             .iter()
             .map(|m| {
@@ -221,15 +221,17 @@ impl Layout {
             .map(|t| (t.name.to_owned(), Some(t.location)))
             .collect();
         if got != want {
-            return Err(Error::Internal(format!(
-                "{slug}: fragment outputs {got:?} differ from the render-target table {want:?}"
-            )));
+            return Err(Error::interface(
+                &slug,
+                format!("fragment outputs {got:?} differ from the render-target table {want:?}"),
+            ));
         }
         Ok(())
     }
 
     /// Checks that naga's module declares exactly these bindings, the table's workgroup size and
-    /// the uniform layout of [`assao_model::constants`]. A mismatch is a tool defect.
+    /// the uniform layout of [`assao_model::constants`]. A mismatch is an [`Error::Interface`]:
+    /// templates may change a module's code, not its interface.
     pub fn verify(&self, key: &PassKey, module: &naga::Module) -> Result<(), Error> {
         let slug = key.slug();
         let mut declared: Vec<(u32, u32, String)> = module
@@ -247,8 +249,7 @@ impl Layout {
             .map(|b| (b.group, b.binding, b.name.to_owned()))
             .collect();
         if declared != expected {
-            return Err(Error::Internal(format!(
-                "{slug}: bindings declared by the template {declared:?} differ from the binding table {expected:?}"
+            return Err(Error::interface(&slug, format!("bindings declared by the template {declared:?} differ from the binding table {expected:?}"
             )));
         }
         let entries: Vec<(naga::ShaderStage, &str)> = module
@@ -264,17 +265,19 @@ impl Layout {
             ],
         };
         if entries != expected {
-            return Err(Error::Internal(format!(
-                "{slug}: entry points {entries:?} differ from the model's {expected:?}"
-            )));
+            return Err(Error::interface(
+                &slug,
+                format!("entry points {entries:?} differ from the model's {expected:?}"),
+            ));
         }
         if key.stage == Stage::Compute {
             let wg = key.dispatch().workgroup_size;
             let got = module.entry_points[0].workgroup_size;
             if got != wg {
-                return Err(Error::Internal(format!(
-                    "{slug}: workgroup size {got:?} differs from the table's {wg:?}"
-                )));
+                return Err(Error::interface(
+                    &slug,
+                    format!("workgroup size {got:?} differs from the table's {wg:?}"),
+                ));
             }
         } else {
             self.verify_outputs(key, module)?;
@@ -283,12 +286,13 @@ impl Layout {
             .global_variables
             .iter()
             .find(|(_, v)| v.name.as_deref() == Some("constants"))
-            .ok_or_else(|| Error::Internal(format!("{slug}: no `constants` binding")))?;
+            .ok_or_else(|| Error::interface(&slug, "no `constants` binding".into()))?;
         let naga::TypeInner::Struct { members, span } = &module.types[constants_var.ty].inner
         else {
-            return Err(Error::Internal(format!(
-                "{slug}: `constants` is not a struct"
-            )));
+            return Err(Error::interface(
+                &slug,
+                format!("`constants` is not a struct"),
+            ));
         };
         let got: Vec<(String, u32)> = members
             .iter()
@@ -300,9 +304,10 @@ impl Layout {
             .map(|(f, o)| (f.name.to_owned(), o))
             .collect();
         if got != want || *span != constants::constants_size() {
-            return Err(Error::Internal(format!(
-                "{slug}: uniform layout {got:?} (size {span}) differs from the model's {want:?}"
-            )));
+            return Err(Error::interface(
+                &slug,
+                format!("uniform layout {got:?} (size {span}) differs from the model's {want:?}"),
+            ));
         }
         Ok(())
     }

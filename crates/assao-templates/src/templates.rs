@@ -312,7 +312,10 @@ mod tests {
 
     #[test]
     fn markers_round_trip() {
-        let r = strip_markers("\u{1}3:7\u{2}fn a() {}\n  more\n\u{1}4:2\u{2}x\n", "templates");
+        let r = strip_markers(
+            "\u{1}3:7\u{2}fn a() {}\n  more\n\u{1}4:2\u{2}x\n",
+            "templates",
+        );
         assert_eq!(r.text, "fn a() {}\n  more\nx\n");
         assert_eq!(r.lines[0].line, 7);
         assert_eq!(r.lines[1].line, 7);
