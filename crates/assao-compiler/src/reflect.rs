@@ -291,7 +291,7 @@ impl Layout {
         else {
             return Err(Error::interface(
                 &slug,
-                format!("`constants` is not a struct"),
+                "`constants` is not a struct".into(),
             ));
         };
         let got: Vec<(String, u32)> = members
