@@ -329,6 +329,17 @@ fn user_errors_name_their_input() {
         fails(&assao(&[&base[..], &fov[..]].concat()), message);
     }
     assert_eq!(std::fs::read_dir(&outdir).unwrap().count(), 0);
+    let wide = dir.path().join("wide.png");
+    image::ImageBuffer::<image::Luma<u16>, Vec<u16>>::from_pixel(16385, 1, image::Luma([30000]))
+        .save(&wide)
+        .unwrap();
+    for engine in [&[][..], &["--cpu"][..]] {
+        let base = ["run", "--depth", wide.to_str().unwrap(), "--out", o];
+        fails(
+            &assao(&[&base[..], &fov[..], engine].concat()),
+            "wide.png: the depth is 16385x1",
+        );
+    }
     assert!(!dir.path().join("made").exists());
 }
 

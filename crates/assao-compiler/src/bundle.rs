@@ -846,7 +846,12 @@ impl Bundle {
     /// when `dir` is up to date.
     pub fn check(&self, dir: &Path) -> Result<Vec<String>, Error> {
         if !dir.is_dir() {
-            return Ok(vec![format!("{} does not exist", dir.display())]);
+            let what = if dir.exists() {
+                "is not a directory"
+            } else {
+                "does not exist"
+            };
+            return Ok(vec![format!("{} {what}", dir.display())]);
         }
         let mut on_disk = BTreeSet::new();
         for sub in [dir.to_owned(), dir.join(MODULES_DIR)] {
