@@ -75,7 +75,9 @@ impl<'a> NormalsInput<'a> {
 #[derive(Clone, Copy, Debug)]
 pub struct Frame<'a> {
     /// The depth buffer: Depth32Float, Depth24Plus or R32Float, W×H or larger (level 0 of the
-    /// view is read).
+    /// view is read). The effect checks the view's texture (wgpu 30 does not tell a view's
+    /// levels or layers): give a single-layer 2D view whose level 0 is the texture's, or wgpu
+    /// refuses the binding (an [`Error::Wgpu`]) or the effect reads a smaller level.
     pub depth: &'a wgpu::TextureView,
     /// Supplied normals, or `None` to reconstruct them from depth.
     pub normals: Option<NormalsInput<'a>>,
