@@ -275,15 +275,22 @@ fn f16_depth_storage_matches_f32_closely() {
     }
 }
 
-#[test]
-fn a_bundle_directory_gives_the_embedded_result() {
+/// The default bundle (`assao build`'s), written to a temporary directory (kept while the
+/// first value lives).
+fn default_bundle() -> (tempfile::TempDir, std::path::PathBuf) {
     let dir = tempfile::tempdir().unwrap();
     let bundle_dir = dir.path().join("bundle");
-    let inputs_ = assao_compiler::BundleInputs::builtin().unwrap();
-    assao_compiler::Bundle::build(&inputs_, &|| {})
+    let inputs = assao_compiler::BundleInputs::builtin().unwrap();
+    assao_compiler::Bundle::build(&inputs, &|| {})
         .unwrap()
         .write(&bundle_dir)
         .unwrap();
+    (dir, bundle_dir)
+}
+
+#[test]
+fn a_bundle_directory_gives_the_embedded_result() {
+    let (_dir, bundle_dir) = default_bundle();
     let input = inputs("sky", [50, 30], wgpu::TextureFormat::R32Float);
     for (stage, preset) in Stage::ALL
         .iter()
@@ -756,13 +763,7 @@ fn inputs_wgpu_would_reject_are_errors_and_the_effect_recovers() {
     assert_eq!(ao_bytes(&effect), ao_bytes(&fresh));
 
     // A bundle whose module does not compile.
-    let dir = tempfile::tempdir().unwrap();
-    let bundle_dir = dir.path().join("bundle");
-    let inputs_ = assao_compiler::BundleInputs::builtin().unwrap();
-    assao_compiler::Bundle::build(&inputs_, &|| {})
-        .unwrap()
-        .write(&bundle_dir)
-        .unwrap();
+    let (_dir, bundle_dir) = default_bundle();
     for entry in std::fs::read_dir(bundle_dir.join("modules")).unwrap() {
         let path = entry.unwrap().path();
         if path.extension().is_some_and(|e| e == "wgsl") {

@@ -10,19 +10,19 @@ fn grey(path: &Path) -> image::GrayImage {
     image::open(path).unwrap().to_luma8()
 }
 
-#[test]
-fn render_on_gpu_and_cpu_agree() {
-    let dir = tempfile::tempdir().unwrap();
-    let gpu = dir.path().join("gpu.png");
-    let cpu = dir.path().join("cpu.png");
+/// Renders `scene` with `preset` at `size` on the GPU and with `--cpu`, checks that 99.9 % of
+/// the pixels agree within 1 (the tolerance of tests/gpu_vs_cpu.rs for the final output), and
+/// returns the GPU image.
+fn render_on_gpu_and_cpu(
+    dir: &Path,
+    scene: &str,
+    preset: &str,
+    size: [u32; 2],
+) -> image::GrayImage {
+    let (gpu, cpu) = (dir.join("gpu.png"), dir.join("cpu.png"));
+    let size_arg = format!("{}x{}", size[0], size[1]);
     let args = [
-        "render",
-        "--scene",
-        "ball_on_floor",
-        "--preset",
-        "medium",
-        "--size",
-        "96x54",
+        "render", "--scene", scene, "--preset", preset, "--size", &size_arg,
     ];
     ok(&assao(
         &[&args[..], &["--out", gpu.to_str().unwrap()]].concat(),
@@ -31,18 +31,21 @@ fn render_on_gpu_and_cpu_agree() {
         &[&args[..], &["--cpu", "--out", cpu.to_str().unwrap()]].concat(),
     ));
     let (g, c) = (grey(&gpu), grey(&cpu));
-    assert_eq!(g.dimensions(), (96, 54));
+    assert_eq!(g.dimensions(), (size[0], size[1]));
     let close = g
         .pixels()
         .zip(c.pixels())
         .filter(|(a, b)| a.0[0].abs_diff(b.0[0]) <= 1)
         .count();
-    // Same tolerance as tests/gpu_vs_cpu.rs for the final output.
-    assert!(
-        close * 1000 >= 999 * 96 * 54,
-        "{close} of {} within 1",
-        96 * 54
-    );
+    let pixels = (size[0] * size[1]) as usize;
+    assert!(close * 1000 >= 999 * pixels, "{close} of {pixels} within 1");
+    g
+}
+
+#[test]
+fn render_on_gpu_and_cpu_agree() {
+    let dir = tempfile::tempdir().unwrap();
+    let g = render_on_gpu_and_cpu(dir.path(), "ball_on_floor", "medium", [96, 54]);
     assert!(
         g.pixels().any(|p| p.0[0] < 200),
         "the ball's contact shadow is visible"
@@ -55,33 +58,7 @@ fn a_custom_preset_renders_on_the_gpu_as_on_the_cpu() {
     let dir = tempfile::tempdir().unwrap();
     let preset = dir.path().join("nomips.ron");
     std::fs::write(&preset, r#"(base: "high", features: (depth_mips: false))"#).unwrap();
-    let (gpu, cpu) = (dir.path().join("gpu.png"), dir.path().join("cpu.png"));
-    let args = [
-        "render",
-        "--scene",
-        "pillars",
-        "--preset",
-        preset.to_str().unwrap(),
-        "--size",
-        "80x45",
-    ];
-    ok(&assao(
-        &[&args[..], &["--out", gpu.to_str().unwrap()]].concat(),
-    ));
-    ok(&assao(
-        &[&args[..], &["--cpu", "--out", cpu.to_str().unwrap()]].concat(),
-    ));
-    let (g, c) = (grey(&gpu), grey(&cpu));
-    let close = g
-        .pixels()
-        .zip(c.pixels())
-        .filter(|(a, b)| a.0[0].abs_diff(b.0[0]) <= 1)
-        .count();
-    assert!(
-        close * 1000 >= 999 * 80 * 45,
-        "{close} of {} within 1",
-        80 * 45
-    );
+    render_on_gpu_and_cpu(dir.path(), "pillars", preset.to_str().unwrap(), [80, 45]);
 }
 
 #[test]
