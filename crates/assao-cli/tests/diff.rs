@@ -176,6 +176,30 @@ fn one_changed_template_line_shows_in_its_modules_and_the_presets_that_run_them(
     std::fs::remove_file(&gone).unwrap();
     let err = run(&["diff", s(&a), s(&damaged), "--no-render"], 2);
     assert!(err.contains(&format!("error: {}", gone.display())), "{err}");
+
+    // A module the GPU cannot compile, then a preset whose features make no permutation:
+    // errors (exit 2), not panics, when the renders run.
+    std::fs::copy(a.join(format!("modules/{MODULE}.msl")), &gone).unwrap();
+    let wgsl = damaged.join(format!("modules/{MODULE}.wgsl"));
+    let text = std::fs::read_to_string(&wgsl).unwrap();
+    std::fs::write(&wgsl, format!("{text}\ngarbage\n")).unwrap();
+    let err = run(&["diff", s(&a), s(&damaged), "--size", SIZE], 2);
+    assert!(
+        err.contains(&format!("shader module `{MODULE}`")) && err.contains("wgpu rejected"),
+        "{err}"
+    );
+    std::fs::write(&wgsl, text).unwrap();
+    let manifest = damaged.join("manifest.ron");
+    let text = std::fs::read_to_string(&manifest).unwrap();
+    let low = "quality: Low,\n            features: \"none\"";
+    assert_eq!(text.matches(low).count(), 1, "low's preset entry moved");
+    let adaptive = "quality: Low,\n            features: \"adaptive\"";
+    std::fs::write(&manifest, text.replace(low, adaptive)).unwrap();
+    let err = run(&["diff", s(&a), s(&damaged), "--size", SIZE], 2);
+    assert!(
+        err.contains(&format!("{}: preset `", manifest.display())) && err.contains("adaptive"),
+        "{err}"
+    );
 }
 
 #[test]
