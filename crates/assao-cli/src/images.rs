@@ -121,3 +121,22 @@ pub fn grid(tiles: &[Vec<u8>], tile: [u32; 2], columns: u32) -> Result<(Vec<u8>,
     }
     Ok((out, size))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_grid_places_tiles_between_gutters_and_refuses_a_sheet_too_large() {
+        let tiles = vec![vec![1u8; 6], vec![2u8; 6], vec![3u8; 6]];
+        let (bytes, size) = grid(&tiles, [3, 2], 2).unwrap();
+        // 2 columns × 2 rows of 3×2 tiles with 2-pixel gutters.
+        assert_eq!(size, [2 * 3 + 3 * 2, 2 * 2 + 3 * 2]);
+        let at = |x: u32, y: u32| bytes[(y * size[0] + x) as usize];
+        assert_eq!((at(2, 2), at(4, 3), at(7, 2), at(2, 6)), (1, 1, 2, 3));
+        assert_eq!((at(0, 0), at(5, 2), at(7, 6)), (96, 96, 96));
+        // 5 × 7 tiles of 16384² would overflow u32 pixel counts: an error naming --size.
+        let e = grid_size([16384, 16384], 35, 5).unwrap_err().to_string();
+        assert!(e.starts_with("--size 16384x16384"), "{e}");
+    }
+}

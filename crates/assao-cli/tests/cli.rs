@@ -183,3 +183,21 @@ fn a_single_preset_file_builds_only_its_modules() {
         "no depth MIP module without depth MIPs"
     );
 }
+
+#[test]
+fn check_of_a_file_and_a_missing_preset_directory_say_what_is_wrong_once() {
+    let tmp = tempfile::tempdir().unwrap();
+    let file = tmp.path().join("notes.txt");
+    std::fs::write(&file, "x").unwrap();
+    let out = assao(&["build", "--check", file.to_str().unwrap()]);
+    assert!(!out.status.success());
+    let text =
+        String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr);
+    assert!(text.contains("notes.txt is not a directory"), "{text}");
+    let missing = tmp.path().join("missing");
+    let out = assao(&["build", "--presets", missing.to_str().unwrap()]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    // The cause once: the error's message holds it, so it is not also printed as a source.
+    assert_eq!(err.matches("os error 2").count(), 1, "{err}");
+}

@@ -53,6 +53,15 @@ fn render_on_gpu_and_cpu_agree() {
 }
 
 #[test]
+fn sizes_past_wgpus_default_texture_limit_render_where_the_adapter_allows() {
+    // wgpu's default limits stop at 8192 a side; the tool asks for the adapter's (up to the
+    // effect's 16384), as lavapipe allows.
+    let dir = tempfile::tempdir().unwrap();
+    let g = render_on_gpu_and_cpu(dir.path(), "ball_on_floor", "low", [8193, 2]);
+    assert_eq!(g.dimensions(), (8193, 2));
+}
+
+#[test]
 fn a_custom_preset_renders_on_the_gpu_as_on_the_cpu() {
     // Its modules are not embedded: the tool renders and validates them itself.
     let dir = tempfile::tempdir().unwrap();
@@ -289,6 +298,23 @@ fn user_errors_name_their_input() {
         &run(&[&fov[..], &["--set", "blur_pass_count=1e12"]].concat()),
         "1000000000000 is outside its valid range [0, 6]",
     );
+    let report = dir.path().join("report");
+    let r = report.to_str().unwrap();
+    let bench = |extra: &[&str]| {
+        let base = [
+            "bench",
+            "--errors-only",
+            "--error-size",
+            "32x18",
+            "--out",
+            r,
+        ];
+        assao(&[&base[..], extra].concat())
+    };
+    fails(&bench(&["--border", "9"]), "--border 9: leaves no pixel");
+    fails(&bench(&["--settle-seconds=-1"]), "--settle-seconds -1");
+    fails(&bench(&["--rays", "0"]), "--rays");
+    assert!(!report.exists());
     assert!(!out.exists(), "nothing written on failure");
     // An existing directory as the output, and a path without a file name: refused before
     // anything is written or created.
