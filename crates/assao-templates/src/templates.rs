@@ -116,9 +116,8 @@ impl TemplateSet {
         registry.register_escape_fn(handlebars::no_escape);
         let mut raw = BTreeMap::new();
         for (index, (name, text)) in sources.into_iter().enumerate() {
-            let partial = name.split('.').next().unwrap_or(name);
             registry
-                .register_template_string(partial, instrument(index, &text))
+                .register_template_string(partial_name(name), instrument(index, &text))
                 .map_err(|e| Error::Template {
                     file: in_dir(name),
                     line: e.pos().map_or(0, |(line, _)| line),
@@ -147,25 +146,36 @@ impl TemplateSet {
 
     /// Renders template `file` with `context` and strips the markers into a source map.
     pub fn render(&self, file: &str, context: &impl serde::Serialize) -> Result<Rendered, Error> {
-        let partial = file.split('.').next().unwrap_or(file);
-        let text = self.registry.render(partial, context).map_err(|e| {
-            let file = e.template_name.clone().map_or_else(
-                || file.to_owned(),
-                |p| {
-                    TEMPLATE_FILES
-                        .iter()
-                        .find(|f| f.starts_with(&format!("{p}.")))
-                        .map_or(p, |f| f.to_string())
-                },
-            );
-            Error::Template {
-                file: format!("{}/{file}", self.dir),
-                line: e.line_no.unwrap_or(0),
-                message: e.reason().to_string(),
-            }
-        })?;
+        let text = self
+            .registry
+            .render(partial_name(file), context)
+            .map_err(|e| {
+                let file = e.template_name.clone().map_or_else(
+                    || file.to_owned(),
+                    |p| file_of_partial(&p).map_or(p, str::to_owned),
+                );
+                Error::Template {
+                    file: format!("{}/{file}", self.dir),
+                    line: e.line_no.unwrap_or(0),
+                    message: e.reason().to_string(),
+                }
+            })?;
         Ok(strip_markers(&text, &self.dir))
     }
+}
+
+/// The name a template file is registered under, and included by as a partial: its stem
+/// (`edges` for `edges.wgsl.hbs`).
+fn partial_name(file: &str) -> &str {
+    file.split('.').next().unwrap_or(file)
+}
+
+/// The file of [`TEMPLATE_FILES`] registered as partial `partial`.
+fn file_of_partial(partial: &str) -> Option<&'static str> {
+    TEMPLATE_FILES
+        .iter()
+        .copied()
+        .find(|f| partial_name(f) == partial)
 }
 
 /// The partials a template includes (`{{> name}}`, `{{~> name}}`), with their 1-based lines.
@@ -192,13 +202,10 @@ fn includes(text: &str) -> Vec<(&str, usize)> {
 fn partial_cycle(
     sources: &BTreeMap<&'static str, String>,
 ) -> Option<(&'static str, usize, String)> {
-    let stem = |file: &str| file.split('.').next().unwrap_or(file).to_owned();
-    let file_of = |partial: &str| sources.keys().copied().find(|f| stem(f) == partial);
     // Depth-first from every file, with the current path on a stack.
-    fn visit<'a>(
+    fn visit(
         file: &'static str,
-        sources: &'a BTreeMap<&'static str, String>,
-        file_of: &dyn Fn(&str) -> Option<&'static str>,
+        sources: &BTreeMap<&'static str, String>,
         path: &mut Vec<&'static str>,
         done: &mut Vec<&'static str>,
     ) -> Option<(&'static str, usize, String)> {
@@ -207,7 +214,7 @@ fn partial_cycle(
         }
         path.push(file);
         for (partial, line) in includes(&sources[file]) {
-            let Some(next) = file_of(partial) else {
+            let Some(next) = file_of_partial(partial).filter(|f| sources.contains_key(f)) else {
                 continue;
             };
             if let Some(start) = path.iter().position(|f| *f == next) {
@@ -221,7 +228,7 @@ fn partial_cycle(
                     ),
                 ));
             }
-            if let Some(found) = visit(next, sources, file_of, path, done) {
+            if let Some(found) = visit(next, sources, path, done) {
                 return Some(found);
             }
         }
@@ -232,7 +239,7 @@ fn partial_cycle(
     let (mut path, mut done) = (Vec::new(), Vec::new());
     sources
         .keys()
-        .find_map(|f| visit(f, sources, &file_of, &mut path, &mut done))
+        .find_map(|f| visit(f, sources, &mut path, &mut done))
 }
 
 /// A line that only holds block-level handlebars tags (and so must stay standalone).
