@@ -3,7 +3,7 @@
 use crate::engine::{EffectArgs, Engine};
 use crate::images;
 use crate::projection::ProjectionArgs;
-use anyhow::{bail, Result};
+use anyhow::{bail, Context as _, Result};
 use assao_runtime::offline::OfflineInput;
 use std::path::PathBuf;
 
@@ -54,15 +54,14 @@ pub fn run(args: RunArgs) -> Result<()> {
     let preset = args.effect.preset()?;
     let settings = args.effect.settings(&preset)?;
     let (depth, size) = images::load_depth(&args.depth)?;
-    let max = assao_model::uniforms::MAX_VIEWPORT;
-    if size.iter().any(|&side| !(1..=max).contains(&side)) {
-        bail!(
-            "{}: the depth is {}x{}; the effect takes 1..={max} pixels a side",
+    assao_model::uniforms::check_viewport(size).with_context(|| {
+        format!(
+            "{}: the depth is {}x{}",
             args.depth.display(),
             size[0],
             size[1]
-        );
-    }
+        )
+    })?;
     let normals = match &args.normals {
         Some(path) => {
             let (n, nsize) = images::load_normals(path)?;

@@ -134,6 +134,16 @@ pub enum InputError {
     Scissor([u32; 4]),
 }
 
+/// The viewport is in the supported range, 1..=[`MAX_VIEWPORT`] a side.
+pub fn check_viewport(viewport: [u32; 2]) -> Result<(), InputError> {
+    let [w, h] = viewport;
+    if (1..=MAX_VIEWPORT).contains(&w) && (1..=MAX_VIEWPORT).contains(&h) {
+        Ok(())
+    } else {
+        Err(InputError::Viewport(w, h))
+    }
+}
+
 /// Sizes derived from the viewport: full, half (⌈/2⌉) and quarter (⌈half/2⌉).
 pub fn sizes(viewport: [u32; 2]) -> [[u32; 2]; 3] {
     let half = [viewport[0].div_ceil(2), viewport[1].div_ceil(2)];
@@ -260,10 +270,8 @@ pub fn pack_constants_into(
         "uniform buffer size (a caller bug)"
     );
     settings.validate()?;
+    check_viewport(inputs.viewport)?;
     let [w, h] = inputs.viewport;
-    if !(1..=MAX_VIEWPORT).contains(&w) || !(1..=MAX_VIEWPORT).contains(&h) {
-        return Err(InputError::Viewport(w, h));
-    }
     if let Some(s @ [l, t, r, b]) = inputs.scissor {
         if r != 0 && b != 0 && (l > r || t > b) {
             return Err(InputError::Scissor(s));

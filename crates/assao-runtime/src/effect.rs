@@ -995,15 +995,12 @@ fn check_input(what: &'static str, t: &wgpu::Texture, viewport: [u32; 2]) -> Res
 }
 
 /// The viewport is one the effect supports and its textures fit the device's
-/// `max_texture_dimension_2d`.
-pub(crate) fn check_viewport(device: &wgpu::Device, viewport: [u32; 2]) -> Result<(), Error> {
-    let [w, h] = viewport;
-    let max = uniforms::MAX_VIEWPORT;
-    if !(1..=max).contains(&w) || !(1..=max).contains(&h) {
-        return Err(uniforms::InputError::Viewport(w, h).into());
-    }
+/// `max_texture_dimension_2d` (what [`Effect::record`] checks first; for tools that create
+/// the inputs themselves).
+pub fn check_viewport(device: &wgpu::Device, viewport: [u32; 2]) -> Result<(), Error> {
+    uniforms::check_viewport(viewport)?;
     let limit = device.limits().max_texture_dimension_2d;
-    if w.max(h) > limit {
+    if viewport[0].max(viewport[1]) > limit {
         return Err(Error::DeviceLimit { viewport, limit });
     }
     Ok(())

@@ -48,8 +48,8 @@ pub use assao_model::uniforms::ClipDepth;
 pub use assao_model::{DepthPrecision, NormalSource, Pass, Permutation, Preset, Quality, Settings};
 pub use composite::{Composite, CompositeMode};
 pub use effect::{
-    select, supports_f16_storage, Effect, EffectDesc, Frame, Intermediates, NormalsInput, StepInfo,
-    Timestamps, Work, Written,
+    check_viewport, select, supports_f16_storage, Effect, EffectDesc, Frame, Intermediates,
+    NormalsInput, StepInfo, Timestamps, Work, Written,
 };
 pub use error::Error;
 pub use shaders::ShaderSource;

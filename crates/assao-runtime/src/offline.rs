@@ -43,7 +43,7 @@ pub fn run(
             });
         }
     }
-    crate::effect::check_viewport(device, input.size)?;
+    crate::check_viewport(device, input.size)?;
     let depth_bytes: Vec<u8> = input.depth.iter().flat_map(|v| v.to_le_bytes()).collect();
     let depth = gpu::upload_texture(
         device,

@@ -129,13 +129,9 @@ pub fn bench(args: BenchArgs) -> Result<()> {
     if !args.errors_only && !device.features().contains(wgpu::Features::TIMESTAMP_QUERY) {
         anyhow::bail!("the adapter has no timestamp queries ({summary}); `assao bench` needs them");
     }
-    let limit = device.limits().max_texture_dimension_2d;
-    if let Some(s) = sizes.iter().find(|s| s[0].max(s[1]) > limit) {
-        anyhow::bail!(
-            "--sizes {}x{}: this device's textures stop at {limit} a side ({summary})",
-            s[0],
-            s[1]
-        );
+    for s in &sizes {
+        assao_runtime::check_viewport(&device, *s)
+            .with_context(|| format!("--sizes {}x{} on {summary}", s[0], s[1]))?;
     }
     // The f16 axis needs r16float storage textures.
     let f16 = assao_runtime::supports_f16_storage(&device);
