@@ -629,19 +629,27 @@ fn world_space_normals_through_the_matrix_equal_view_space_normals() {
     );
 }
 
+/// The error `record` returns for a frame it refuses, as text; inside error scopes, so a
+/// refusal that wgpu's handler saw as well fails the test.
+fn refused(effect: &mut Effect, preset: &Preset, settings: &Settings, frame: &Frame) -> String {
+    let g = gpu();
+    g.checked("a refused frame", || {
+        let mut enc = g.device.create_command_encoder(&Default::default());
+        effect
+            .record(&mut enc, preset, settings, frame)
+            .unwrap_err()
+            .to_string()
+    })
+}
+
 #[test]
 fn bad_inputs_are_errors_that_name_the_problem() {
     let g = gpu();
     let input = inputs("sky", [32, 16], wgpu::TextureFormat::R32Float);
     let preset = Preset::builtin_named("low").unwrap();
     let mut effect = new_effect(EffectDesc::default());
-    let mut try_record = |settings: &Settings, frame: &Frame| {
-        let mut enc = g.device.create_command_encoder(&Default::default());
-        effect
-            .record(&mut enc, &preset, settings, frame)
-            .unwrap_err()
-            .to_string()
-    };
+    let mut try_record =
+        |settings: &Settings, frame: &Frame| refused(&mut effect, &preset, settings, frame);
     let mut s = preset.settings;
     s.radius = f32::NAN;
     assert!(try_record(&s, &input.frame(false)).contains("radius"));
@@ -684,13 +692,7 @@ fn inputs_wgpu_would_reject_are_errors_and_the_effect_recovers() {
     let low = Preset::builtin_named("low").unwrap();
     let mut effect = new_effect(EffectDesc::default());
     let try_record = |effect: &mut Effect, preset: &Preset, frame: &Frame| {
-        g.checked("a refused frame", || {
-            let mut enc = g.device.create_command_encoder(&Default::default());
-            effect
-                .record(&mut enc, preset, &preset.settings, frame)
-                .unwrap_err()
-                .to_string()
-        })
+        refused(effect, preset, &preset.settings, frame)
     };
     let mut adaptive_low = low.clone();
     adaptive_low.features |= assao_model::Features::ADAPTIVE;
@@ -736,6 +738,26 @@ fn inputs_wgpu_would_reject_are_errors_and_the_effect_recovers() {
     let e = try_record(&mut effect, &low, &f);
     assert!(
         e.contains("composite target") && e.contains("4 samples"),
+        "{e}"
+    );
+    let small_target = assao_runtime::gpu::upload_texture(
+        &g.device,
+        &g.queue,
+        "test_small_target",
+        [16, 8],
+        wgpu::TextureFormat::Rgba8Unorm,
+        wgpu::TextureUsages::RENDER_ATTACHMENT,
+        &[0u8; 16 * 8 * 4],
+    );
+    let small_view = small_target.create_view(&Default::default());
+    let mut f = input.frame(false);
+    f.composite = Some(Composite {
+        target: &small_view,
+        mode: CompositeMode::Multiply,
+    });
+    let e = try_record(&mut effect, &low, &f);
+    assert!(
+        e.contains("composite target") && e.contains("must cover the viewport"),
         "{e}"
     );
 

@@ -36,25 +36,12 @@ impl Composite<'_> {
         if !float || format.is_depth_stencil_format() {
             return Err(Error::CompositeFormat(format));
         }
-        if !t.usage().contains(wgpu::TextureUsages::RENDER_ATTACHMENT) {
-            return Err(Error::Usage {
-                what: "composite target",
-                usage: "RENDER_ATTACHMENT",
-            });
-        }
-        if t.sample_count() != 1 {
-            return Err(Error::Multisampled {
-                what: "composite target",
-                samples: t.sample_count(),
-            });
-        }
-        if t.width() < viewport[0] || t.height() < viewport[1] {
-            return Err(Error::CompositeTooSmall {
-                size: [t.width(), t.height()],
-                viewport,
-            });
-        }
-        Ok(())
+        crate::effect::check_texture(
+            "composite target",
+            t,
+            (wgpu::TextureUsages::RENDER_ATTACHMENT, "RENDER_ATTACHMENT"),
+            viewport,
+        )
     }
 }
 

@@ -970,11 +970,18 @@ fn size2(t: &wgpu::Texture) -> [u32; 2] {
     [t.width(), t.height()]
 }
 
-fn check_input(what: &'static str, t: &wgpu::Texture, viewport: [u32; 2]) -> Result<(), Error> {
-    if !t.usage().contains(wgpu::TextureUsages::TEXTURE_BINDING) {
+/// A caller's texture has `usage` (named `usage_name` in the error), one sample and covers
+/// the viewport.
+pub(crate) fn check_texture(
+    what: &'static str,
+    t: &wgpu::Texture,
+    (usage, usage_name): (wgpu::TextureUsages, &'static str),
+    viewport: [u32; 2],
+) -> Result<(), Error> {
+    if !t.usage().contains(usage) {
         return Err(Error::Usage {
             what,
-            usage: "TEXTURE_BINDING",
+            usage: usage_name,
         });
     }
     if t.sample_count() != 1 {
@@ -1006,6 +1013,10 @@ pub fn check_viewport(device: &wgpu::Device, viewport: [u32; 2]) -> Result<(), E
     Ok(())
 }
 
+/// The usage the effect's inputs need.
+const SAMPLED: (wgpu::TextureUsages, &str) =
+    (wgpu::TextureUsages::TEXTURE_BINDING, "TEXTURE_BINDING");
+
 fn check_frame(frame: &Frame) -> Result<(), Error> {
     let depth = frame.depth.texture();
     match depth.format() {
@@ -1014,7 +1025,7 @@ fn check_frame(frame: &Frame) -> Result<(), Error> {
         | wgpu::TextureFormat::R32Float => {}
         other => return Err(Error::DepthFormat(other)),
     }
-    check_input("depth input", depth, frame.viewport)?;
+    check_texture("depth input", depth, SAMPLED, frame.viewport)?;
     if let Some(n) = &frame.normals {
         let matrix = n.world_to_view.unwrap_or(glam::Mat3::IDENTITY);
         let values = [
@@ -1034,7 +1045,7 @@ fn check_frame(frame: &Frame) -> Result<(), Error> {
             Some(wgpu::TextureSampleType::Float { .. }) => {}
             _ => return Err(Error::NormalsFormat(t.format())),
         }
-        check_input("normals input", t, frame.viewport)?;
+        check_texture("normals input", t, SAMPLED, frame.viewport)?;
     }
     Ok(())
 }

@@ -38,10 +38,6 @@ pub enum Error {
     NormalsFormat(TextureFormat),
     #[error("composite target: format {0:?} is not a float colour render target")]
     CompositeFormat(TextureFormat),
-    #[error(
-        "composite target is {size:?} but the viewport is {viewport:?}; it must cover the viewport"
-    )]
-    CompositeTooSmall { size: [u32; 2], viewport: [u32; 2] },
     #[error("f16 depth storage needs R16Float storage textures: enable Features::TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES on an adapter that supports them, or use DepthPrecision::F32")]
     F16Unsupported,
     #[error("shader module `{slug}` is not embedded (the embedded set covers the built-in presets); build a bundle with `assao build --presets FILE` and load it with ShaderSource::Bundle, or pass the modules as ShaderSource::Modules")]
