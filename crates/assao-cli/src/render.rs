@@ -168,10 +168,11 @@ pub fn render(args: RenderArgs) -> Result<()> {
 
 pub fn sheet(args: SheetArgs) -> Result<()> {
     let size = parse_size(&args.size)?;
-    let mut engine = Engine::new(args.cpu)?;
     let presets = Preset::builtin();
     let scenes = Scene::builtin();
+    // Before the GPU is opened: a grid too large fails at once.
     images::grid_size(size, presets.len() * scenes.len(), presets.len() as u32)?;
+    let mut engine = Engine::new(args.cpu)?;
     let mut tiles = Vec::new();
     for scene in &scenes {
         let frame = scene.render(size, args.scene_args.convention());

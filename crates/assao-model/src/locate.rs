@@ -393,7 +393,13 @@ fn tokenize(source: &str) -> Vec<Token> {
         } else if let Some(end) = string_end(&chars, i) {
             i = end;
             if c == '"' && end >= start + 2 && chars[end - 1] == '"' {
-                Kind::Str(chars[start + 1..end - 1].iter().collect())
+                // The key as serde sees it: escapes (`\u{6f}`, `\"`) decoded, so that a
+                // path built from a deserialized key finds it.
+                let text: String = chars[start..end].iter().collect();
+                Kind::Str(
+                    ron::from_str::<String>(&text)
+                        .unwrap_or_else(|_| text[1..text.len() - 1].to_owned()),
+                )
             } else {
                 Kind::Atom
             }
@@ -554,6 +560,9 @@ mod tests {
         let plain = index.find("inline.plain").expect("identifier key recorded");
         assert_eq!(&source[plain.value_bytes.0..plain.value_bytes.1], "[1, 2]");
         assert_eq!(index.find("inline.plain[1]").unwrap().start, (4, 20));
+        let escaped = SpanIndex::scan("(inline: {\"s\\u{6f}ft\": 1, \"a\\\"b\": 2})");
+        assert_eq!(escaped.find("inline.soft").unwrap().start, (1, 11));
+        assert!(escaped.find("inline.a\"b").is_some());
         let n = index.find("n").unwrap();
         assert_eq!(&source[n.value_bytes.0..n.value_bytes.1], "4");
         // Multi-byte characters: columns count characters, byte ranges bytes.
