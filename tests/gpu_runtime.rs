@@ -761,6 +761,46 @@ fn inputs_wgpu_would_reject_are_errors_and_the_effect_recovers() {
         "{e}"
     );
 
+    // The usage a texture lacks is named: the composite target's RENDER_ATTACHMENT, the
+    // depth's TEXTURE_BINDING.
+    let unrendered = assao_runtime::gpu::upload_texture(
+        &g.device,
+        &g.queue,
+        "test_unrendered_target",
+        input.size,
+        wgpu::TextureFormat::Rgba8Unorm,
+        wgpu::TextureUsages::TEXTURE_BINDING,
+        &vec![0u8; (input.size[0] * input.size[1] * 4) as usize],
+    );
+    let unrendered_view = unrendered.create_view(&Default::default());
+    let mut f = input.frame(false);
+    f.composite = Some(Composite {
+        target: &unrendered_view,
+        mode: CompositeMode::Multiply,
+    });
+    let e = try_record(&mut effect, &low, &f);
+    assert!(
+        e.contains("composite target") && e.contains("needs RENDER_ATTACHMENT usage"),
+        "{e}"
+    );
+    let unsampled = assao_runtime::gpu::upload_texture(
+        &g.device,
+        &g.queue,
+        "test_unsampled_depth",
+        input.size,
+        wgpu::TextureFormat::R32Float,
+        wgpu::TextureUsages::COPY_SRC,
+        &vec![0u8; (input.size[0] * input.size[1] * 4) as usize],
+    );
+    let unsampled_view = unsampled.create_view(&Default::default());
+    let mut f = input.frame(false);
+    f.depth = &unsampled_view;
+    let e = try_record(&mut effect, &low, &f);
+    assert!(
+        e.contains("depth") && e.contains("needs TEXTURE_BINDING usage"),
+        "{e}"
+    );
+
     // A device with wgpu's default limits (8192 a side) refuses a wider viewport up front.
     let (small_device, small_queue) =
         pollster::block_on(g.adapter.request_device(&wgpu::DeviceDescriptor {
