@@ -812,18 +812,11 @@ impl Bundle {
             std::fs::remove_dir_all(&tmp).map_err(|e| Error::io(&tmp, e))?;
         }
         let result = self.write_into(&tmp).and_then(|()| {
-            if replacing {
-                let old = parent.join(format!(".{name}.{OLD_TAG}-{}", std::process::id()));
-                std::fs::rename(dir, &old).map_err(|e| Error::io(dir, e))?;
-                if let Err(e) = std::fs::rename(&tmp, dir) {
-                    // Put the previous bundle back rather than leave nothing under `dir`.
-                    let _ = std::fs::rename(&old, dir);
-                    return Err(Error::io(dir, e));
-                }
-                std::fs::remove_dir_all(&old).map_err(|e| Error::io(&old, e))
-            } else {
-                std::fs::rename(&tmp, dir).map_err(|e| Error::io(dir, e))
-            }
+            let old =
+                replacing.then(|| parent.join(format!(".{name}.{OLD_TAG}-{}", std::process::id())));
+            swap_into_place(&tmp, dir, old.as_deref(), |from, to| {
+                std::fs::rename(from, to)
+            })
         });
         if result.is_err() && tmp.exists() {
             let _ = std::fs::remove_dir_all(&tmp);
@@ -890,6 +883,27 @@ impl Bundle {
     }
 }
 
+/// Renames the finished `tmp` to `dir`. With `old` (`dir` exists), the previous bundle is
+/// moved there first and removed after; if the final rename fails it is put back rather than
+/// leave nothing under `dir`. `rename` is `std::fs::rename` (a parameter so that a test can
+/// make it fail).
+fn swap_into_place(
+    tmp: &Path,
+    dir: &Path,
+    old: Option<&Path>,
+    rename: impl Fn(&Path, &Path) -> std::io::Result<()>,
+) -> Result<(), Error> {
+    let Some(old) = old else {
+        return rename(tmp, dir).map_err(|e| Error::io(dir, e));
+    };
+    rename(dir, old).map_err(|e| Error::io(dir, e))?;
+    if let Err(e) = rename(tmp, dir) {
+        let _ = rename(old, dir);
+        return Err(Error::io(dir, e));
+    }
+    std::fs::remove_dir_all(old).map_err(|e| Error::io(old, e))
+}
+
 /// The tags of [`Bundle::write`]'s sibling directories, `.NAME.TAG-PID`: the bundle being
 /// written, and the previous bundle while it is swapped out.
 const TMP_TAG: &str = "assao-tmp";
@@ -947,4 +961,52 @@ fn is_bundle(dir: &Path) -> Result<bool, Error> {
     Ok(std::fs::read_to_string(manifest)
         .map(|t| t.contains(&format!("format: \"{FORMAT}\"")))
         .unwrap_or(false))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::cell::Cell;
+
+    /// A directory holding one file `name` with `text`.
+    fn dir_with(path: &Path, text: &str) {
+        std::fs::create_dir_all(path).unwrap();
+        std::fs::write(path.join("name"), text).unwrap();
+    }
+
+    fn text_of(path: &Path) -> String {
+        std::fs::read_to_string(path.join("name")).unwrap()
+    }
+
+    #[test]
+    fn a_failed_final_rename_puts_the_previous_bundle_back() {
+        let root = tempfile::tempdir().unwrap();
+        let (tmp, dir, old) = (
+            root.path().join("tmp"),
+            root.path().join("bundle"),
+            root.path().join("old"),
+        );
+        dir_with(&tmp, "new");
+        dir_with(&dir, "previous");
+        // The second rename (tmp -> dir) fails; the others are real.
+        let calls = Cell::new(0);
+        let rename = |from: &Path, to: &Path| {
+            calls.set(calls.get() + 1);
+            if calls.get() == 2 {
+                return Err(std::io::Error::other("injected failure"));
+            }
+            std::fs::rename(from, to)
+        };
+        let e = swap_into_place(&tmp, &dir, Some(&old), rename).unwrap_err();
+        assert!(e.to_string().contains("injected failure"), "{e}");
+        assert_eq!(calls.get(), 3);
+        assert_eq!(text_of(&dir), "previous");
+        assert!(!old.exists());
+        assert_eq!(text_of(&tmp), "new", "the caller removes the temporary");
+
+        // Without a failure the new bundle replaces the previous one, which is removed.
+        swap_into_place(&tmp, &dir, Some(&old), |f, t| std::fs::rename(f, t)).unwrap();
+        assert_eq!(text_of(&dir), "new");
+        assert!(!old.exists() && !tmp.exists());
+    }
 }
