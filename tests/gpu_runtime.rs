@@ -763,16 +763,24 @@ fn inputs_wgpu_would_reject_are_errors_and_the_effect_recovers() {
 
     // The usage a texture lacks is named: the composite target's RENDER_ATTACHMENT, the
     // depth's TEXTURE_BINDING.
-    let unrendered = assao_runtime::gpu::upload_texture(
-        &g.device,
-        &g.queue,
+    // A zeroed texture of the viewport's size (both formats here have 4-byte texels).
+    let zeroed = |label, format, usage| {
+        assao_runtime::gpu::upload_texture(
+            &g.device,
+            &g.queue,
+            label,
+            input.size,
+            format,
+            usage,
+            &vec![0u8; (input.size[0] * input.size[1] * 4) as usize],
+        )
+        .create_view(&Default::default())
+    };
+    let unrendered_view = zeroed(
         "test_unrendered_target",
-        input.size,
         wgpu::TextureFormat::Rgba8Unorm,
         wgpu::TextureUsages::TEXTURE_BINDING,
-        &vec![0u8; (input.size[0] * input.size[1] * 4) as usize],
     );
-    let unrendered_view = unrendered.create_view(&Default::default());
     let mut f = input.frame(false);
     f.composite = Some(Composite {
         target: &unrendered_view,
@@ -783,16 +791,11 @@ fn inputs_wgpu_would_reject_are_errors_and_the_effect_recovers() {
         e.contains("composite target") && e.contains("needs RENDER_ATTACHMENT usage"),
         "{e}"
     );
-    let unsampled = assao_runtime::gpu::upload_texture(
-        &g.device,
-        &g.queue,
+    let unsampled_view = zeroed(
         "test_unsampled_depth",
-        input.size,
         wgpu::TextureFormat::R32Float,
         wgpu::TextureUsages::COPY_SRC,
-        &vec![0u8; (input.size[0] * input.size[1] * 4) as usize],
     );
-    let unsampled_view = unsampled.create_view(&Default::default());
     let mut f = input.frame(false);
     f.depth = &unsampled_view;
     let e = try_record(&mut effect, &low, &f);
