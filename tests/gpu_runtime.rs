@@ -42,6 +42,17 @@ fn inputs(scene: &str, size: [u32; 2], format: wgpu::TextureFormat) -> Inputs {
 }
 
 impl Inputs {
+    /// The frame without supplied normals, multiplied into `target`.
+    fn composited<'a>(&'a self, target: &'a wgpu::TextureView) -> Frame<'a> {
+        Frame {
+            composite: Some(Composite {
+                target,
+                mode: CompositeMode::Multiply,
+            }),
+            ..self.frame(false)
+        }
+    }
+
     fn frame(&self, supplied: bool) -> Frame<'_> {
         Frame {
             depth: &self.depth,
@@ -730,12 +741,7 @@ fn inputs_wgpu_would_reject_are_errors_and_the_effect_recovers() {
         view_formats: &[],
     });
     let msaa_view = msaa.create_view(&Default::default());
-    let mut f = input.frame(false);
-    f.composite = Some(Composite {
-        target: &msaa_view,
-        mode: CompositeMode::Multiply,
-    });
-    let e = try_record(&mut effect, &low, &f);
+    let e = try_record(&mut effect, &low, &input.composited(&msaa_view));
     assert!(
         e.contains("composite target") && e.contains("4 samples"),
         "{e}"
@@ -750,12 +756,7 @@ fn inputs_wgpu_would_reject_are_errors_and_the_effect_recovers() {
         &[0u8; 16 * 8 * 4],
     );
     let small_view = small_target.create_view(&Default::default());
-    let mut f = input.frame(false);
-    f.composite = Some(Composite {
-        target: &small_view,
-        mode: CompositeMode::Multiply,
-    });
-    let e = try_record(&mut effect, &low, &f);
+    let e = try_record(&mut effect, &low, &input.composited(&small_view));
     assert!(
         e.contains("composite target") && e.contains("must cover the viewport"),
         "{e}"
@@ -781,12 +782,7 @@ fn inputs_wgpu_would_reject_are_errors_and_the_effect_recovers() {
         wgpu::TextureFormat::Rgba8Unorm,
         wgpu::TextureUsages::TEXTURE_BINDING,
     );
-    let mut f = input.frame(false);
-    f.composite = Some(Composite {
-        target: &unrendered_view,
-        mode: CompositeMode::Multiply,
-    });
-    let e = try_record(&mut effect, &low, &f);
+    let e = try_record(&mut effect, &low, &input.composited(&unrendered_view));
     assert!(
         e.contains("composite target") && e.contains("needs RENDER_ATTACHMENT usage"),
         "{e}"
