@@ -762,36 +762,22 @@ fn inputs_wgpu_would_reject_are_errors_and_the_effect_recovers() {
         "{e}"
     );
 
-    // The usage a texture lacks is named: the composite target's RENDER_ATTACHMENT, the
-    // depth's TEXTURE_BINDING.
-    // A zeroed texture of the viewport's size (both formats here have 4-byte texels).
-    let zeroed = |label, format, usage| {
-        assao_runtime::gpu::upload_texture(
-            &g.device,
-            &g.queue,
-            label,
-            input.size,
-            format,
-            usage,
-            &vec![0u8; (input.size[0] * input.size[1] * 4) as usize],
-        )
-        .create_view(&Default::default())
-    };
-    let unrendered_view = zeroed(
-        "test_unrendered_target",
-        wgpu::TextureFormat::Rgba8Unorm,
-        wgpu::TextureUsages::TEXTURE_BINDING,
-    );
-    let e = try_record(&mut effect, &low, &input.composited(&unrendered_view));
+    // The usage a texture lacks is named: the composite target's RENDER_ATTACHMENT (the
+    // normals input is sampled only), the depth's TEXTURE_BINDING.
+    let e = try_record(&mut effect, &low, &input.composited(&input.normals));
     assert!(
         e.contains("composite target") && e.contains("needs RENDER_ATTACHMENT usage"),
         "{e}"
     );
-    let unsampled_view = zeroed(
-        "test_unsampled_depth",
-        wgpu::TextureFormat::R32Float,
-        wgpu::TextureUsages::COPY_SRC,
-    );
+    let unsampled_view = g
+        .device
+        .create_texture(&assao_runtime::gpu::texture_2d(
+            "test_unsampled_depth",
+            input.size,
+            wgpu::TextureFormat::R32Float,
+            wgpu::TextureUsages::COPY_SRC,
+        ))
+        .create_view(&Default::default());
     let mut f = input.frame(false);
     f.depth = &unsampled_view;
     let e = try_record(&mut effect, &low, &f);
