@@ -417,6 +417,30 @@ fn bench_writes_table_csv_and_plot_naming_the_adapter() {
         md.contains("## Limits of this GPU") && md.contains("× bound"),
         "{md}"
     );
+    // The store rate of every format a pass writes (lavapipe stores r16float too).
+    let limits = csv.lines().nth(1).unwrap();
+    for format in ["r32float", "r16float", "rgba8unorm", "rgba16float"] {
+        assert!(limits.contains(&format!(", {format} stores ")), "{limits}");
+        assert!(md.contains(&format!("| {format} stores | ")), "{md}");
+    }
+    // The per-pass profile: an apply stores each full-resolution pixel once, the other passes
+    // write half or quarter resolution (less than one store a pixel).
+    let profile: Vec<Vec<&str>> = md
+        .lines()
+        .skip_while(|l| !l.starts_with("| pass | GPU ms (median) |"))
+        .take_while(|l| l.starts_with('|'))
+        .map(|l| l.split('|').map(str::trim).collect())
+        .collect();
+    let stores = profile[0].iter().position(|h| *h == "stores / px").unwrap();
+    assert!(profile.len() > 3, "{md}");
+    for row in &profile[2..] {
+        let n: f64 = row[stores].parse().unwrap();
+        if row[1].starts_with("apply") {
+            assert_eq!(n, 1.0, "{row:?}");
+        } else {
+            assert!(n > 0.0 && n < 1.0, "{row:?}");
+        }
+    }
     assert!(svg.contains("<polyline"), "Pareto front drawn");
     // The references are cached: a second run reads them instead of ray tracing again.
     let files = std::fs::read_dir(&cache).unwrap().count();

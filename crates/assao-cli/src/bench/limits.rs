@@ -1,7 +1,8 @@
 //! The machine's achievable limits, measured on the same GPU in the same run as the effect:
-//! point-sampled texture fetches with an ASSAO-like scattered footprint (per format), and
-//! memory bandwidth (a buffer copy larger than any cache). They are the denominators of the cost
-//! model's lower bound ([`super::model`]).
+//! point-sampled texture fetches with an ASSAO-like scattered footprint (per format),
+//! storage-texture stores (one texel per invocation, per format), and memory bandwidth (a
+//! buffer copy larger than any cache). They are the denominators of the cost model's lower
+//! bound ([`super::model`]).
 //!
 //! The shaders here are measurement tooling, not ASSAO passes, so they are written in this file
 //! rather than in `templates/` and are in no bundle.
@@ -76,6 +77,9 @@ pub struct Limits {
     pub fetch_radius: f32,
     /// Point-sampled fetch rates, one entry per format.
     pub fetch_rates: Vec<FetchRate>,
+    /// Storage-texture stores per second (median), one entry per format the device can store
+    /// (r16float needs adapter-specific format features), over the fetch test's texels.
+    pub store_rates: Vec<(FetchFormat, f64)>,
     /// Bytes per second read plus written by a buffer copy of `copy_bytes` (median).
     pub bandwidth: f64,
     pub copy_bytes: u64,
@@ -101,6 +105,9 @@ impl std::fmt::Display for Limits {
                 )?;
             }
         }
+        for (format, rate) in &self.store_rates {
+            write!(f, "{} stores {:.3} G/s, ", format.name(), rate * 1e-9)?;
+        }
         write!(f, "bandwidth {:.1} GB/s", self.bandwidth * 1e-9)
     }
 }
@@ -111,6 +118,15 @@ impl Limits {
             .iter()
             .find(|r| r.format == format)
             .map_or(f64::NAN, |r| r.per_pixel)
+    }
+
+    /// Stores per second of `format`; infinite (no bound) where it was not measured, which is
+    /// only where the device cannot store it and so no pass does.
+    pub fn store_rate(&self, format: FetchFormat) -> f64 {
+        self.store_rates
+            .iter()
+            .find(|(f, _)| *f == format)
+            .map_or(f64::INFINITY, |(_, r)| *r)
     }
 }
 
@@ -155,6 +171,22 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(workgroup_id) wg
     textureStore(dst, gid.xy, i32(gid.z), vec4<f32>(sum, 0.0, 0.0, 0.0));
 }}
 "
+    )
+}
+
+/// A compute shader storing one texel per invocation into a 2D array of `format`: nothing but
+/// the store (a value from the invocation id, so no two neighbours are equal).
+fn store_shader(format: FetchFormat) -> String {
+    format!(
+        "@group(0) @binding(0) var dst: texture_storage_2d_array<{}, write>;
+@compute @workgroup_size({WORKGROUP}, {WORKGROUP}, 1)
+fn main(@builtin(global_invocation_id) gid: vec3<u32>) {{
+    if (any(gid.xy >= textureDimensions(dst))) {{ return; }}
+    let v = f32((gid.x ^ (gid.y * 7u) ^ (gid.z * 13u)) & 255u) / 255.0;
+    textureStore(dst, gid.xy, i32(gid.z), vec4<f32>(v, 1.0 - v, 0.5 * v, 1.0));
+}}
+",
+        format.name()
     )
 }
 
@@ -366,6 +398,36 @@ pub fn measure(
         });
     }
 
+    // Store rate per format, on the same texels.
+    let mut store_rates = Vec::new();
+    for format in FetchFormat::ALL {
+        // The three others are WebGPU's guaranteed storage formats.
+        if format == FetchFormat::R16Float && !assao_runtime::supports_f16_storage(device) {
+            continue;
+        }
+        let dst = device.create_texture(&layers(
+            "assao_bench_store_dst",
+            format.wgpu(),
+            wgpu::TextureUsages::STORAGE_BINDING,
+        ));
+        let view = dst.create_view(&wgpu::TextureViewDescriptor {
+            dimension: Some(wgpu::TextureViewDimension::D2Array),
+            ..Default::default()
+        });
+        let store = pipeline(device, "assao_bench_store", &store_shader(format));
+        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("assao_bench_store"),
+            layout: &store.get_bind_group_layout(0),
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: wgpu::BindingResource::TextureView(&view),
+            }],
+        });
+        let groups = [w.div_ceil(WORKGROUP), h.div_ceil(WORKGROUP), 4];
+        let seconds = gpu.time(&store, &bind_group, groups, runs)?;
+        store_rates.push((format, invocations as f64 / seconds));
+    }
+
     // Bandwidth: a copy between two buffers larger than any cache.
     let limit = device.limits().max_storage_buffer_binding_size;
     let copy_bytes = limit.min(128 << 20) / 16 * 16;
@@ -407,6 +469,7 @@ pub fn measure(
         fetch_size,
         fetch_radius: radius,
         fetch_rates,
+        store_rates,
         bandwidth: 2.0 * copy_bytes as f64 / seconds,
         copy_bytes,
         runs,

@@ -1,8 +1,9 @@
 //! The cost model: for every step of a frame, the texture fetches (each module's static count
-//! per invocation, `assao_compiler::cost`, times the texels the step computes) and the bytes it
-//! must move at least (every texture it reads once, every texel it writes once), and from the
-//! measured [`Limits`] the lower bound of its GPU time: the larger of fetches / fetch rate and
-//! bytes / bandwidth. The sum over the steps bounds the frame.
+//! per invocation, `assao_compiler::cost`, times the texels the step computes), the
+//! storage-texture stores, and the bytes it must move at least (every texture it reads once,
+//! every texel it writes once), and from the measured [`Limits`] the lower bound of its GPU
+//! time: the largest of fetches / fetch rate, stores / store rate and bytes / bandwidth. The
+//! sum over the steps bounds the frame.
 //!
 //! The static count is that of a texel taking every branch; where the generate passes branch
 //! on the scene, the model takes the scene's own [`TexelMix`] instead: a sky texel loads its
@@ -23,12 +24,16 @@ use std::collections::HashMap;
 #[derive(Clone, Copy, Debug, Default)]
 pub struct PassCost {
     pub fetches: f64,
+    /// Storage-texture texels written.
+    pub stores: f64,
     pub bytes: f64,
     /// Seconds at the measured fetch rates.
     pub fetch_s: f64,
+    /// Seconds at the measured store rates.
+    pub store_s: f64,
     /// Seconds at the measured bandwidth.
     pub bytes_s: f64,
-    /// Σ over the steps of max(fetch_s, bytes_s).
+    /// Σ over the steps of max(fetch_s, store_s, bytes_s).
     pub bound_s: f64,
 }
 
@@ -70,8 +75,10 @@ impl FrameCost {
             mean.bound_s += f.bound_s / n;
             for ((_, into), (_, c)) in mean.passes.iter_mut().zip(&f.passes) {
                 into.fetches += c.fetches / n;
+                into.stores += c.stores / n;
                 into.bytes += c.bytes / n;
                 into.fetch_s += c.fetch_s / n;
+                into.store_s += c.store_s / n;
                 into.bytes_s += c.bytes_s / n;
                 into.bound_s += c.bound_s / n;
             }
@@ -182,6 +189,8 @@ impl Model {
             };
             let mut fetch_s = 0.0;
             let mut fetches = 0.0;
+            let mut store_s = 0.0;
+            let mut stores = 0.0;
             let mut bytes = 0.0;
             for b in &binds {
                 let n = cost.loads.get(b.name).copied().unwrap_or(0.0)
@@ -206,16 +215,15 @@ impl Model {
                             Resource::DepthMipTarget3 => Some(mip + 2),
                             _ => None,
                         };
-                        bytes += match level {
-                            Some(k) if k < levels => {
-                                4.0 * level_area(k) * storage(format).bytes() as f64
-                            }
+                        let written = match level {
+                            Some(k) if k < levels => 4.0 * level_area(k),
                             Some(_) => 0.0,
-                            None => {
-                                let stores = cost.stores.get(b.name).copied().unwrap_or(0.0);
-                                stores * texels * storage(format).bytes() as f64
-                            }
+                            None => cost.stores.get(b.name).copied().unwrap_or(0.0) * texels,
                         };
+                        let format = storage(format);
+                        stores += written;
+                        store_s += written / limits.store_rate(format);
+                        bytes += written * format.bytes() as f64;
                     }
                     _ => {}
                 }
@@ -224,12 +232,14 @@ impl Model {
                 bytes += texels * storage(t.format).bytes() as f64;
             }
             let bytes_s = bytes / limits.bandwidth;
-            let bound_s = fetch_s.max(bytes_s);
+            let bound_s = fetch_s.max(store_s).max(bytes_s);
             match frame.passes.iter_mut().find(|(p, _)| *p == step.pass) {
                 Some((_, c)) => {
                     c.fetches += fetches;
+                    c.stores += stores;
                     c.bytes += bytes;
                     c.fetch_s += fetch_s;
+                    c.store_s += store_s;
                     c.bytes_s += bytes_s;
                     c.bound_s += bound_s;
                 }
@@ -237,8 +247,10 @@ impl Model {
                     step.pass,
                     PassCost {
                         fetches,
+                        stores,
                         bytes,
                         fetch_s,
+                        store_s,
                         bytes_s,
                         bound_s,
                     },

@@ -241,10 +241,11 @@ pub fn markdown(meta: &Meta, rows: &[Row]) -> String {
         let _ = writeln!(out, "## Limits of this GPU (measured in this run)\n");
         let _ = writeln!(
             out,
-            "Point-sampled fetches from a {}x{}x4 2D array, 32 per invocation at the effect's sample-disk offsets scaled to {:.0} texels and rotated per 4x4 pattern and slice (last column: rotated per workgroup instead, the most cache-friendly footprint: an upper bound for layouts that give a wave one rotation; median of {} runs); bandwidth from a copy of {} MiB between two storage buffers (read + write, median of {} runs).\n",
+            "Point-sampled fetches from a {}x{}x4 2D array, 32 per invocation at the effect's sample-disk offsets scaled to {:.0} texels and rotated per 4x4 pattern and slice (last column: rotated per workgroup instead, the most cache-friendly footprint: an upper bound for layouts that give a wave one rotation; median of {} runs); stores: one texel per invocation into a storage texture of the same size, nothing else (median of {} runs); bandwidth from a copy of {} MiB between two storage buffers (read + write, median of {} runs).\n",
             l.fetch_size[0],
             l.fetch_size[1],
             l.fetch_radius,
+            l.runs,
             l.runs,
             l.copy_bytes >> 20,
             l.runs
@@ -262,6 +263,14 @@ pub fn markdown(meta: &Meta, rows: &[Row]) -> String {
                 r.uniform_rotation * 1e-9
             );
         }
+        for (format, rate) in &l.store_rates {
+            let _ = writeln!(
+                out,
+                "| {} stores | {:.3} G/s | |",
+                format.name(),
+                rate * 1e-9
+            );
+        }
         let _ = writeln!(
             out,
             "| memory bandwidth | {:.0} GB/s | |\n",
@@ -269,7 +278,7 @@ pub fn markdown(meta: &Meta, rows: &[Row]) -> String {
         );
         let _ = writeln!(
             out,
-            "The cost model: per pass, the texture fetches (each module's static count per invocation, from its naga IR: a texel that takes every data-dependent branch, and the workgroup's mean where invocations share a tile's loads by their index; times the texels it computes; in the generate passes the mean over the scenes' texels instead, a sky texel loading only its depth and an adaptive texel only the extra taps its importance map and the load counter of the timed frames gave it) and the bytes it must move (each texture it reads once, each texel it writes once); its lower bound is the larger of fetches / fetch rate (by format) and bytes / bandwidth, summed over the passes. The ratio is measured median / bound: 1 would be a pass running at the machine's measured limit.\n"
+            "The cost model: per pass, the texture fetches (each module's static count per invocation, from its naga IR: a texel that takes every data-dependent branch, and the workgroup's mean where invocations share a tile's loads by their index; times the texels it computes; in the generate passes the mean over the scenes' texels instead, a sky texel loading only its depth and an adaptive texel only the extra taps its importance map and the load counter of the timed frames gave it) the storage-texture texels it writes, and the bytes it must move (each texture it reads once, each texel it writes once); its lower bound is the largest of fetches / fetch rate (by format), stores / store rate (by format) and bytes / bandwidth, summed over the passes. The ratio is measured median / bound: 1 would be a pass running at the machine's measured limit.\n"
         );
     }
     let _ = writeln!(
@@ -385,7 +394,7 @@ pub fn markdown(meta: &Meta, rows: &[Row]) -> String {
             }
             let _ = writeln!(
                 out,
-                "| pass | GPU ms (median) | fetches / px | bytes / px | fetch bound ms | byte bound ms | bound ms | × bound |\n|---|---|---|---|---|---|---|---|"
+                "| pass | GPU ms (median) | fetches / px | stores / px | bytes / px | fetch bound ms | store bound ms | byte bound ms | bound ms | × bound |\n|---|---|---|---|---|---|---|---|---|---|"
             );
             for (pass, spread) in &t.passes {
                 let c = t
@@ -397,12 +406,14 @@ pub fn markdown(meta: &Meta, rows: &[Row]) -> String {
                     Some(c) => {
                         let _ = writeln!(
                             out,
-                            "| {} | {:.4} | {:.1} | {:.1} | {:.4} | {:.4} | {:.4} | {:.1} |",
+                            "| {} | {:.4} | {:.1} | {:.2} | {:.1} | {:.4} | {:.4} | {:.4} | {:.4} | {:.1} |",
                             pass.name(),
                             spread.median_ms,
                             c.fetches / px,
+                            c.stores / px,
                             c.bytes / px,
                             c.fetch_s * 1e3,
+                            c.store_s * 1e3,
                             c.bytes_s * 1e3,
                             c.bound_s * 1e3,
                             spread.median_ms / (c.bound_s * 1e3)
@@ -411,7 +422,7 @@ pub fn markdown(meta: &Meta, rows: &[Row]) -> String {
                     None => {
                         let _ = writeln!(
                             out,
-                            "| {} | {:.4} | – | – | – | – | – | – |",
+                            "| {} | {:.4} | – | – | – | – | – | – | – | – |",
                             pass.name(),
                             spread.median_ms
                         );
