@@ -1,7 +1,8 @@
 //! Recording a steady frame allocates nothing of the runtime's own: the heap allocations made
 //! while `Effect::record` runs are at most those of the same wgpu calls made directly (one
 //! compute pass holding every dispatch, each with a pipeline per pass key and its own bind
-//! group, with or without the debug groups of the frame and each step's label; no constants
+//! group, with or without the debug groups of the frame and each step's label and the pass's
+//! label; no constants
 //! upload, since a steady frame's constants equal the last ones written), which are wgpu's.
 //! Counted on this thread with a counting global allocator, so this file is its own test
 //! binary.
@@ -180,7 +181,7 @@ fn steady_frame_allocations(
                 encoder.push_debug_group("assao");
             }
             let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some("assao"),
+                label: debug_groups.then_some("assao"),
                 timestamp_writes: None,
             });
             for (k, label) in labels.iter().enumerate() {

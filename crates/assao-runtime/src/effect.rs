@@ -26,9 +26,9 @@ pub struct EffectDesc {
     /// triangles writing render targets, as the original did (for comparison with what a
     /// WebGL2 or D3D11 port runs; f16 depths then need no storage-format feature).
     pub stage: Stage,
-    /// Wrap the frame and each pass in a debug group (`assao`, `assao_<pass>`), which GPU
-    /// captures show. wgpu copies every label into the pass, which costs heap allocations each
-    /// frame, and emits them only when its instance has `InstanceFlags::DEBUG` (which
+    /// Wrap the frame and each pass in a debug group (`assao`, `assao_<pass>`), and label the
+    /// passes, which GPU captures show. wgpu copies every label into the pass, which costs heap
+    /// allocations each frame, and emits them only when its instance has `InstanceFlags::DEBUG` (which
     /// `InstanceFlags::from_build_config` sets in debug builds only, `WGPU_DEBUG=1` in any).
     /// Default: on in debug builds, off in release builds, the same rule.
     pub debug_groups: bool,
@@ -469,7 +469,7 @@ impl Effect {
             match step.info.work {
                 Work::Dispatch(_) => {
                     let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                        label: Some(if dispatches == 1 { step.label } else { "assao" }),
+                        label: groups.then_some(if dispatches == 1 { step.label } else { "assao" }),
                         timestamp_writes: query_set.map(|query_set| {
                             wgpu::ComputePassTimestampWrites {
                                 query_set,
@@ -516,7 +516,7 @@ impl Effect {
                                 })
                         });
                     let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                        label: Some(step.label),
+                        label: groups.then_some(step.label),
                         color_attachments: &attachments[..step.targets.len()],
                         depth_stencil_attachment: None,
                         timestamp_writes: query_set.map(|query_set| {
