@@ -341,6 +341,8 @@ pub fn measure(
     queue.write_buffer(&uniform, 0, &params);
     let dst_view = dst.create_view(&Default::default());
     let invocations = w as u64 * h as u64 * 4;
+    // One invocation per texel of the four layers.
+    let groups = [w.div_ceil(WORKGROUP), h.div_ceil(WORKGROUP), 4];
     let mut fetch_rates = Vec::new();
     for format in FetchFormat::ALL {
         let src = device.create_texture(&layers(
@@ -387,7 +389,6 @@ pub fn measure(
                 ],
             })
         };
-        let groups = [w.div_ceil(WORKGROUP), h.div_ceil(WORKGROUP), 4];
         let fetches = invocations as f64 * TAPS as f64;
         let per_pixel = gpu.time(&fetch, &bind_group(&fetch), groups, runs)?;
         let uniform = gpu.time(&fetch_uniform, &bind_group(&fetch_uniform), groups, runs)?;
@@ -423,7 +424,6 @@ pub fn measure(
                 resource: wgpu::BindingResource::TextureView(&view),
             }],
         });
-        let groups = [w.div_ceil(WORKGROUP), h.div_ceil(WORKGROUP), 4];
         let seconds = gpu.time(&store, &bind_group, groups, runs)?;
         store_rates.push((format, invocations as f64 / seconds));
     }
