@@ -423,8 +423,9 @@ fn bench_writes_table_csv_and_plot_naming_the_adapter() {
         assert!(limits.contains(&format!(", {format} stores ")), "{limits}");
         assert!(md.contains(&format!("| {format} stores | ")), "{md}");
     }
-    // The per-pass profile: an apply stores each full-resolution pixel once, the other passes
-    // write half or quarter resolution (less than one store a pixel).
+    // The first per-pass profile (Lowest, supplied normals): the apply stores each
+    // full-resolution pixel once, the other passes write half-resolution slices (less than
+    // one store a pixel).
     let profile: Vec<Vec<&str>> = md
         .lines()
         .skip_while(|l| !l.starts_with("| pass | GPU ms (median) |"))

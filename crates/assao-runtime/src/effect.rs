@@ -28,8 +28,9 @@ pub struct EffectDesc {
     pub stage: Stage,
     /// Wrap the frame and each pass in a debug group (`assao`, `assao_<pass>`), and label the
     /// passes, which GPU captures show. wgpu copies every label into the pass, which costs heap
-    /// allocations each frame, and emits them only when its instance has `InstanceFlags::DEBUG` (which
-    /// `InstanceFlags::from_build_config` sets in debug builds only, `WGPU_DEBUG=1` in any).
+    /// allocations each frame, and emits them only when its instance has
+    /// `InstanceFlags::DEBUG` (which `InstanceFlags::from_build_config` sets in debug builds
+    /// only, `WGPU_DEBUG=1` in any).
     /// Default: on in debug builds, off in release builds, the same rule.
     pub debug_groups: bool,
 }
