@@ -1,6 +1,7 @@
 //! The configurations `assao bench` measures.
 
 use assao_runtime::{DepthPrecision, Preset, Settings};
+use std::collections::BTreeSet;
 
 /// One point of the speed/error plot.
 #[derive(Clone, Debug)]
@@ -98,4 +99,46 @@ pub fn all(quick: bool, f16: bool) -> Vec<Config> {
     }
     defaults.extend(sweeps);
     defaults
+}
+
+/// The configurations of the named built-in presets (`--presets`; empty: all of them), in
+/// their order. An unknown name is an error that lists the valid ones.
+pub fn only_presets(configs: Vec<Config>, names: &[String]) -> anyhow::Result<Vec<Config>> {
+    if names.is_empty() {
+        return Ok(configs);
+    }
+    let known: Vec<String> = Preset::builtin().into_iter().map(|p| p.name).collect();
+    let wanted: BTreeSet<&str> = names.iter().map(|n| n.trim()).collect();
+    if let Some(bad) = wanted.iter().find(|n| !known.iter().any(|k| k == *n)) {
+        anyhow::bail!(
+            "--presets {bad}: not a built-in preset (valid: {})",
+            known.join(", ")
+        );
+    }
+    Ok(configs
+        .into_iter()
+        .filter(|c| wanted.contains(c.preset.name.as_str()))
+        .collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn only_presets_keeps_the_named_ones_in_order_and_names_the_valid_ones() {
+        let all = all(true, true);
+        assert_eq!(only_presets(all.clone(), &[]).unwrap().len(), all.len());
+        let some = only_presets(all.clone(), &["highest".into(), "lowest".into()]).unwrap();
+        let names: Vec<&str> = some.iter().map(|c| c.preset.name.as_str()).collect();
+        // Two presets × two normal sources × two depth precisions, Lowest first.
+        assert_eq!(names.len(), 8);
+        assert!(names[..4].iter().all(|n| *n == "lowest"));
+        assert!(names[4..].iter().all(|n| *n == "highest"));
+        let err = only_presets(all, &["ultra".into()]).unwrap_err().to_string();
+        assert!(
+            err.contains("--presets ultra") && err.contains("lowest, low, medium, high, highest"),
+            "{err}"
+        );
+    }
 }

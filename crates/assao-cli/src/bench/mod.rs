@@ -65,6 +65,10 @@ pub struct BenchArgs {
     /// Only these scenes (default: every built-in scene).
     #[arg(long, value_delimiter = ',')]
     pub scenes: Vec<String>,
+    /// Only these built-in presets (default: all five), e.g. `lowest` for a change that
+    /// touches Lowest's passes only.
+    #[arg(long, value_delimiter = ',')]
+    pub presets: Vec<String>,
     /// A reduced configuration set (each preset at its default settings, both normal sources):
     /// for a quick look, not for the committed report.
     #[arg(long)]
@@ -138,7 +142,7 @@ pub fn bench(args: BenchArgs) -> Result<()> {
     if !f16 {
         eprintln!("note: no r16float storage on this adapter: f16 depth configurations skipped");
     }
-    let configs = configs::all(args.quick, f16);
+    let configs = configs::only_presets(configs::all(args.quick, f16), &args.presets)?;
     eprintln!(
         "{} configurations x {} scenes x {} sizes, {} timed frames each",
         configs.len(),
