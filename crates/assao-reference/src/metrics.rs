@@ -50,6 +50,12 @@ impl fmt::Display for Stats {
     }
 }
 
+/// The smallest border that leaves no pixel of a `size` image inside [`valid_mask`]'s border
+/// (a border must be below it to count anything): half the shorter side, rounded up.
+pub fn border_limit(size: [u32; 2]) -> u32 {
+    size[0].min(size[1]).div_ceil(2)
+}
+
 /// The pixels worth comparing in a `size` image: true where the view depth is finite (not
 /// sky) and the pixel is at least `border` pixels from every edge (x in [border, W − border),
 /// likewise y), so that a screen-space kernel of that reach fits on screen. Always W × H
@@ -57,6 +63,7 @@ impl fmt::Display for Stats {
 pub fn valid_mask(view_depth: &[f32], size: [u32; 2], border: u32) -> Vec<bool> {
     let (w, h) = (size[0], size[1]);
     let inside = |c: u32, len: u32| c >= border && c < len.saturating_sub(border);
+    // `border_limit` restates `inside` for the whole image: keep the two together.
     let mut mask = Vec::with_capacity(w as usize * h as usize);
     for y in 0..h {
         for x in 0..w {

@@ -120,6 +120,23 @@ fn valid_mask_drops_sky_and_the_border() {
 }
 
 #[test]
+fn border_limit_is_the_first_border_that_leaves_no_pixel() {
+    for size in [[1, 1], [5, 4], [4, 5], [7, 7], [8, 3], [256, 144]] {
+        let depth = vec![1.0f32; (size[0] * size[1]) as usize];
+        let limit = border_limit(size);
+        assert!(
+            valid_mask(&depth, size, limit - 1).iter().any(|&m| m),
+            "{size:?}: border {} should leave pixels",
+            limit - 1
+        );
+        assert!(
+            valid_mask(&depth, size, limit).iter().all(|&m| !m),
+            "{size:?}: border {limit} should leave none"
+        );
+    }
+}
+
+#[test]
 fn valid_mask_has_one_entry_per_pixel_whatever_the_depth_length() {
     let depth = [1.0f32; 4];
     // Too short: the pixels without a depth are invalid; too long: the extra is ignored.

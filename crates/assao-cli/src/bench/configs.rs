@@ -135,7 +135,9 @@ mod tests {
         assert_eq!(names.len(), 8);
         assert!(names[..4].iter().all(|n| *n == "lowest"));
         assert!(names[4..].iter().all(|n| *n == "highest"));
-        let err = only_presets(all, &["ultra".into()]).unwrap_err().to_string();
+        let err = only_presets(all, &["ultra".into()])
+            .unwrap_err()
+            .to_string();
         assert!(
             err.contains("--presets ultra") && err.contains("lowest, low, medium, high, highest"),
             "{err}"

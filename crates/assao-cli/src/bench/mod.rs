@@ -104,13 +104,13 @@ pub fn bench(args: BenchArgs) -> Result<()> {
             .collect::<Result<_>>()?
     };
     let error_size = crate::render::parse_size(&args.error_size)?;
-    if 2 * u64::from(args.border) >= u64::from(error_size[0].min(error_size[1])) {
+    let border_limit = assao_reference::metrics::border_limit(error_size);
+    if args.border >= border_limit {
         anyhow::bail!(
-            "--border {}: leaves no pixel of the {}x{} error images to count; it must be below {}",
+            "--border {}: leaves no pixel of the {}x{} error images to count; it must be below {border_limit}",
             args.border,
             error_size[0],
             error_size[1],
-            error_size[0].min(error_size[1]).div_ceil(2)
         );
     }
     if !(args.settle_seconds.is_finite() && args.settle_seconds >= 0.0) {
