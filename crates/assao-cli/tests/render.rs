@@ -313,6 +313,10 @@ fn user_errors_name_their_input() {
     };
     fails(&bench(&["--border", "9"]), "--border 9: leaves no pixel");
     fails(&bench(&["--settle-seconds=-1"]), "--settle-seconds -1");
+    fails(
+        &bench(&["--presets", "lowest,ultra"]),
+        "--presets ultra: not a built-in preset (valid: lowest, low, medium, high, highest)",
+    );
     fails(&bench(&["--rays", "0"]), "--rays");
     assert!(!report.exists());
     assert!(!out.exists(), "nothing written on failure");

@@ -1,7 +1,6 @@
 //! The configurations `assao bench` measures.
 
 use assao_runtime::{DepthPrecision, Preset, Settings};
-use std::collections::BTreeSet;
 
 /// One point of the speed/error plot.
 #[derive(Clone, Debug)]
@@ -104,21 +103,27 @@ pub fn all(quick: bool, f16: bool) -> Vec<Config> {
 /// The configurations of the named built-in presets (`--presets`; empty: all of them), in
 /// their order. An unknown name is an error that lists the valid ones.
 pub fn only_presets(configs: Vec<Config>, names: &[String]) -> anyhow::Result<Vec<Config>> {
+    check_presets(names)?;
     if names.is_empty() {
         return Ok(configs);
     }
-    let known: Vec<String> = Preset::builtin().into_iter().map(|p| p.name).collect();
-    let wanted: BTreeSet<&str> = names.iter().map(|n| n.trim()).collect();
-    if let Some(bad) = wanted.iter().find(|n| !known.iter().any(|k| k == *n)) {
-        anyhow::bail!(
-            "--presets {bad}: not a built-in preset (valid: {})",
-            known.join(", ")
-        );
-    }
     Ok(configs
         .into_iter()
-        .filter(|c| wanted.contains(c.preset.name.as_str()))
+        .filter(|c| names.iter().any(|n| n.trim() == c.preset.name))
         .collect())
+}
+
+/// Every name in `names` is a built-in preset's, or the error names the first that is not
+/// and lists the valid ones (checked before `assao bench` opens a device).
+pub fn check_presets(names: &[String]) -> anyhow::Result<()> {
+    let known: Vec<String> = Preset::builtin().into_iter().map(|p| p.name).collect();
+    match names.iter().find(|n| !known.iter().any(|k| k == n.trim())) {
+        Some(bad) => anyhow::bail!(
+            "--presets {bad}: not a built-in preset (valid: {})",
+            known.join(", ")
+        ),
+        None => Ok(()),
+    }
 }
 
 #[cfg(test)]

@@ -104,6 +104,7 @@ pub fn bench(args: BenchArgs) -> Result<()> {
             .collect::<Result<_>>()?
     };
     let error_size = crate::render::parse_size(&args.error_size)?;
+    configs::check_presets(&args.presets)?;
     let border_limit = assao_reference::metrics::border_limit(error_size);
     if args.border >= border_limit {
         anyhow::bail!(
