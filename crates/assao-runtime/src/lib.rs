@@ -31,8 +31,11 @@
 //!   caller's views, the scissor or the blur count change. A steady frame creates no GPU object
 //!   and the runtime's own code allocates no memory; the constants are uploaded only when their
 //!   bytes differ from the last upload.
-//! - Every GPU object has an `assao_` label; with `EffectDesc::debug_groups` (debug builds'
-//!   default) every pass runs in a debug group.
+//! - Every texture, buffer, pipeline and bind group has an `assao_` label; with
+//!   `EffectDesc::debug_groups` (debug builds' default) every step runs in a debug group and
+//!   the passes are labelled too (a step's own pass by its `assao_` name, the compute pass
+//!   that holds several dispatches `assao`); without them passes carry no label, which would
+//!   cost two heap allocations a frame.
 //! - No handlebars at run time: WGSL is embedded by the build script or read from a bundle.
 
 mod composite;

@@ -1,8 +1,8 @@
 //! The machine's achievable limits, measured on the same GPU in the same run as the effect:
 //! point-sampled texture fetches with an ASSAO-like scattered footprint (per format),
-//! storage-texture stores (one texel per invocation, per format), and memory bandwidth (a
-//! buffer copy larger than any cache). They are the denominators of the cost model's lower
-//! bound ([`super::model`]).
+//! storage-texture stores (per format, the faster of one and four texels per invocation),
+//! and memory bandwidth (a buffer copy larger than any cache). They are the denominators of
+//! the cost model's lower bound ([`super::model`]).
 //!
 //! The shaders here are measurement tooling, not ASSAO passes, so they are written in this file
 //! rather than in `templates/` and are in no bundle.
@@ -77,8 +77,9 @@ pub struct Limits {
     pub fetch_radius: f32,
     /// Point-sampled fetch rates, one entry per format.
     pub fetch_rates: Vec<FetchRate>,
-    /// Storage-texture stores per second (median), one entry per format the device can store
-    /// (r16float needs adapter-specific format features), over the fetch test's texels.
+    /// Storage-texture stores per second (median; the faster of one store per invocation and
+    /// four), one entry per format the device can store (r16float needs adapter-specific
+    /// format features), over the fetch test's texels.
     pub store_rates: Vec<(FetchFormat, f64)>,
     /// Bytes per second read plus written by a buffer copy of `copy_bytes` (median).
     pub bandwidth: f64,
@@ -87,7 +88,7 @@ pub struct Limits {
 }
 
 impl std::fmt::Display for Limits {
-    /// One line: every fetch rate and the bandwidth.
+    /// One line: every fetch rate, every store rate and the bandwidth.
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         // Every format's per-pixel rate, then every format's uniform-rotation rate.
         for uniform in [false, true] {
@@ -174,16 +175,24 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(workgroup_id) wg
     )
 }
 
-/// A compute shader storing one texel per invocation into a 2D array of `format`: nothing but
-/// the store (a value from the invocation id, so no two neighbours are equal).
-fn store_shader(format: FetchFormat) -> String {
+/// A compute shader storing `per_invocation` texels (1: its own layer's; 4: one in each
+/// layer) per invocation into a 2D array of `format`: nothing but the stores (a value from the
+/// texel's coordinates, so no two neighbours are equal).
+fn store_shader(format: FetchFormat, per_invocation: u32) -> String {
+    let (first, layers) = if per_invocation == 1 {
+        ("gid.z", "gid.z + 1u")
+    } else {
+        ("0u", "4u")
+    };
     format!(
         "@group(0) @binding(0) var dst: texture_storage_2d_array<{}, write>;
 @compute @workgroup_size({WORKGROUP}, {WORKGROUP}, 1)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {{
     if (any(gid.xy >= textureDimensions(dst))) {{ return; }}
-    let v = f32((gid.x ^ (gid.y * 7u) ^ (gid.z * 13u)) & 255u) / 255.0;
-    textureStore(dst, gid.xy, i32(gid.z), vec4<f32>(v, 1.0 - v, 0.5 * v, 1.0));
+    for (var z = {first}; z < {layers}; z++) {{
+        let v = f32((gid.x ^ (gid.y * 7u) ^ (z * 13u)) & 255u) / 255.0;
+        textureStore(dst, gid.xy, i32(z), vec4<f32>(v, 1.0 - v, 0.5 * v, 1.0));
+    }}
 }}
 ",
         format.name()
@@ -275,8 +284,8 @@ fn pipeline(device: &wgpu::Device, label: &str, wgsl: &str) -> wgpu::ComputePipe
     })
 }
 
-/// Measures the fetch rates on a `fetch_size` × 4-layer array (the half-resolution slices of
-/// the largest timed viewport) and the bandwidth on a copy of up to 128 MiB.
+/// Measures the fetch and store rates on a `fetch_size` × 4-layer array (the half-resolution
+/// slices of the largest timed viewport) and the bandwidth on a copy of up to 128 MiB.
 pub fn measure(
     device: &wgpu::Device,
     queue: &wgpu::Queue,
@@ -415,17 +424,27 @@ pub fn measure(
             dimension: Some(wgpu::TextureViewDimension::D2Array),
             ..Default::default()
         });
-        let store = pipeline(device, "assao_bench_store", &store_shader(format));
-        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("assao_bench_store"),
-            layout: &store.get_bind_group_layout(0),
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: wgpu::BindingResource::TextureView(&view),
-            }],
-        });
-        let seconds = gpu.time(&store, &bind_group, groups, runs)?;
-        store_rates.push((format, invocations as f64 / seconds));
+        // One store per invocation (as most passes) and four (as the depth MIP level 1 and
+        // the slice-writing passes): the faster is the floor of any pass.
+        let mut fastest = 0.0f64;
+        for (per_invocation, z) in [(1, 4), (4, 1)] {
+            let store = pipeline(
+                device,
+                "assao_bench_store",
+                &store_shader(format, per_invocation),
+            );
+            let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("assao_bench_store"),
+                layout: &store.get_bind_group_layout(0),
+                entries: &[wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: wgpu::BindingResource::TextureView(&view),
+                }],
+            });
+            let seconds = gpu.time(&store, &bind_group, [groups[0], groups[1], z], runs)?;
+            fastest = fastest.max(invocations as f64 / seconds);
+        }
+        store_rates.push((format, fastest));
     }
 
     // Bandwidth: a copy between two buffers larger than any cache.

@@ -163,7 +163,7 @@ pub fn bench(args: BenchArgs) -> Result<()> {
         Some(&largest) => {
             let [_, half, _] = assao_model::uniforms::sizes(largest);
             let l = limits::measure(&device, &queue, half, args.limit_runs)
-                .context("measuring the fetch rate and bandwidth")?;
+                .context("measuring the fetch rates, store rates and bandwidth")?;
             eprintln!("limits: {l}");
             Some(l)
         }

@@ -241,7 +241,7 @@ pub fn markdown(meta: &Meta, rows: &[Row]) -> String {
         let _ = writeln!(out, "## Limits of this GPU (measured in this run)\n");
         let _ = writeln!(
             out,
-            "Point-sampled fetches from a {}x{}x4 2D array, 32 per invocation at the effect's sample-disk offsets scaled to {:.0} texels and rotated per 4x4 pattern and slice (last column: rotated per workgroup instead, the most cache-friendly footprint: an upper bound for layouts that give a wave one rotation; median of {} runs); stores: one texel per invocation into a storage texture of the same size, nothing else (median of {} runs); bandwidth from a copy of {} MiB between two storage buffers (read + write, median of {} runs).\n",
+            "Point-sampled fetches from a {}x{}x4 2D array, 32 per invocation at the effect's sample-disk offsets scaled to {:.0} texels and rotated per 4x4 pattern and slice (last column: rotated per workgroup instead, the most cache-friendly footprint: an upper bound for layouts that give a wave one rotation; median of {} runs); stores: into a storage texture of the same size, nothing else, the faster of one texel per invocation and four (one per layer; median of {} runs each); bandwidth from a copy of {} MiB between two storage buffers (read + write, median of {} runs).\n",
             l.fetch_size[0],
             l.fetch_size[1],
             l.fetch_radius,
