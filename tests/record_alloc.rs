@@ -2,8 +2,8 @@
 //! while `Effect::record` runs are at most those of the same wgpu calls made directly (one
 //! compute pass holding every dispatch, each with a pipeline per pass key and its own bind
 //! group, with or without the debug groups of the frame and each step's label and the pass's
-//! label; no constants
-//! upload, since a steady frame's constants equal the last ones written), which are wgpu's.
+//! label; no constants upload, since a steady frame's constants equal the last ones written),
+//! which are wgpu's.
 //! Counted on this thread with a counting global allocator, so this file is its own test
 //! binary.
 

@@ -175,14 +175,14 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(workgroup_id) wg
     )
 }
 
-/// A compute shader storing `per_invocation` texels (1: its own layer's; 4: one in each
-/// layer) per invocation into a 2D array of `format`: nothing but the stores (a value from the
-/// texel's coordinates, so no two neighbours are equal).
-fn store_shader(format: FetchFormat, per_invocation: u32) -> String {
-    let (first, layers) = if per_invocation == 1 {
-        ("gid.z", "gid.z + 1u")
-    } else {
+/// A compute shader storing into a 4-layer 2D array of `format` one texel per invocation (its
+/// own layer's) or, `all_layers`, four (one in each layer): nothing but the stores (a value
+/// from the texel's coordinates, so no two neighbours are equal).
+fn store_shader(format: FetchFormat, all_layers: bool) -> String {
+    let (first, layers) = if all_layers {
         ("0u", "4u")
+    } else {
+        ("gid.z", "gid.z + 1u")
     };
     format!(
         "@group(0) @binding(0) var dst: texture_storage_2d_array<{}, write>;
@@ -427,11 +427,11 @@ pub fn measure(
         // One store per invocation (as most passes) and four (as the depth MIP level 1 and
         // the slice-writing passes): the faster is the floor of any pass.
         let mut fastest = 0.0f64;
-        for (per_invocation, z) in [(1, 4), (4, 1)] {
+        for all_layers in [false, true] {
             let store = pipeline(
                 device,
                 "assao_bench_store",
-                &store_shader(format, per_invocation),
+                &store_shader(format, all_layers),
             );
             let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("assao_bench_store"),
@@ -441,6 +441,7 @@ pub fn measure(
                     resource: wgpu::BindingResource::TextureView(&view),
                 }],
             });
+            let z = if all_layers { 1 } else { 4 };
             let seconds = gpu.time(&store, &bind_group, [groups[0], groups[1], z], runs)?;
             fastest = fastest.max(invocations as f64 / seconds);
         }

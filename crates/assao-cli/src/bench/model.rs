@@ -37,6 +37,20 @@ pub struct PassCost {
     pub bound_s: f64,
 }
 
+impl PassCost {
+    /// Adds every field of `other` divided by `n` (1: a further step of the pass; the frame
+    /// count: one frame's share of a mean).
+    fn add_divided(&mut self, other: &PassCost, n: f64) {
+        self.fetches += other.fetches / n;
+        self.stores += other.stores / n;
+        self.bytes += other.bytes / n;
+        self.fetch_s += other.fetch_s / n;
+        self.store_s += other.store_s / n;
+        self.bytes_s += other.bytes_s / n;
+        self.bound_s += other.bound_s / n;
+    }
+}
+
 /// The model of one frame.
 #[derive(Clone, Debug, Default)]
 pub struct FrameCost {
@@ -74,13 +88,7 @@ impl FrameCost {
             mean.bytes += f.bytes / n;
             mean.bound_s += f.bound_s / n;
             for ((_, into), (_, c)) in mean.passes.iter_mut().zip(&f.passes) {
-                into.fetches += c.fetches / n;
-                into.stores += c.stores / n;
-                into.bytes += c.bytes / n;
-                into.fetch_s += c.fetch_s / n;
-                into.store_s += c.store_s / n;
-                into.bytes_s += c.bytes_s / n;
-                into.bound_s += c.bound_s / n;
+                into.add_divided(c, n);
             }
         }
         Some(mean)
@@ -233,28 +241,18 @@ impl Model {
             }
             let bytes_s = bytes / limits.bandwidth;
             let bound_s = fetch_s.max(store_s).max(bytes_s);
+            let step_cost = PassCost {
+                fetches,
+                stores,
+                bytes,
+                fetch_s,
+                store_s,
+                bytes_s,
+                bound_s,
+            };
             match frame.passes.iter_mut().find(|(p, _)| *p == step.pass) {
-                Some((_, c)) => {
-                    c.fetches += fetches;
-                    c.stores += stores;
-                    c.bytes += bytes;
-                    c.fetch_s += fetch_s;
-                    c.store_s += store_s;
-                    c.bytes_s += bytes_s;
-                    c.bound_s += bound_s;
-                }
-                None => frame.passes.push((
-                    step.pass,
-                    PassCost {
-                        fetches,
-                        stores,
-                        bytes,
-                        fetch_s,
-                        store_s,
-                        bytes_s,
-                        bound_s,
-                    },
-                )),
+                Some((_, c)) => c.add_divided(&step_cost, 1.0),
+                None => frame.passes.push((step.pass, step_cost)),
             }
             frame.fetches += fetches;
             frame.bytes += bytes;
