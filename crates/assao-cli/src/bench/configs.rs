@@ -100,17 +100,16 @@ pub fn all(quick: bool, f16: bool) -> Vec<Config> {
     defaults
 }
 
-/// The configurations of the named built-in presets (`--presets`; empty: all of them), in
-/// their order. An unknown name is an error that lists the valid ones.
-pub fn only_presets(configs: Vec<Config>, names: &[String]) -> anyhow::Result<Vec<Config>> {
-    check_presets(names)?;
+/// The configurations of the named presets (`--presets`, checked by [`check_presets`];
+/// empty: all of them), in their order.
+pub fn only_presets(configs: Vec<Config>, names: &[String]) -> Vec<Config> {
     if names.is_empty() {
-        return Ok(configs);
+        return configs;
     }
-    Ok(configs
+    configs
         .into_iter()
         .filter(|c| names.iter().any(|n| n.trim() == c.preset.name))
-        .collect())
+        .collect()
 }
 
 /// Every name in `names` is a built-in preset's, or the error names the first that is not
@@ -133,14 +132,15 @@ mod tests {
     #[test]
     fn only_presets_keeps_the_named_ones_in_order_and_names_the_valid_ones() {
         let all = all(true, true);
-        assert_eq!(only_presets(all.clone(), &[]).unwrap().len(), all.len());
-        let some = only_presets(all.clone(), &["highest".into(), "lowest".into()]).unwrap();
+        assert_eq!(only_presets(all.clone(), &[]).len(), all.len());
+        let some = only_presets(all, &["highest".into(), "lowest".into()]);
         let names: Vec<&str> = some.iter().map(|c| c.preset.name.as_str()).collect();
         // Two presets × two normal sources × two depth precisions, Lowest first.
         assert_eq!(names.len(), 8);
         assert!(names[..4].iter().all(|n| *n == "lowest"));
         assert!(names[4..].iter().all(|n| *n == "highest"));
-        let err = only_presets(all, &["ultra".into()])
+        assert!(check_presets(&["highest".into(), " lowest".into()]).is_ok());
+        let err = check_presets(&["low".into(), "ultra".into()])
             .unwrap_err()
             .to_string();
         assert!(

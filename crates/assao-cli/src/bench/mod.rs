@@ -143,7 +143,7 @@ pub fn bench(args: BenchArgs) -> Result<()> {
     if !f16 {
         eprintln!("note: no r16float storage on this adapter: f16 depth configurations skipped");
     }
-    let configs = configs::only_presets(configs::all(args.quick, f16), &args.presets)?;
+    let configs = configs::only_presets(configs::all(args.quick, f16), &args.presets);
     eprintln!(
         "{} configurations x {} scenes x {} sizes, {} timed frames each",
         configs.len(),
