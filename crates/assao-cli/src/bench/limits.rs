@@ -349,8 +349,8 @@ pub fn measure(
     });
     queue.write_buffer(&uniform, 0, &params);
     let dst_view = dst.create_view(&Default::default());
-    let invocations = w as u64 * h as u64 * 4;
-    // One invocation per texel of the four layers.
+    // The texels of the four layers; the fetch test runs one invocation per texel.
+    let texels = w as u64 * h as u64 * 4;
     let groups = [w.div_ceil(WORKGROUP), h.div_ceil(WORKGROUP), 4];
     let mut fetch_rates = Vec::new();
     for format in FetchFormat::ALL {
@@ -360,8 +360,8 @@ pub fn measure(
             wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
         ));
         // Deterministic, varied contents (a hash of the texel index); any values will do.
-        let texel = format.bytes() as usize;
-        let data: Vec<u8> = (0..invocations as usize * texel)
+        let texel_bytes = format.bytes() as usize;
+        let data: Vec<u8> = (0..texels as usize * texel_bytes)
             .map(|i| (i.wrapping_mul(2654435761) >> 13) as u8 & 0x3f)
             .collect();
         queue.write_texture(
@@ -369,7 +369,7 @@ pub fn measure(
             &data,
             wgpu::TexelCopyBufferLayout {
                 offset: 0,
-                bytes_per_row: Some(w * texel as u32),
+                bytes_per_row: Some(w * texel_bytes as u32),
                 rows_per_image: Some(h),
             },
             extent,
@@ -398,7 +398,7 @@ pub fn measure(
                 ],
             })
         };
-        let fetches = invocations as f64 * TAPS as f64;
+        let fetches = texels as f64 * TAPS as f64;
         let per_pixel = gpu.time(&fetch, &bind_group(&fetch), groups, runs)?;
         let uniform = gpu.time(&fetch_uniform, &bind_group(&fetch_uniform), groups, runs)?;
         fetch_rates.push(FetchRate {
@@ -443,7 +443,8 @@ pub fn measure(
             });
             let z = if all_layers { 1 } else { 4 };
             let seconds = gpu.time(&store, &bind_group, [groups[0], groups[1], z], runs)?;
-            fastest = fastest.max(invocations as f64 / seconds);
+            // Either dispatch stores every texel once.
+            fastest = fastest.max(texels as f64 / seconds);
         }
         store_rates.push((format, fastest));
     }
