@@ -3,7 +3,7 @@
 
 use anyhow::{bail, Context as _, Result};
 use assao_model::settings::SetError;
-use assao_model::{NormalSource, Stage};
+use assao_model::{NormalSource, PassKey, Stage};
 use assao_reference::oracle;
 use assao_runtime::offline::{self, OfflineInput};
 use assao_runtime::{
@@ -86,20 +86,28 @@ pub enum Engine {
         effect: Box<Effect>,
         /// Where `effect`'s modules come from.
         shaders: ShaderSource,
+        /// The passes `shaders` was chosen for, so that a run of frames with one preset
+        /// renders and validates a custom preset's modules once, not per frame.
+        keys: Vec<PassKey>,
     },
     Cpu,
 }
 
-/// The modules a preset needs on the GPU engine (compute stage, f32 depths, either normal
-/// source): the embedded ones where they cover it (the built-in presets), else every module
-/// of the preset rendered from the built-in templates and validated by naga, so that a
-/// custom preset runs without a bundle.
-fn shaders_for(preset: &Preset) -> Result<ShaderSource> {
+/// The passes a preset needs on the GPU engine: compute stage, f32 depths, either normal
+/// source.
+fn pass_keys_for(preset: &Preset) -> Result<Vec<PassKey>> {
     let mut keys = Vec::new();
     for normals in [NormalSource::Supplied, NormalSource::Reconstructed] {
         let permutation = preset.try_permutation(normals, DepthPrecision::F32)?;
         keys.extend(permutation.pass_keys(Stage::Compute));
     }
+    Ok(keys)
+}
+
+/// The modules for `keys`: the embedded ones where they cover them (the built-in presets),
+/// else every module rendered from the built-in templates and validated by naga, so that a
+/// custom preset runs without a bundle.
+fn shaders_for(keys: &[PassKey]) -> Result<ShaderSource> {
     if keys
         .iter()
         .all(|k| shaders::embedded_wgsl(&k.slug()).is_some())
@@ -109,8 +117,8 @@ fn shaders_for(preset: &Preset) -> Result<ShaderSource> {
     let templates = assao_compiler::TemplateSet::embedded()?;
     let mut modules = BTreeMap::new();
     for key in keys {
-        let rendered = assao_compiler::render(&templates, &key)?;
-        assao_compiler::parse_and_validate(&key, &rendered)?;
+        let rendered = assao_compiler::render(&templates, key)?;
+        assao_compiler::parse_and_validate(key, &rendered)?;
         modules.insert(key.slug(), rendered.text);
     }
     Ok(ShaderSource::Modules(Arc::new(modules)))
@@ -130,6 +138,7 @@ impl Engine {
             queue,
             effect,
             shaders: ShaderSource::Embedded,
+            keys: Vec::new(),
         })
     }
 
@@ -146,15 +155,20 @@ impl Engine {
                 queue,
                 effect,
                 shaders,
+                keys,
             } => {
-                let wanted = shaders_for(preset)?;
-                if *shaders != wanted {
-                    let desc = EffectDesc {
-                        shaders: wanted.clone(),
-                        ..Default::default()
-                    };
-                    **effect = Effect::new(device, queue, desc)?;
-                    *shaders = wanted;
+                let wanted_keys = pass_keys_for(preset)?;
+                if *keys != wanted_keys {
+                    let wanted = shaders_for(&wanted_keys)?;
+                    if *shaders != wanted {
+                        let desc = EffectDesc {
+                            shaders: wanted.clone(),
+                            ..Default::default()
+                        };
+                        **effect = Effect::new(device, queue, desc)?;
+                        *shaders = wanted;
+                    }
+                    *keys = wanted_keys;
                 }
                 Ok(offline::run(
                     device, queue, effect, input, preset, settings,
