@@ -539,7 +539,7 @@ fn timed_frames_write_the_queries_they_report_and_the_same_ao() {
                 written
             });
             assert_eq!(written, want, "{stage} every_pass {every_pass}");
-            let ticks = assao_runtime::gpu::read_buffer(&g.device, &g.queue, &resolve);
+            let ticks = assao_runtime::gpu::read_buffer(&g.device, &g.queue, &resolve).unwrap();
             let ticks: Vec<u64> = ticks[..8 * written as usize]
                 .chunks_exact(8)
                 .map(|c| u64::from_le_bytes(c.try_into().unwrap()))
@@ -874,4 +874,24 @@ fn gl_style_projection_matches_its_zero_to_one_equivalent() {
         .filter(|(a, b)| a.abs_diff(**b) > 1)
         .count();
     assert_eq!(differ, 0);
+}
+
+#[test]
+fn reading_back_a_texture_without_one_copyable_aspect_is_an_error() {
+    // Depth24PlusStencil8 has no single aspect to copy; the read-back names the format instead
+    // of panicking.
+    let g = gpu();
+    let texture = g.device.create_texture(&assao_runtime::gpu::texture_2d(
+        "depth_stencil",
+        [4, 4],
+        wgpu::TextureFormat::Depth24PlusStencil8,
+        wgpu::TextureUsages::RENDER_ATTACHMENT,
+    ));
+    let err = assao_runtime::gpu::read_texture(&g.device, &g.queue, &texture, 0, 0)
+        .expect_err("no single copyable aspect");
+    let message = err.to_string();
+    assert!(
+        message.contains("read-back") && message.contains("Depth24PlusStencil8"),
+        "{message}"
+    );
 }

@@ -73,7 +73,7 @@ impl Gpu {
     }
 
     pub fn read(&self, texture: &wgpu::Texture, layer: u32, mip: u32) -> Vec<u8> {
-        gpu::read_texture(&self.device, &self.queue, texture, layer, mip)
+        gpu::read_texture(&self.device, &self.queue, texture, layer, mip).expect("read back")
     }
 
     /// An r32float or r16float texture's values as f32.
@@ -408,7 +408,7 @@ pub fn gpu_adaptive_inputs(
 
 fn read_counter(i: &Intermediates) -> u32 {
     let g = gpu();
-    let counter = gpu::read_buffer(&g.device, &g.queue, i.load_counter);
+    let counter = gpu::read_buffer(&g.device, &g.queue, i.load_counter).expect("read back");
     u32::from_le_bytes([counter[0], counter[1], counter[2], counter[3]])
 }
 

@@ -266,7 +266,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     )?;
     queue.submit([encoder.finish()]);
 
-    let pixels = gpu::read_texture(&device, &queue, &colour, 0, 0);
+    let pixels = gpu::read_texture(&device, &queue, &colour, 0, 0)?;
     image::RgbaImage::from_raw(SIZE[0], SIZE[1], pixels)
         .ok_or("image size")?
         .save(&out_path)?;

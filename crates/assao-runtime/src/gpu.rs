@@ -96,18 +96,25 @@ pub fn summary(adapter: &wgpu::Adapter) -> AdapterSummary {
 }
 
 /// Reads one MIP level of one layer of a texture back to the CPU: tightly packed rows, top row
-/// first, in the texture's texel format. Waits for the GPU.
+/// first, in the texture's texel format. Waits for the GPU; a texture without a single copyable
+/// aspect (depth-stencil), a failed mapping or a lost device is an error.
 pub fn read_texture(
     device: &wgpu::Device,
     queue: &wgpu::Queue,
     texture: &wgpu::Texture,
     layer: u32,
     mip: u32,
-) -> Vec<u8> {
+) -> Result<Vec<u8>, crate::Error> {
     let texel = texture
         .format()
         .block_copy_size(Some(wgpu::TextureAspect::All))
-        .expect("a colour format") as usize;
+        .ok_or_else(|| crate::Error::Wgpu {
+            what: "read-back".into(),
+            message: format!(
+                "format {:?} has no single copyable aspect",
+                texture.format()
+            ),
+        })? as usize;
     let w = (texture.width() >> mip).max(1) as usize;
     let h = (texture.height() >> mip).max(1) as usize;
     let row = w * texel;
@@ -145,16 +152,21 @@ pub fn read_texture(
         },
     );
     queue.submit([encoder.finish()]);
-    let bytes = read_buffer_all(device, &buffer);
+    let bytes = read_buffer_all(device, &buffer)?;
     let mut out = Vec::with_capacity(row * h);
     for y in 0..h {
         out.extend_from_slice(&bytes[y * padded..y * padded + row]);
     }
-    out
+    Ok(out)
 }
 
-/// Reads a whole buffer (which needs COPY_SRC) back to the CPU. Waits for the GPU.
-pub fn read_buffer(device: &wgpu::Device, queue: &wgpu::Queue, source: &wgpu::Buffer) -> Vec<u8> {
+/// Reads a whole buffer (which needs COPY_SRC) back to the CPU. Waits for the GPU; a failed
+/// mapping or a lost device is an error.
+pub fn read_buffer(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    source: &wgpu::Buffer,
+) -> Result<Vec<u8>, crate::Error> {
     let buffer = device.create_buffer(&wgpu::BufferDescriptor {
         label: Some("assao_readback"),
         size: source.size(),
@@ -167,17 +179,34 @@ pub fn read_buffer(device: &wgpu::Device, queue: &wgpu::Queue, source: &wgpu::Bu
     read_buffer_all(device, &buffer)
 }
 
-fn read_buffer_all(device: &wgpu::Device, buffer: &wgpu::Buffer) -> Vec<u8> {
+fn read_buffer_all(device: &wgpu::Device, buffer: &wgpu::Buffer) -> Result<Vec<u8>, crate::Error> {
+    let failed = |message: String| crate::Error::Wgpu {
+        what: "read-back".into(),
+        message,
+    };
     let slice = buffer.slice(..);
-    slice.map_async(wgpu::MapMode::Read, |r| {
-        r.expect("map the read-back buffer")
+    let mapped = std::sync::Arc::new(std::sync::Mutex::new(None));
+    let sink = mapped.clone();
+    slice.map_async(wgpu::MapMode::Read, move |r| {
+        if let Ok(mut slot) = sink.lock() {
+            *slot = Some(r);
+        }
     });
     device
         .poll(wgpu::PollType::wait_indefinitely())
-        .expect("wait for the GPU");
-    let bytes = slice.get_mapped_range().expect("mapped").to_vec();
+        .map_err(|e| failed(format!("waiting for the GPU: {e}")))?;
+    let result = mapped.lock().ok().and_then(|mut slot| slot.take());
+    match result {
+        Some(Ok(())) => {}
+        Some(Err(e)) => return Err(failed(format!("mapping the buffer: {e}"))),
+        None => return Err(failed("the mapping did not complete".into())),
+    }
+    let bytes = slice
+        .get_mapped_range()
+        .map_err(|e| failed(format!("reading the mapped range: {e}")))?
+        .to_vec();
     buffer.unmap();
-    bytes
+    Ok(bytes)
 }
 
 /// The descriptor of a plain 2D texture: one layer, one MIP level, one sample.

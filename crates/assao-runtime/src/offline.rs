@@ -92,7 +92,7 @@ pub fn run(
     effect.record(&mut encoder, preset, settings, &frame)?;
     queue.submit([encoder.finish()]);
     let output = effect.output().expect("recorded a frame");
-    let rgba = gpu::read_texture(device, queue, output, 0, 0);
+    let rgba = gpu::read_texture(device, queue, output, 0, 0)?;
     Ok(rgba.chunks_exact(4).map(|c| c[0]).collect())
 }
 

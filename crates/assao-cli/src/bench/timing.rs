@@ -362,9 +362,9 @@ fn read_importance(
     let texture = inter
         .importance
         .context("an adaptive frame without an importance map")?;
-    let counter = gpu::read_buffer(device, queue, inter.load_counter);
+    let counter = gpu::read_buffer(device, queue, inter.load_counter)?;
     Ok(Importance {
-        map: gpu::read_texture(device, queue, texture, 0, 0),
+        map: gpu::read_texture(device, queue, texture, 0, 0)?,
         size: [texture.width(), texture.height()],
         counter: u32::from_le_bytes(counter[..4].try_into().context("the load counter")?),
     })
