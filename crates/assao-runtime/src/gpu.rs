@@ -195,11 +195,11 @@ fn read_buffer_all(device: &wgpu::Device, buffer: &wgpu::Buffer) -> Result<Vec<u
     device
         .poll(wgpu::PollType::wait_indefinitely())
         .map_err(|e| failed(format!("waiting for the GPU: {e}")))?;
-    let result = mapped.lock().ok().and_then(|mut slot| slot.take());
-    match result {
-        Some(Ok(())) => {}
-        Some(Err(e)) => return Err(failed(format!("mapping the buffer: {e}"))),
-        None => return Err(failed("the mapping did not complete".into())),
+    // With threads sharing the device, another thread's poll may run the callback after this
+    // poll returns: the buffer is mapped by then, so only a reported failure stops here, and
+    // a mapping that did not happen fails at `get_mapped_range`.
+    if let Some(Err(e)) = mapped.lock().ok().and_then(|mut slot| slot.take()) {
+        return Err(failed(format!("mapping the buffer: {e}")));
     }
     let bytes = slice
         .get_mapped_range()
