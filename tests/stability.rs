@@ -1718,6 +1718,14 @@ fn extreme_shadow_settings() {
                 s.horizon_angle_threshold = 0.0;
                 s.detail_shadow_strength = 5.0;
             });
+            // A power below 1 with the clamp at 1: fully occluded texels are 0^0.1, which is
+            // 0 (§8 item 4), not the 0.2 a floor of 1e-7 under the power would give.
+            v.extend(settings_inputs(p, s, "strongest_power=0.1", |s| {
+                s.shadow_multiplier = 5.0;
+                s.shadow_clamp = 1.0;
+                s.shadow_power = 0.1;
+                s.detail_shadow_strength = 5.0;
+            }));
             v.extend(settings_inputs(p, s, "shadow_multiplier=0", |s| {
                 s.shadow_multiplier = 0.0
             }));

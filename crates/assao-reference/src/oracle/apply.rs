@@ -1,4 +1,4 @@
-//! P7 apply (spec §5.5, §5.6, port convention 9): the full-resolution re-interleave.
+//! P7 apply (spec §5.5, §5.6): the full-resolution re-interleave.
 
 use super::sampling::{bilinear, from_unorm8, unorm8, unpack_edges, Plane};
 use super::setup::Ctx;

@@ -1,4 +1,4 @@
-//! P6 blur iterations (spec §5.1–5.4, port convention 8). Every kernel passes the centre's packed
+//! P6 blur iterations (spec §5.1–5.4). Every kernel passes the centre's packed
 //! edges (G) through and runs only inside the half scissor; elsewhere the output is (255, 255).
 
 use super::sampling::{bilinear, from_unorm8, unorm8, unpack_edges, Plane};

@@ -1,5 +1,4 @@
-//! P3 adaptive base, P5 generate (fixed taps and adaptive): spec §4, §6.4, port conventions 2,
-//! 4, 6, 7.
+//! P3 adaptive base, P5 generate (fixed taps and adaptive): spec §4, §6.4.
 
 use super::prepare::{depth_edges, Normals};
 use super::sampling::{

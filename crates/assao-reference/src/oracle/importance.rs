@@ -1,4 +1,4 @@
-//! P4 importance map (spec §6.1–6.3, port convention 7): generate, post-process A and B, the
+//! P4 importance map (spec §6.1–6.3): generate, post-process A and B, the
 //! load counter and the limiter.
 
 use super::sampling::{bilinear, from_unorm8, safe_pow, sat, unorm8, Plane};
@@ -78,7 +78,7 @@ pub fn mean_importance(counter: u32, quarter: [u32; 2]) -> f32 {
     counter as f32 * (s * s) / (quarter[0] as f32 * quarter[1] as f32 * 255.0)
 }
 
-/// The importance limiter `sat(limit / mean)`, 1 when the mean is 0 (§6.3, port convention 7).
+/// The importance limiter `sat(limit / mean)`, 1 when the mean is 0 (§6.3, §8).
 pub fn limiter(adaptive_limit: f32, mean: f32) -> f32 {
     if mean <= 0.0 {
         1.0

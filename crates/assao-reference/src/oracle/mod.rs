@@ -15,7 +15,7 @@
 //! | apply (smart, non-smart) | `apply` | §5.5–5.6 |
 //! | constants, sizes, scissors, schedule | `setup` | §3, §5.9 |
 //!
-//! Interpretations where the spec leaves something open (beyond the port conventions):
+//! Interpretations where the spec leaves something open:
 //! - §3.2 besides orthographic (P32 = 0) matrices, P33 ≠ 0 (not a pure perspective), P00 ≤ 0
 //!   (mirrored), P11 ≤ 0 (Y-flipped) and P23 = 0 (no depth translation) are rejected.
 //! - §3.3 `L_near` is floored at `MIN_RADIUS` like every radius, so radius 0 gives no infinities.
@@ -329,7 +329,7 @@ pub fn run_given(input: &Input, given: Option<&AdaptiveInputs>) -> Result<Interm
 }
 
 /// The quantities most tests want: the linear depth `mul / (add − d)` of a device depth with
-/// sky handling (port convention 2), for a projection given as columns.
+/// sky handling (`Constants::view_depth`), for a projection given as columns.
 pub fn view_depth(
     projection: &[[f32; 4]; 4],
     d: f32,

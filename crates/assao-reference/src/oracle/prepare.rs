@@ -1,5 +1,5 @@
-//! P1 prepare (deinterleaved linear depths, §1.3, port convention 3), P2 depth MIPs (§4.8,
-//! port convention 5) and normals: reconstruction from depth (§7.1) or supplied decode (§7.2).
+//! P1 prepare (deinterleaved linear depths, §1.3), P2 depth MIPs (§4.8) and
+//! normals: reconstruction from depth (§7.1) or supplied decode (§7.2).
 
 use super::sampling::{safe_normalize, unorm8, Plane};
 use super::setup::{mip_sizes, Ctx};
@@ -101,7 +101,7 @@ pub(super) fn depth_edges(z: f32, zl: f32, zr: f32, zt: f32, zb: f32) -> [f32; 4
     std::array::from_fn(|k| (1.3 - e[k].abs().min(e2[k].abs()) / scale).clamp(0.0, 1.0))
 }
 
-/// The reconstructed normal of full-res pixel `(x, y)` (spec §7.1, port convention 3), from the
+/// The reconstructed normal of full-res pixel `(x, y)` (spec §7.1), from the
 /// linear depths `lin` (W×H) with neighbours clamped to the viewport.
 pub(super) fn reconstruct_normal(ctx: &Ctx, lin: &Plane<f32>, x: u32, y: u32) -> Vec3 {
     let (w, h) = (ctx.w as f32, ctx.h as f32);
@@ -145,7 +145,7 @@ impl Normals {
     }
 }
 
-/// Supplied-normal decode (spec §7.2, port convention 6): `M · (enc · mul + add)`, not
+/// Supplied-normal decode (spec §7.2): `M · (enc · mul + add)`, not
 /// normalised (§8 item 13), except that a non-finite result becomes the zero normal (no
 /// occlusion) and one whose largest component exceeds 2 is scaled down and normalised.
 pub(super) fn decode_supplied(input: &Input, enc: [f32; 3]) -> Vec3 {

@@ -1,5 +1,5 @@
 //! Storage planes, texture addressing and filtering, 8-bit quantisation and edge packing:
-//! the small building blocks every pass shares (spec §1.2, §4.10, §5.8; port conventions 1, 8).
+//! the small building blocks every pass shares (spec §1.2, §4.10, §5.8).
 
 use assao_model::kernel;
 use glam::{Vec2, Vec3};
@@ -91,7 +91,7 @@ pub fn mirror_coord(i: i64, n: u32) -> u32 {
 }
 
 /// The texel a point sample at `uv` reads with clamp addressing:
-/// `clamp(floor(uv · size), 0, size − 1)` on each axis (port convention 6).
+/// `clamp(floor(uv · size), 0, size − 1)` on each axis.
 pub fn point_texel(uv: Vec2, size: [u32; 2]) -> [u32; 2] {
     let t = |c: f32, n: u32| -> u32 {
         let f = (c * n as f32).floor();
@@ -136,7 +136,7 @@ pub fn sat(x: f32) -> f32 {
     }
 }
 
-/// UNORM8 storage: `round(saturate(v) · 255)`, halves away from zero (port convention 1).
+/// UNORM8 storage: `round(saturate(v) · 255)`, halves away from zero.
 pub fn unorm8(v: f32) -> u8 {
     (sat(v) * 255.0).round() as u8
 }
@@ -146,9 +146,16 @@ pub fn from_unorm8(b: u8) -> f32 {
     b as f32 / 255.0
 }
 
-/// `pow(max(x, 1e-7), p)`: defined for x = 0 and p = 0 (spec §8 item 4).
+/// `x^p` defined at 0 as the shaders' `safe_pow` (spec §8 item 4): 0 for x ≤ 0 and p > 0, 1
+/// for p = 0 (0^0 included).
 pub fn safe_pow(x: f32, p: f32) -> f32 {
-    x.max(1.0e-7).powf(p)
+    if p == 0.0 {
+        1.0
+    } else if x <= 0.0 {
+        0.0
+    } else {
+        x.max(1.0e-30).powf(p)
+    }
 }
 
 /// `v / sqrt(max(|v|², 1e-30))`: the zero vector stays zero.
@@ -178,6 +185,18 @@ pub fn unpack_edges(byte: u8, inv_sharpness: f32) -> [f32; 4] {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn safe_pow_is_defined_at_zero() {
+        // §8 item 4: a fully occluded value stays black at any positive power (the shaders'
+        // former max(x, 1e-7) gave 1e-7^0.1 = 0.2 there), and power 0 gives 1, 0^0 included.
+        for p in [0.1, 0.25, 1.5, 10.0] {
+            assert_eq!(safe_pow(0.0, p), 0.0, "0^{p}");
+            assert_eq!(safe_pow(0.5, p), 0.5f32.powf(p), "0.5^{p}");
+        }
+        assert_eq!(safe_pow(0.0, 0.0), 1.0);
+        assert_eq!(safe_pow(0.3, 0.0), 1.0);
+    }
 
     #[test]
     fn mirror_and_clamp_addressing() {

@@ -65,8 +65,8 @@ impl Projection {
         })
     }
 
-    /// Linear view depth of a stored device depth, `mul / (add − d)`, with sky handling (port
-    /// convention 2): a zero denominator, a non-finite result, a result below the smallest
+    /// Linear view depth of a stored device depth, `mul / (add − d)`, with sky handling:
+    /// a zero denominator, a non-finite result, a result below the smallest
     /// normal f32 (a denormal, which GPUs may flush to zero, or a non-positive one) or a
     /// result `≥ max_view_depth` gives `max_view_depth`.
     pub fn view_depth(&self, d: f32, max_view_depth: f32) -> f32 {
@@ -157,7 +157,7 @@ impl Constants {
         (self.effect_radius * (0.8 * t + 0.2)).max(kernel::MIN_RADIUS)
     }
 
-    /// Distance fade (spec §3.3, port convention 6): `sat((to − z) / (to − from))`;
+    /// Distance fade (spec §3.3, §8): `sat((to − z) / (to − from))`;
     /// with `from == to`, 1 below `to` and 0 from `to` on.
     pub fn fade(&self, z: f32) -> f32 {
         if self.fade_to == self.fade_from {
@@ -249,7 +249,7 @@ pub enum BlurKind {
     Smart,
 }
 
-/// The blur iterations, in order (spec §5.4, port convention 8): N = min(count, 6);
+/// The blur iterations, in order (spec §5.4): N = min(count, 6);
 /// ADAPTIVE forces N ≥ 1; without SMART_BLUR at most one non-smart pass; with SMART_BLUR
 /// the first max(0, N − 2) are wide, the rest smart.
 pub fn blur_schedule(features: Features, blur_pass_count: u32) -> Vec<BlurKind> {
