@@ -41,10 +41,13 @@ pub(super) fn obscurance(n: Vec3, delta: Vec3, threshold: f32, falloff: f32) -> 
 
 /// A tap's integer offset in half-res texels (spec §4.4 step 1): `round(ρ · M · q)` with
 /// round-half-to-even (HLSL/WGSL `round`), `M = [[m0, m1], [m2, m3]]` applied to the column `q`.
+/// The matrix is scaled by ρ first (§4.2), as the shader does, so that both round the same
+/// products.
 pub fn tap_offset(rho: f32, m: [f32; 4], q: [f32; 2]) -> Vec2 {
+    let m = m.map(|v| v * rho);
     Vec2::new(
-        (rho * (m[0] * q[0] + m[1] * q[1])).round_ties_even(),
-        (rho * (m[2] * q[0] + m[3] * q[1])).round_ties_even(),
+        (m[0] * q[0] + m[1] * q[1]).round_ties_even(),
+        (m[2] * q[0] + m[3] * q[1]).round_ties_even(),
     )
 }
 
