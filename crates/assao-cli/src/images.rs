@@ -13,9 +13,106 @@ fn open(path: &Path) -> Result<image::DynamicImage> {
         .with_context(|| format!("{}: not a readable EXR or PNG image", path.display()))
 }
 
-/// A depth buffer: the first channel of an EXR (raw floats), or a 16-bit greyscale PNG
-/// (value / 65535). 8-bit images are refused: 256 depth levels are far too coarse.
+/// True when the file starts with the OpenEXR magic number.
+fn is_exr(path: &Path) -> Result<bool> {
+    use std::io::Read as _;
+    let mut magic = [0u8; 4];
+    let mut file =
+        std::fs::File::open(path).with_context(|| format!("{}: cannot open", path.display()))?;
+    let n = file
+        .read(&mut magic)
+        .with_context(|| format!("{}: cannot read", path.display()))?;
+    Ok(n == 4 && magic == [0x76, 0x2f, 0x31, 0x01])
+}
+
+/// The channels of an EXR's first layer (any sample type, as f32), by name in the file's
+/// (alphabetical) order. The size is checked against the effect's limit before a pixel is read.
+fn open_exr(path: &Path) -> Result<(Vec<(String, Vec<f32>)>, [u32; 2])> {
+    let unreadable = || format!("{}: not a readable EXR image", path.display());
+    let meta = exr::meta::MetaData::read_from_file(path, false).with_context(unreadable)?;
+    let header = meta.headers.first().with_context(unreadable)?;
+    let (w, h) = (header.layer_size.0, header.layer_size.1);
+    let max = assao_model::uniforms::MAX_VIEWPORT as usize;
+    if w == 0 || h == 0 || w > max || h > max {
+        bail!(
+            "{}: the image is {w}x{h}; the effect supports 1..={max} a side",
+            path.display()
+        );
+    }
+    let image = exr::prelude::read_first_flat_layer_from_file(path).with_context(unreadable)?;
+    let size = image.layer_data.size;
+    let channels = image
+        .layer_data
+        .channel_data
+        .list
+        .iter()
+        .map(|c| (c.name.to_string(), c.sample_data.values_as_f32().collect()))
+        .collect();
+    Ok((channels, [size.0 as u32, size.1 as u32]))
+}
+
+fn channel_names(channels: &[(String, Vec<f32>)]) -> String {
+    let names: Vec<&str> = channels.iter().map(|(n, _)| n.as_str()).collect();
+    names.join(", ")
+}
+
+/// The EXR channel depth is read from: R, Y, Z or D, else the only channel.
+fn exr_depth(path: &Path) -> Result<(Vec<f32>, [u32; 2])> {
+    let (mut channels, size) = open_exr(path)?;
+    let at = ["R", "Y", "Z", "D"]
+        .iter()
+        .find_map(|want| channels.iter().position(|(n, _)| n == want))
+        .or((channels.len() == 1).then_some(0));
+    match at {
+        Some(i) => Ok((channels.swap_remove(i).1, size)),
+        None => bail!(
+            "{}: depth is read from the EXR channel R, Y, Z or D, or from its only channel; it has {}",
+            path.display(),
+            channel_names(&channels)
+        ),
+    }
+}
+
+/// The R, G and B channels of an EXR as normals.
+fn exr_normals(path: &Path) -> Result<(Vec<[f32; 3]>, [u32; 2])> {
+    let (channels, size) = open_exr(path)?;
+    let get = |want: &str| channels.iter().find(|(n, _)| n == want).map(|(_, v)| v);
+    let (Some(r), Some(g), Some(b)) = (get("R"), get("G"), get("B")) else {
+        bail!(
+            "{}: normals are read from the EXR channels R, G and B; it has {}",
+            path.display(),
+            channel_names(&channels)
+        );
+    };
+    let rgb = r
+        .iter()
+        .zip(g)
+        .zip(b)
+        .map(|((&r, &g), &b)| [r, g, b])
+        .collect();
+    Ok((rgb, size))
+}
+
+fn warn_nan_depth(path: &Path, values: &[f32], size: [u32; 2]) {
+    if let Some(i) = values.iter().position(|v| v.is_nan()) {
+        eprintln!(
+            "warning: {}: NaN depth at pixel ({}, {}); treated as sky",
+            path.display(),
+            i as u32 % size[0],
+            i as u32 / size[0]
+        );
+    }
+}
+
+/// A depth buffer: an EXR's R, Y, Z or D channel or its only channel (raw floats of any
+/// sample type), or a 16-bit greyscale PNG (value / 65535). 8-bit images are refused: 256
+/// depth levels are far too coarse.
 pub fn load_depth(path: &Path) -> Result<(Vec<f32>, [u32; 2])> {
+    if is_exr(path)? {
+        let (values, size) = exr_depth(path)?;
+        warn_nan_depth(path, &values, size);
+        return Ok((values, size));
+    }
     let img = open(path)?;
     let size = [img.width(), img.height()];
     let values: Vec<f32> = match &img {
@@ -38,19 +135,16 @@ pub fn load_depth(path: &Path) -> Result<(Vec<f32>, [u32; 2])> {
             other.color()
         ),
     };
-    if let Some(i) = values.iter().position(|v| v.is_nan()) {
-        eprintln!(
-            "warning: {}: NaN depth at pixel ({}, {}); treated as sky",
-            path.display(),
-            i as u32 % size[0],
-            i as u32 / size[0]
-        );
-    }
+    warn_nan_depth(path, &values, size);
     Ok((values, size))
 }
 
-/// Encoded normals: RGB of an EXR (raw floats) or of an 8- or 16-bit PNG (value / max).
+/// Encoded normals: the R, G and B channels of an EXR (raw floats) or RGB of an 8- or 16-bit
+/// PNG (value / max).
 pub fn load_normals(path: &Path) -> Result<(Vec<[f32; 3]>, [u32; 2])> {
+    if is_exr(path)? {
+        return exr_normals(path);
+    }
     let img = open(path)?;
     let size = [img.width(), img.height()];
     let rgb = img.to_rgb32f();

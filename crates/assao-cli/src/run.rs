@@ -9,7 +9,7 @@ use std::path::PathBuf;
 
 #[derive(clap::Args, Debug)]
 pub struct RunArgs {
-    /// Depth buffer: EXR (first channel, raw device depth) or 16-bit greyscale PNG (/65535).
+    /// Depth buffer: EXR (channel R, Y, Z or D, or its only channel; raw device depth, any sample type) or 16-bit greyscale PNG (/65535).
     #[arg(long)]
     pub depth: PathBuf,
     /// View-space normals: EXR or PNG RGB, decoded as value × MUL + ADD (see --normals-unpack).

@@ -149,6 +149,57 @@ fn run_reads_exr_and_16_bit_png_depth() {
     // 16 bits of device depth are coarse near the far plane but the image is still AO.
     let b = grey(&out_png);
     assert!(b.pixels().any(|p| p.0[0] < 200));
+
+    // A one-channel EXR (as engines dump depth: here `Z`) holds the same floats as the RGB one:
+    // the same AO, byte for byte. A two-channel one without R, Y, Z or D is refused by name.
+    use exr::prelude::{
+        AnyChannel, AnyChannels, Encoding, FlatSamples, Image, Layer, LayerAttributes,
+        WritableImage as _,
+    };
+    let write_exr = |path: &std::path::Path, names: &[&str]| {
+        let list = names
+            .iter()
+            .map(|&n| AnyChannel::new(n, FlatSamples::F32(render.device_depth.clone())))
+            .collect();
+        let layer = Layer::new(
+            (w as usize, h as usize),
+            LayerAttributes::default(),
+            Encoding::FAST_LOSSLESS,
+            AnyChannels::sort(list),
+        );
+        Image::from_layer(layer).write().to_file(path).unwrap();
+    };
+    let z_only = dir.path().join("depth_z.exr");
+    write_exr(&z_only, &["Z"]);
+    let out_z = dir.path().join("ao_z.png");
+    ok(&assao(
+        &[
+            &[
+                "run",
+                "--depth",
+                z_only.to_str().unwrap(),
+                "--preset",
+                "high",
+            ][..],
+            &projection,
+            &["--out", out_z.to_str().unwrap()],
+        ]
+        .concat(),
+    ));
+    assert_eq!(grey(&out_z), grey(&out_exr));
+    let two = dir.path().join("depth_uv.exr");
+    write_exr(&two, &["U", "V"]);
+    fails(
+        &assao(
+            &[
+                &["run", "--depth", two.to_str().unwrap(), "--preset", "high"][..],
+                &projection,
+                &["--out", dir.path().join("no.png").to_str().unwrap()],
+            ]
+            .concat(),
+        ),
+        "depth_uv.exr: depth is read from the EXR channel R, Y, Z or D, or from its only channel; it has U, V",
+    );
 }
 
 #[test]
