@@ -25,9 +25,12 @@ fn is_exr(path: &Path) -> Result<bool> {
     Ok(n == 4 && magic == [0x76, 0x2f, 0x31, 0x01])
 }
 
-/// The channels of an EXR's first layer (any sample type, as f32), by name in the file's
-/// (alphabetical) order. The size is checked against the effect's limit before a pixel is read.
-fn open_exr(path: &Path) -> Result<(Vec<(String, Vec<f32>)>, [u32; 2])> {
+/// An EXR layer's channels: name and samples (as f32), in the file's (alphabetical) order.
+type Channels = Vec<(String, Vec<f32>)>;
+
+/// The channels of an EXR's first layer (any sample type) and its size, which is checked
+/// against the effect's limit before a pixel is read.
+fn open_exr(path: &Path) -> Result<(Channels, [u32; 2])> {
     let unreadable = || format!("{}: not a readable EXR image", path.display());
     let meta = exr::meta::MetaData::read_from_file(path, false).with_context(unreadable)?;
     let header = meta.headers.first().with_context(unreadable)?;
@@ -51,7 +54,7 @@ fn open_exr(path: &Path) -> Result<(Vec<(String, Vec<f32>)>, [u32; 2])> {
     Ok((channels, [size.0 as u32, size.1 as u32]))
 }
 
-fn channel_names(channels: &[(String, Vec<f32>)]) -> String {
+fn channel_names(channels: &Channels) -> String {
     let names: Vec<&str> = channels.iter().map(|(n, _)| n.as_str()).collect();
     names.join(", ")
 }
