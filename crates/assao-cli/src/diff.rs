@@ -25,10 +25,10 @@ use anyhow::{anyhow, bail, Context as _, Result};
 use assao_compiler::bundle::{FORMAT, MANIFEST, MODULES_DIR};
 use assao_compiler::Target;
 use assao_model::settings::SetError;
-use assao_model::{Features, Quality, Settings};
+use assao_model::{Features, NormalSource, Quality, Settings, Stage};
 use assao_reference::scene::{DepthConvention, Scene};
 use assao_runtime::offline::{self, OfflineInput};
-use assao_runtime::{gpu, Effect, EffectDesc, Preset, ShaderSource};
+use assao_runtime::{gpu, DepthPrecision, Effect, EffectDesc, Preset, ShaderSource};
 use ron::{Map, Value};
 use std::collections::{BTreeMap, BTreeSet};
 use std::io::Write;
@@ -518,6 +518,36 @@ impl<'a> Fields<'a> {
     }
 }
 
+/// How a preset is rendered: the first of compute with supplied normals, compute with
+/// reconstructed ones, then the fragment stage likewise, whose every module (f32 depths) both
+/// bundles hold as WGSL; `None` when no such combination exists (a bundle of f16-depth
+/// modules only, say).
+fn render_path(
+    preset: &Preset,
+    old: &BundleView,
+    new: &BundleView,
+) -> Option<(Stage, NormalSource)> {
+    let holds = |b: &BundleView, slug: &str| {
+        b.modules
+            .get(slug)
+            .is_some_and(|targets| targets.contains_key(&Target::Wgsl))
+    };
+    [Stage::Compute, Stage::Fragment]
+        .into_iter()
+        .flat_map(|stage| {
+            [NormalSource::Supplied, NormalSource::Reconstructed].map(|normals| (stage, normals))
+        })
+        .find(|&(stage, normals)| {
+            preset
+                .try_permutation(normals, DepthPrecision::F32)
+                .is_ok_and(|perm| {
+                    perm.pass_keys(stage)
+                        .iter()
+                        .all(|k| holds(old, &k.slug()) && holds(new, &k.slug()))
+                })
+        })
+}
+
 /// Renders every preset both bundles hold on every built-in scene with each bundle's shaders;
 /// whether anything differs.
 fn render_all(
@@ -564,25 +594,50 @@ fn render_all(
         writeln!(out, "renders: no preset in both bundles")?;
         return Ok(differs);
     }
+    let mut rendered = Vec::new();
+    for preset in presets {
+        match render_path(preset, old, new) {
+            Some(path) => rendered.push((preset, path)),
+            None => writeln!(
+                out,
+                "preset {}: the bundles do not both hold every module of one stage and normal source (f32 depths), not rendered",
+                preset.name
+            )?,
+        }
+    }
+    if rendered.is_empty() {
+        writeln!(out, "renders: no preset both bundles can render")?;
+        return Ok(differs);
+    }
     let (adapter, device, queue) = gpu::request_device()?;
     eprintln!("GPU: {}", gpu::summary(&adapter));
-    let effect = |dir: &Path| {
+    let effect = |dir: &Path, stage: Stage| {
         Effect::new(
             &device,
             &queue,
             EffectDesc {
                 shaders: ShaderSource::Bundle(dir.to_owned()),
+                stage,
                 ..Default::default()
             },
         )
     };
-    let mut effects = [effect(&old.dir)?, effect(&new.dir)?];
+    // OLD's and NEW's effect for each stage a preset renders in.
+    let mut effects: BTreeMap<Stage, [Effect; 2]> = BTreeMap::new();
+    for (_, (stage, _)) in &rendered {
+        if !effects.contains_key(stage) {
+            effects.insert(
+                *stage,
+                [effect(&old.dir, *stage)?, effect(&new.dir, *stage)?],
+            );
+        }
+    }
     let scenes = Scene::builtin();
     let (w, h) = (size[0], size[1]);
     if !args.summary {
         writeln!(
             out,
-            "renders ({w}x{h}, supplied normals, default depth convention), |NEW - OLD| in 1/255 steps:"
+            "renders ({w}x{h}, default depth convention; compute with supplied normals where both bundles hold them), |NEW - OLD| in 1/255 steps:"
         )?;
     }
     let frames: Vec<_> = scenes
@@ -598,12 +653,20 @@ fn render_all(
         })
         .collect();
     let mut differing = 0;
-    for preset in &presets {
+    for &(preset, (stage, source)) in &rendered {
+        let path = match (stage, source) {
+            (Stage::Compute, NormalSource::Supplied) => String::new(),
+            (stage, NormalSource::Supplied) => format!(" ({stage}, supplied normals)"),
+            (stage, NormalSource::Reconstructed) => format!(" ({stage}, reconstructed normals)"),
+        };
+        let effects = effects
+            .get_mut(&stage)
+            .expect("an effect per stage rendered");
         for (scene, (frame, normals)) in scenes.iter().zip(&frames) {
             let input = OfflineInput {
                 depth: &frame.device_depth,
                 size,
-                normals: Some(normals),
+                normals: (source == NormalSource::Supplied).then_some(normals.as_slice()),
                 normals_unpack: [2.0, -1.0],
                 normals_world_to_view: None,
                 projection: frame.projection,
@@ -625,7 +688,7 @@ fn render_all(
             }
             let d = Difference::of(&ao[0], &ao[1]);
             let line = format!(
-                "{:<10} {:<16} rmse {:>8.4}  max {:>3}  differing {}/{}",
+                "{:<10} {:<16} rmse {:>8.4}  max {:>3}  differing {}/{}{path}",
                 preset.name,
                 scene.name,
                 d.rmse,
@@ -648,11 +711,11 @@ fn render_all(
             }
         }
     }
-    let total = presets.len() * scenes.len();
+    let total = rendered.len() * scenes.len();
     writeln!(
         out,
         "renders: {total} compared ({} presets x {} scenes, {w}x{h}): {differing} differ",
-        presets.len(),
+        rendered.len(),
         scenes.len()
     )?;
     if let Some(dir) = &args.images {

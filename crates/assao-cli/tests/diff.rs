@@ -244,3 +244,24 @@ fn what_is_not_a_bundle_is_an_error_naming_it() {
     let err = run(&["diff", s(&plain), s(&plain)], 2);
     assert!(err.contains("field `modules` is missing"), "{err}");
 }
+
+#[test]
+fn a_bundle_without_supplied_normal_modules_renders_with_reconstructed_ones() {
+    // The forward-renderer manifest reconstructs normals: its bundle holds no module for
+    // supplied normals, and the renders take the path both bundles hold.
+    let tmp = tempfile::tempdir().unwrap();
+    let bundle = tmp.path().join("forward");
+    let manifest = repo().join("manifests/forward.ron");
+    run(
+        &["build", "--manifest", s(&manifest), "--out", s(&bundle)],
+        0,
+    );
+    let text = run(&["diff", "--size", SIZE, s(&bundle), s(&bundle)], 0);
+    let lines = rmse_lines(&text);
+    assert_eq!(lines.len(), 7, "Medium on every built-in scene: {text}");
+    assert!(lines
+        .iter()
+        .all(|(p, _, rmse)| p == "medium" && *rmse == 0.0));
+    assert!(text.contains("(compute, reconstructed normals)"), "{text}");
+    assert!(text.contains("the bundles are identical"), "{text}");
+}
