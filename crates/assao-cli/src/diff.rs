@@ -79,7 +79,7 @@ pub fn diff(args: DiffArgs) -> Result<()> {
 /// Whether anything differs.
 fn run(args: &DiffArgs, out: &mut impl Write) -> Result<bool> {
     let targets = parse_targets(&args.target)?;
-    let size = parse_size(&args.size)?;
+    let size = parse_size("--size", &args.size)?;
     let old = BundleView::load(&args.old)?;
     let new = BundleView::load(&args.new)?;
     let mut files = FileCounts::default();

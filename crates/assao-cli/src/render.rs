@@ -87,13 +87,19 @@ pub struct SheetArgs {
     pub out: PathBuf,
 }
 
-pub fn parse_size(text: &str) -> Result<[u32; 2]> {
+/// `WxH` of the option `option` (named in the error), each side in 1..=`MAX_VIEWPORT`.
+pub fn parse_size(option: &str, text: &str) -> Result<[u32; 2]> {
+    use assao_model::uniforms::MAX_VIEWPORT;
     let parsed = text
         .split_once(['x', 'X'])
         .and_then(|(w, h)| Some([w.trim().parse().ok()?, h.trim().parse().ok()?]));
     match parsed {
-        Some([w, h]) if (1..=16384).contains(&w) && (1..=16384).contains(&h) => Ok([w, h]),
-        _ => bail!("--size {text}: expected WxH with each side in 1..=16384, e.g. 640x360"),
+        Some([w, h]) if (1..=MAX_VIEWPORT).contains(&w) && (1..=MAX_VIEWPORT).contains(&h) => {
+            Ok([w, h])
+        }
+        _ => bail!(
+            "{option} {text}: expected WxH with each side in 1..={MAX_VIEWPORT}, e.g. 640x360"
+        ),
     }
 }
 
@@ -147,7 +153,7 @@ pub fn scene_input<'a>(render: &'a Render, normals: Option<&'a [[f32; 3]]>) -> O
 }
 
 pub fn render(args: RenderArgs) -> Result<()> {
-    let size = parse_size(&args.size)?;
+    let size = parse_size("--size", &args.size)?;
     let scene = load_scene(&args.scene)?;
     let preset = args.effect.preset()?;
     let settings = args.effect.settings(&preset)?;
@@ -167,7 +173,7 @@ pub fn render(args: RenderArgs) -> Result<()> {
 }
 
 pub fn sheet(args: SheetArgs) -> Result<()> {
-    let size = parse_size(&args.size)?;
+    let size = parse_size("--size", &args.size)?;
     let presets = Preset::builtin();
     let scenes = Scene::builtin();
     // Before the GPU is opened: a grid too large fails at once.

@@ -236,6 +236,19 @@ fn user_errors_name_their_input() {
         &assao(&["render", "--scene", "sky", "--size", "0x5", "--out", o]),
         "--size 0x5",
     );
+    // Each size option is named as given, and the converged taps are checked up front.
+    fails(
+        &assao(&["bench", "--quick", "--sizes", "64x36,0x0", "--out", o]),
+        "--sizes 0x0",
+    );
+    fails(
+        &assao(&["bench", "--quick", "--error-size", "1x0", "--out", o]),
+        "--error-size 1x0",
+    );
+    fails(
+        &assao(&["bench", "--quick", "--taps", "0", "--out", o]),
+        "0 is not in 1..=65536",
+    );
     fails(
         &assao(&["render", "--scene", "sky", "--preset", "ultra", "--out", o]),
         "--preset ultra",

@@ -56,7 +56,7 @@ pub struct BenchArgs {
     #[arg(long, default_value_t = 1024, value_parser = clap::value_parser!(u32).range(1..))]
     pub rays: u32,
     /// Taps of the converged estimator.
-    #[arg(long, default_value_t = 512)]
+    #[arg(long, default_value_t = 512, value_parser = clap::value_parser!(u32).range(1..=assao_reference::oracle::MAX_CONVERGED_TAPS as i64))]
     pub taps: u32,
     /// Pixels within this many of the image border are not counted in the errors (their
     /// kernels leave the screen).
@@ -100,10 +100,10 @@ pub fn bench(args: BenchArgs) -> Result<()> {
     } else {
         args.sizes
             .iter()
-            .map(|s| crate::render::parse_size(s))
+            .map(|s| crate::render::parse_size("--sizes", s))
             .collect::<Result<_>>()?
     };
-    let error_size = crate::render::parse_size(&args.error_size)?;
+    let error_size = crate::render::parse_size("--error-size", &args.error_size)?;
     configs::check_presets(&args.presets)?;
     let border_limit = assao_reference::metrics::border_limit(error_size);
     if args.border >= border_limit {
