@@ -240,6 +240,13 @@ fn bad_presets_name_file_line_and_field() {
             Some("settings.radius"),
             "given twice",
         ),
+        // Cut off after a field's colon: the error is past the last token, in that field.
+        (
+            "(base: \"high\", features: (depth_mips: ",
+            1,
+            Some("features.depth_mips"),
+            "boolean",
+        ),
     ];
     for (source, line, field, word) in cases {
         let err = Preset::parse("custom", "presets/custom.ron", source).expect_err(source);

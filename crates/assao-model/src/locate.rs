@@ -101,7 +101,12 @@ impl SpanIndex {
     /// next token, when that falls between tokens) in the innermost field around it.
     pub fn ron_error(&self, e: &SpannedError) -> LocatedRonError {
         let at = self.snap((e.span.start.line, e.span.start.col));
-        let inner = self.innermost(at);
+        // Past the last token (a document cut off after `name:`), the field is the one the
+        // last token belongs to.
+        let inner = self.innermost(at).or_else(|| {
+            let &(_, last) = self.tokens.last()?;
+            (at > last).then(|| self.innermost(last)).flatten()
+        });
         let inner_path = inner.map(|e| e.path.clone());
         let list = |names: &[&str]| {
             names
