@@ -91,7 +91,10 @@ fn bad_files_name_the_file_and_line() {
     let out = tmp.path().join("out.md");
     let run = |before: &Path| compare(before, &good, &out);
     fails(&run(&short), "short.csv:2: 3 fields, the header has 13");
-    fails(&run(&nan), "field `gpu_ms_median`: `fast` is not a number");
+    fails(
+        &run(&nan),
+        "nan.csv:2: configuration high,supplied,f32,2,2,,64,64, field `gpu_ms_median`: `fast` is not a number",
+    );
     fails(&run(&tmp.path().join("missing.csv")), "missing.csv");
     assert!(!out.exists(), "no output after an error");
 }

@@ -38,6 +38,8 @@ struct Table {
     path: PathBuf,
     comments: Vec<String>,
     rows: BTreeMap<Vec<String>, BTreeMap<String, String>>,
+    /// Each configuration's line in the file, for errors.
+    lines: BTreeMap<Vec<String>, usize>,
     /// Configurations in file order.
     order: Vec<Vec<String>>,
 }
@@ -49,6 +51,7 @@ impl Table {
         let mut comments = Vec::new();
         let mut header: Option<Vec<String>> = None;
         let mut rows = BTreeMap::new();
+        let mut lines = BTreeMap::new();
         let mut order = Vec::new();
         for (n, line) in text.lines().enumerate() {
             let line_no = n + 1;
@@ -100,6 +103,7 @@ impl Table {
                     key.join(",")
                 );
             }
+            lines.insert(key.clone(), line_no);
             order.push(key);
         }
         if header.is_none() {
@@ -109,8 +113,22 @@ impl Table {
             path: path.to_owned(),
             comments,
             rows,
+            lines,
             order,
         })
+    }
+
+    /// `file:line: configuration ...` of a row, for its errors.
+    fn at(&self, key: &[String]) -> String {
+        let line = self
+            .lines
+            .get(key)
+            .map_or(String::new(), |l| format!(":{l}"));
+        format!(
+            "{}{line}: configuration {}",
+            self.path.display(),
+            key.join(",")
+        )
     }
 
     /// A numeric field of a row, or `None` if empty or absent.
@@ -121,13 +139,9 @@ impl Table {
         if v.is_empty() {
             return Ok(None);
         }
-        v.parse().map(Some).with_context(|| {
-            format!(
-                "{}: configuration {}, field `{field}`: `{v}` is not a number",
-                self.path.display(),
-                key.join(",")
-            )
-        })
+        v.parse()
+            .map(Some)
+            .with_context(|| format!("{}, field `{field}`: `{v}` is not a number", self.at(key)))
     }
 
     /// `pass=ms` pairs of the `passes` column.
@@ -138,18 +152,10 @@ impl Table {
         v.split_whitespace()
             .map(|item| {
                 let (name, ms) = item.split_once('=').with_context(|| {
-                    format!(
-                        "{}: configuration {}, field `passes`: `{item}` is not pass=ms",
-                        self.path.display(),
-                        key.join(",")
-                    )
+                    format!("{}, field `passes`: `{item}` is not pass=ms", self.at(key))
                 })?;
                 let ms: f64 = ms.parse().with_context(|| {
-                    format!(
-                        "{}: configuration {}, field `passes`: `{ms}` is not a number",
-                        self.path.display(),
-                        key.join(",")
-                    )
+                    format!("{}, field `passes`: `{ms}` is not a number", self.at(key))
                 })?;
                 Ok((name.to_owned(), ms))
             })
