@@ -44,13 +44,21 @@ fn open_exr(path: &Path) -> Result<(Channels, [u32; 2])> {
     }
     let image = exr::prelude::read_first_flat_layer_from_file(path).with_context(unreadable)?;
     let size = image.layer_data.size;
-    let channels = image
-        .layer_data
-        .channel_data
-        .list
-        .iter()
-        .map(|c| (c.name.to_string(), c.sample_data.values_as_f32().collect()))
-        .collect();
+    let mut channels = Channels::new();
+    for c in &image.layer_data.channel_data.list {
+        let values: Vec<f32> = c.sample_data.values_as_f32().collect();
+        if values.len() != size.0 * size.1 {
+            bail!(
+                "{}: channel {} has {} samples for a {}x{} image (subsampled channels are not supported)",
+                path.display(),
+                c.name,
+                values.len(),
+                size.0,
+                size.1
+            );
+        }
+        channels.push((c.name.to_string(), values));
+    }
     Ok((channels, [size.0 as u32, size.1 as u32]))
 }
 
