@@ -163,6 +163,28 @@ fn a_bad_preset_fails_with_file_line_and_field_and_writes_nothing() {
 }
 
 #[test]
+fn a_device_given_as_a_text_file_is_refused_not_read_without_end() {
+    // /dev/zero would be read until memory runs out.
+    let tmp = tempfile::tempdir().unwrap();
+    let out_dir = tmp.path().join("bundle");
+    let o = out_dir.to_str().unwrap();
+    for args in [
+        &["build", "--manifest", "/dev/zero", "--out", o][..],
+        &["build", "--presets", "/dev/zero", "--out", o][..],
+    ] {
+        let out = assao(args);
+        assert!(!out.status.success(), "{args:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            err.contains("/dev/zero: not a regular file"),
+            "{args:?}: {err}"
+        );
+        assert!(!err.contains("panicked"), "{err}");
+    }
+    assert!(!out_dir.exists());
+}
+
+#[test]
 fn a_single_preset_file_builds_only_its_modules() {
     let tmp = tempfile::tempdir().unwrap();
     let file = tmp.path().join("high-nomips.ron");

@@ -30,6 +30,18 @@ use sha2::{Digest, Sha256};
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
+/// A user's text file (preset, manifest, table), refusing what is not a regular file: a
+/// device such as `/dev/zero` or a FIFO would be read without end.
+pub fn read_text_file(path: &Path) -> std::io::Result<String> {
+    if !std::fs::metadata(path)?.is_file() {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            "not a regular file",
+        ));
+    }
+    std::fs::read_to_string(path)
+}
+
 /// The manifest's `format` value; a directory whose manifest has it is a bundle.
 pub const FORMAT: &str = "assao-bundle";
 /// Bumped when the manifest's structure changes.
@@ -118,7 +130,7 @@ impl BundleInputs {
         }
         let mut sources = Vec::new();
         for path in files {
-            let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
+            let text = read_text_file(&path).map_err(|e| Error::io(&path, e))?;
             sources.push((path, text));
         }
         Self::from_sources(sources, templates)
@@ -127,7 +139,7 @@ impl BundleInputs {
     /// Reads an engine manifest: its built-in, custom (files relative to the manifest) and
     /// inline presets, and the axes and targets it selects.
     pub fn from_engine_manifest(path: &Path, templates: TemplateSet) -> Result<Self, Error> {
-        let source = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let source = read_text_file(path).map_err(|e| Error::io(path, e))?;
         let manifest =
             EngineManifest::parse(&path.display().to_string(), &source).map_err(engine_error)?;
         let mut sources: Vec<(PathBuf, String)> = manifest
@@ -153,7 +165,7 @@ impl BundleInputs {
             .collect();
         for file in &manifest.custom_presets {
             let full = dir.join(&file.path);
-            let text = std::fs::read_to_string(&full).map_err(|e| {
+            let text = read_text_file(&full).map_err(|e| {
                 engine_error(file.error(format!("cannot read {}: {e}", full.display())))
             })?;
             let stem = full

@@ -46,8 +46,8 @@ struct Table {
 
 impl Table {
     fn read(path: &Path) -> Result<Table> {
-        let text =
-            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+        let text = assao_compiler::bundle::read_text_file(path)
+            .with_context(|| format!("reading {}", path.display()))?;
         let mut comments = Vec::new();
         let mut header: Option<Vec<String>> = None;
         let mut rows = BTreeMap::new();
