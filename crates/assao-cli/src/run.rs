@@ -86,6 +86,13 @@ pub fn run(args: RunArgs) -> Result<()> {
             args.normals_unpack
         );
     }
+    if unpack[0] == 0.0 {
+        // As an engine manifest's `normals.encoding.mul`.
+        bail!(
+            "--normals-unpack {}: MUL 0 would decode every normal to the same vector",
+            args.normals_unpack
+        );
+    }
     let scissor = match &args.scissor {
         // The effect checks the order (spec §2.2).
         Some(s) => Some(numbers(

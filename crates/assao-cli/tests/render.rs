@@ -347,6 +347,10 @@ fn user_errors_name_their_input() {
         "--normals-unpack nan,0",
     );
     fails(
+        &run(&[&fov[..], &["--normals-unpack", "0,0.5"]].concat()),
+        "--normals-unpack 0,0.5: MUL 0",
+    );
+    fails(
         &run(&[&fov[..], &["--scissor=-5,0,4,4"]].concat()),
         "--scissor -5,0,4,4",
     );
