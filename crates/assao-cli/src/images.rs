@@ -35,13 +35,9 @@ fn open_exr(path: &Path) -> Result<(Channels, [u32; 2])> {
     let meta = exr::meta::MetaData::read_from_file(path, false).with_context(unreadable)?;
     let header = meta.headers.first().with_context(unreadable)?;
     let (w, h) = (header.layer_size.0, header.layer_size.1);
-    let max = assao_model::uniforms::MAX_VIEWPORT as usize;
-    if w == 0 || h == 0 || w > max || h > max {
-        bail!(
-            "{}: the image is {w}x{h}; the effect supports 1..={max} a side",
-            path.display()
-        );
-    }
+    let side = |n: usize| u32::try_from(n).unwrap_or(u32::MAX);
+    assao_model::uniforms::check_viewport([side(w), side(h)])
+        .with_context(|| format!("{}: the image is {w}x{h}", path.display()))?;
     let image = exr::prelude::read_first_flat_layer_from_file(path).with_context(unreadable)?;
     let size = image.layer_data.size;
     let mut channels = Channels::new();

@@ -87,16 +87,15 @@ pub struct SheetArgs {
     pub out: PathBuf,
 }
 
-/// `WxH` of the option `option` (named in the error), each side in 1..=`MAX_VIEWPORT`.
+/// `WxH` of the option `option` (named in the error), a viewport the effect supports
+/// (`check_viewport`: 1..=`MAX_VIEWPORT` a side).
 pub fn parse_size(option: &str, text: &str) -> Result<[u32; 2]> {
     use assao_model::uniforms::MAX_VIEWPORT;
     let parsed = text
         .split_once(['x', 'X'])
         .and_then(|(w, h)| Some([w.trim().parse().ok()?, h.trim().parse().ok()?]));
     match parsed {
-        Some([w, h]) if (1..=MAX_VIEWPORT).contains(&w) && (1..=MAX_VIEWPORT).contains(&h) => {
-            Ok([w, h])
-        }
+        Some(size) if assao_model::uniforms::check_viewport(size).is_ok() => Ok(size),
         _ => bail!(
             "{option} {text}: expected WxH with each side in 1..={MAX_VIEWPORT}, e.g. 640x360"
         ),
