@@ -10,7 +10,8 @@ fn open(path: &Path) -> Result<image::DynamicImage> {
         .with_guessed_format()
         .with_context(|| format!("{}: cannot read", path.display()))?
         .decode()
-        .with_context(|| format!("{}: not a readable EXR or PNG image", path.display()))
+        // `image`'s message already includes its source's, which `{:#}` would print again.
+        .map_err(|e| anyhow::anyhow!("{}: not a readable EXR or PNG image: {e}", path.display()))
 }
 
 /// True when the file starts with the OpenEXR magic number.

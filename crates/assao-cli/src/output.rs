@@ -41,7 +41,28 @@ fn temporary(path: &Path) -> Result<PathBuf> {
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(Path::new("."));
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    Ok(dir.join(format!(".{}.partial", name.to_string_lossy())))
+    Ok(dir.join(temporary_name(&name.to_string_lossy())))
+}
+
+/// The most bytes a file name may have on the common file systems (ext4, XFS, APFS, NTFS).
+const NAME_MAX: usize = 255;
+
+/// `.NAME.partial`; a name too long for that to fit keeps its first bytes and adds a hash of
+/// the whole name, so two long names with a common start still get different temporaries.
+fn temporary_name(name: &str) -> String {
+    let short = format!(".{name}.partial");
+    if short.len() <= NAME_MAX {
+        return short;
+    }
+    use std::hash::{Hash as _, Hasher as _};
+    let mut hasher = std::collections::hash_map::DefaultHasher::new();
+    name.hash(&mut hasher);
+    let tail = format!("~{:016x}.partial", hasher.finish());
+    let mut keep = NAME_MAX - 1 - tail.len();
+    while !name.is_char_boundary(keep) {
+        keep -= 1;
+    }
+    format!(".{}{tail}", &name[..keep])
 }
 
 #[cfg(test)]
@@ -61,6 +82,25 @@ mod tests {
         assert!(!tmp.path().join("x").exists());
         let left: Vec<_> = std::fs::read_dir(tmp.path()).unwrap().collect();
         assert_eq!(left.len(), 1, "only outdir/ is left: {left:?}");
+    }
+
+    #[test]
+    fn a_name_near_the_length_limit_still_gets_a_temporary() {
+        let tmp = tempfile::tempdir().unwrap();
+        for len in [246, 255] {
+            // Two-byte characters, so the cut has to find a character boundary.
+            let name = format!("{}.md", "é".repeat((len - 3) / 2));
+            let path = tmp.path().join(&name);
+            write_bytes(&path, b"long").unwrap();
+            assert_eq!(std::fs::read(&path).unwrap(), b"long");
+            let temp = temporary_name(&name);
+            assert!(temp.len() <= NAME_MAX, "{}", temp.len());
+        }
+        assert_eq!(std::fs::read_dir(tmp.path()).unwrap().count(), 2);
+        assert_ne!(
+            temporary_name(&format!("{}a", "x".repeat(300))),
+            temporary_name(&format!("{}b", "x".repeat(300)))
+        );
     }
 
     #[test]

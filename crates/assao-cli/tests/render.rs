@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{assao, fails, ok};
+use common::{assao, fails, ok, text};
 use std::path::Path;
 
 fn grey(path: &Path) -> image::GrayImage {
@@ -299,6 +299,26 @@ fn user_errors_name_their_input() {
         ]),
         "missing.exr",
     );
+    // A damaged PNG: the decoder's message once, not once more from its source.
+    let damaged = dir.path().join("damaged.png");
+    std::fs::write(&damaged, b"\x89PNG\r\n\x1a\nnot a chunk at all").unwrap();
+    let out_damaged = assao(&[
+        "run",
+        "--depth",
+        damaged.to_str().unwrap(),
+        "--fov-y",
+        "60",
+        "--near",
+        "0.1",
+        "--out",
+        o,
+    ]);
+    fails(
+        &out_damaged,
+        "damaged.png: not a readable EXR or PNG image: ",
+    );
+    let said = text(&out_damaged);
+    assert_eq!(said.matches("IHDR").count(), 1, "{said}");
     let exr = dir.path().join("d.exr");
     image::Rgb32FImage::from_pixel(8, 8, image::Rgb([0.5, 0.5, 0.5]))
         .save(&exr)
