@@ -101,13 +101,27 @@ fn exr_normals(path: &Path) -> Result<(Vec<[f32; 3]>, [u32; 2])> {
     Ok((rgb, size))
 }
 
-fn warn_nan_depth(path: &Path, values: &[f32], size: [u32; 2]) {
+/// Warns (once each) of NaN depth, which the effect treats as sky, and of depth outside
+/// [0, 1], which no depth buffer stores (±∞, negative): a dump in view units, say, not
+/// device depth.
+fn warn_odd_depth(path: &Path, values: &[f32], size: [u32; 2]) {
+    let at = |i: usize| format!("({}, {})", i as u32 % size[0], i as u32 / size[0]);
     if let Some(i) = values.iter().position(|v| v.is_nan()) {
         eprintln!(
-            "warning: {}: NaN depth at pixel ({}, {}); treated as sky",
+            "warning: {}: NaN depth at pixel {}; treated as sky",
             path.display(),
-            i as u32 % size[0],
-            i as u32 / size[0]
+            at(i)
+        );
+    }
+    let outside = |v: &f32| !(0.0..=1.0).contains(v) && !v.is_nan();
+    if let Some(i) = values.iter().position(outside) {
+        eprintln!(
+            "warning: {}: depth {} at pixel {} ({} pixels outside [0, 1]); --depth takes raw \
+             device depth, not view-space distance",
+            path.display(),
+            values[i],
+            at(i),
+            values.iter().filter(|v| outside(v)).count()
         );
     }
 }
@@ -118,7 +132,7 @@ fn warn_nan_depth(path: &Path, values: &[f32], size: [u32; 2]) {
 pub fn load_depth(path: &Path) -> Result<(Vec<f32>, [u32; 2])> {
     if is_exr(path)? {
         let (values, size) = exr_depth(path)?;
-        warn_nan_depth(path, &values, size);
+        warn_odd_depth(path, &values, size);
         return Ok((values, size));
     }
     let img = open(path)?;
@@ -143,7 +157,7 @@ pub fn load_depth(path: &Path) -> Result<(Vec<f32>, [u32; 2])> {
             other.color()
         ),
     };
-    warn_nan_depth(path, &values, size);
+    warn_odd_depth(path, &values, size);
     Ok((values, size))
 }
 

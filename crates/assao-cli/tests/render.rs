@@ -105,7 +105,7 @@ fn run_reads_exr_and_16_bit_png_depth() {
     let out_exr = dir.path().join("ao_exr.png");
     let out_png = dir.path().join("ao_png.png");
     let out_scene = dir.path().join("ao_scene.png");
-    ok(&assao(
+    let said = ok(&assao(
         &[
             &["run", "--depth", exr.to_str().unwrap(), "--preset", "high"][..],
             &projection,
@@ -113,6 +113,7 @@ fn run_reads_exr_and_16_bit_png_depth() {
         ]
         .concat(),
     ));
+    assert!(!said.contains("warning"), "{said}");
     ok(&assao(
         &[
             &["run", "--depth", png.to_str().unwrap(), "--preset", "high"][..],
@@ -187,6 +188,33 @@ fn run_reads_exr_and_16_bit_png_depth() {
         .concat(),
     ));
     assert_eq!(grey(&out_z), grey(&out_exr));
+    // NaN, +inf and negative depth: the frame renders, with one warning for NaN and one for
+    // the values outside [0, 1], each naming the first pixel.
+    let odd = dir.path().join("depth_odd.exr");
+    let mut values = render.device_depth.clone();
+    values[1] = f32::NAN;
+    values[3] = f32::INFINITY;
+    values[2 * w as usize + 5] = -1.0;
+    image::Rgb32FImage::from_raw(w, h, values.iter().flat_map(|&d| [d, d, d]).collect())
+        .unwrap()
+        .save(&odd)
+        .unwrap();
+    let said = ok(&assao(
+        &[
+            &["run", "--depth", odd.to_str().unwrap(), "--preset", "high"][..],
+            &projection,
+            &["--out", dir.path().join("ao_odd.png").to_str().unwrap()],
+        ]
+        .concat(),
+    ));
+    assert!(
+        said.contains("depth_odd.exr: NaN depth at pixel (1, 0); treated as sky"),
+        "{said}"
+    );
+    assert!(
+        said.contains("depth_odd.exr: depth inf at pixel (3, 0) (2 pixels outside [0, 1])"),
+        "{said}"
+    );
     let two = dir.path().join("depth_uv.exr");
     write_exr(&two, &["U", "V"]);
     fails(
