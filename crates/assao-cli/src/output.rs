@@ -8,9 +8,10 @@ use std::path::{Path, PathBuf};
 /// Writes `path` through `write`, which gets the temporary path to fill. The name is checked
 /// (a final file name, not an existing directory) before anything is created.
 pub fn write_with(path: &Path, write: impl FnOnce(&Path) -> Result<()>) -> Result<()> {
-    let temp = temporary(path)?;
+    let target = destination(path)?;
+    let temp = temporary(&target)?;
     let result = write(&temp).and_then(|()| {
-        std::fs::rename(&temp, path).with_context(|| format!("writing {}", path.display()))
+        std::fs::rename(&temp, &target).with_context(|| format!("writing {}", path.display()))
     });
     if result.is_err() {
         let _ = std::fs::remove_file(&temp);
@@ -23,6 +24,30 @@ pub fn write_bytes(path: &Path, bytes: impl AsRef<[u8]>) -> Result<()> {
     write_with(path, |temp| {
         std::fs::write(temp, bytes).with_context(|| format!("writing {}", path.display()))
     })
+}
+
+/// Where the bytes for `path` go: `path`, or the file a symbolic link at `path` points to (the
+/// link is kept, as a plain write would keep it). An existing FIFO, device or socket is
+/// refused: renaming over it would replace it, and writing into it is not writing a file.
+fn destination(path: &Path) -> Result<PathBuf> {
+    let mut target = path.to_owned();
+    // A chain of links, followed as far as the OS follows one (40 on Linux).
+    for _ in 0..40 {
+        match std::fs::symlink_metadata(&target) {
+            Ok(meta) if meta.file_type().is_symlink() => {
+                let link = std::fs::read_link(&target)
+                    .with_context(|| format!("{}: cannot read the link", path.display()))?;
+                target = target.parent().unwrap_or(Path::new("")).join(link);
+            }
+            Ok(meta) if !meta.is_file() && !meta.is_dir() => bail!(
+                "{}: is not a regular file (a FIFO, device or socket); give the name of a file \
+                 to write",
+                path.display()
+            ),
+            _ => return Ok(target),
+        }
+    }
+    bail!("{}: too many levels of symbolic links", path.display())
 }
 
 /// The temporary sibling of `path` (its parent directory created).
@@ -101,6 +126,38 @@ mod tests {
             temporary_name(&format!("{}a", "x".repeat(300))),
             temporary_name(&format!("{}b", "x".repeat(300)))
         );
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn a_link_is_written_through_and_a_fifo_is_refused() {
+        let tmp = tempfile::tempdir().unwrap();
+        std::fs::create_dir(tmp.path().join("real")).unwrap();
+        let file = tmp.path().join("real").join("a.md");
+        std::fs::write(&file, b"old").unwrap();
+        let link = tmp.path().join("link.md");
+        std::os::unix::fs::symlink("real/a.md", &link).unwrap();
+        let chain = tmp.path().join("chain.md");
+        std::os::unix::fs::symlink("link.md", &chain).unwrap();
+        write_bytes(&chain, b"new").unwrap();
+        assert_eq!(std::fs::read(&file).unwrap(), b"new");
+        assert!(std::fs::symlink_metadata(&link).unwrap().is_symlink());
+        assert!(std::fs::symlink_metadata(&chain).unwrap().is_symlink());
+        // A dangling link makes its target.
+        let dangling = tmp.path().join("dangling.md");
+        std::os::unix::fs::symlink("real/b.md", &dangling).unwrap();
+        write_bytes(&dangling, b"b").unwrap();
+        assert_eq!(std::fs::read(tmp.path().join("real/b.md")).unwrap(), b"b");
+        let fifo = tmp.path().join("fifo");
+        let made = std::process::Command::new("mkfifo").arg(&fifo).status();
+        assert!(made.is_ok_and(|s| s.success()), "mkfifo (coreutils)");
+        let e = write_bytes(&fifo, b"x").unwrap_err().to_string();
+        assert!(e.contains("is not a regular file"), "{e}");
+        assert!(!std::fs::symlink_metadata(&fifo).unwrap().is_file());
+        let loop_a = tmp.path().join("loop");
+        std::os::unix::fs::symlink("loop", &loop_a).unwrap();
+        let e = write_bytes(&loop_a, b"x").unwrap_err().to_string();
+        assert!(e.contains("too many levels"), "{e}");
     }
 
     #[test]
