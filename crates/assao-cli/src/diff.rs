@@ -24,6 +24,7 @@ use crate::render::parse_size;
 use anyhow::{anyhow, bail, Context as _, Result};
 use assao_compiler::bundle::{FORMAT, MANIFEST, MODULES_DIR};
 use assao_compiler::Target;
+use assao_model::locate::SpanIndex;
 use assao_model::settings::SetError;
 use assao_model::{Features, NormalSource, Quality, Settings, Stage};
 use assao_reference::scene::{DepthConvention, Scene};
@@ -339,8 +340,10 @@ impl BundleView {
                 e.code
             )
         })?;
+        let spans = SpanIndex::scan(&text);
         let m = Fields {
             path: &path,
+            spans: &spans,
             at: String::new(),
         };
         let root = m.map(&value)?;
@@ -390,9 +393,11 @@ impl BundleView {
     }
 }
 
-/// Field access into a parsed manifest, with errors naming the file and the field.
+/// Field access into a parsed manifest, with errors naming the file, the line and column of
+/// the field (of its structure, for a missing one) and the field.
 struct Fields<'a> {
     path: &'a Path,
+    spans: &'a SpanIndex,
     at: String,
 }
 
@@ -400,17 +405,21 @@ impl<'a> Fields<'a> {
     fn at(&self, at: String) -> Fields<'a> {
         Fields {
             path: self.path,
+            spans: self.spans,
             at,
         }
     }
 
+    /// `file:line:column` of `field` (a path from the root), or of what encloses it.
+    fn place(&self, field: &str) -> String {
+        let (line, column) = self.spans.position_of(field);
+        format!("{}:{line}:{column}", self.path.display())
+    }
+
     fn error(&self, field: &str, what: &str) -> anyhow::Error {
         let dot = if self.at.is_empty() { "" } else { "." };
-        anyhow!(
-            "{}: field `{}{dot}{field}` {what}",
-            self.path.display(),
-            self.at
-        )
+        let full = format!("{}{dot}{field}", self.at);
+        anyhow!("{}: field `{full}` {what}", self.place(&full))
     }
 
     fn map<'v>(&self, value: &'v Value) -> Result<&'v Map> {
@@ -418,7 +427,7 @@ impl<'a> Fields<'a> {
             Value::Map(map) => Ok(map),
             _ => Err(anyhow!(
                 "{}: `{}` is not a structure",
-                self.path.display(),
+                self.place(&self.at),
                 if self.at.is_empty() {
                     "(root)"
                 } else {

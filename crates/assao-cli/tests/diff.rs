@@ -242,7 +242,28 @@ fn what_is_not_a_bundle_is_an_error_naming_it() {
 
     std::fs::write(plain.join("manifest.ron"), "(format: \"assao-bundle\")").unwrap();
     let err = run(&["diff", s(&plain), s(&plain)], 2);
-    assert!(err.contains("field `modules` is missing"), "{err}");
+    assert!(
+        err.contains(&format!(
+            "{}:1:1: field `modules` is missing",
+            manifest.display()
+        )),
+        "{err}"
+    );
+
+    // A wrong field deep inside: its own line and column.
+    std::fs::write(
+        &manifest,
+        "(format: \"assao-bundle\",\n  modules: [\n    (slug: 7, targets: []),\n  ],\n)",
+    )
+    .unwrap();
+    let err = run(&["diff", s(&plain), s(&plain)], 2);
+    assert!(
+        err.contains(&format!(
+            "{}:3:6: field `modules[0].slug` is not a string",
+            manifest.display()
+        )),
+        "{err}"
+    );
 }
 
 #[test]
