@@ -75,7 +75,8 @@ enum Command {
 }
 
 fn main() {
-    if let Err(e) = dispatch(Cli::parse()) {
+    let cli = Cli::parse();
+    if let Err(e) = output::remove_temporaries_on_interrupt().and_then(|()| dispatch(cli)) {
         eprintln!("error: {e:#}");
         std::process::exit(1);
     }

@@ -1,20 +1,65 @@
 //! Output files: each is written under a hidden temporary name beside it and renamed into
 //! place, so a failed or interrupted write never leaves a half-written file under the asked
-//! name, and a failed write removes its temporary file.
+//! name; a failed write removes its temporary file, and so does Ctrl-C or SIGTERM once
+//! [`remove_temporaries_on_interrupt`] is installed.
 
 use anyhow::{bail, Context as _, Result};
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+/// The temporaries being written now (by any thread).
+static IN_FLIGHT: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+/// Makes Ctrl-C and SIGTERM remove the temporaries being written, then exit with status 130
+/// (the shell's code for an interrupted command).
+pub fn remove_temporaries_on_interrupt() -> Result<()> {
+    ctrlc::set_handler(|| {
+        remove_in_flight(|_| true);
+        eprintln!("interrupted; no output was left half-written");
+        std::process::exit(130);
+    })
+    .context("installing the Ctrl-C handler")
+}
+
+/// Removes the temporaries being written that `which` selects.
+fn remove_in_flight(which: impl Fn(&Path) -> bool) {
+    let in_flight = IN_FLIGHT.lock().unwrap_or_else(|e| e.into_inner());
+    for temp in in_flight.iter().filter(|p| which(p)) {
+        let _ = std::fs::remove_file(temp);
+    }
+}
+
+/// Registers a temporary in [`IN_FLIGHT`] for as long as it lives.
+struct InFlight(PathBuf);
+
+impl InFlight {
+    fn new(temp: PathBuf) -> Self {
+        let mut in_flight = IN_FLIGHT.lock().unwrap_or_else(|e| e.into_inner());
+        in_flight.push(temp.clone());
+        InFlight(temp)
+    }
+}
+
+impl Drop for InFlight {
+    fn drop(&mut self) {
+        let mut in_flight = IN_FLIGHT.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some(i) = in_flight.iter().position(|p| *p == self.0) {
+            in_flight.swap_remove(i);
+        }
+    }
+}
 
 /// Writes `path` through `write`, which gets the temporary path to fill. The name is checked
 /// (a final file name, not an existing directory) before anything is created.
 pub fn write_with(path: &Path, write: impl FnOnce(&Path) -> Result<()>) -> Result<()> {
     let target = destination(path)?;
-    let temp = temporary(&target)?;
-    let result = write(&temp).and_then(|()| {
-        std::fs::rename(&temp, &target).with_context(|| format!("writing {}", path.display()))
+    let temp = InFlight::new(temporary(&target)?);
+    let temp = &temp.0;
+    let result = write(temp).and_then(|()| {
+        std::fs::rename(temp, &target).with_context(|| format!("writing {}", path.display()))
     });
     if result.is_err() {
-        let _ = std::fs::remove_file(&temp);
+        let _ = std::fs::remove_file(temp);
     }
     result
 }
@@ -158,6 +203,28 @@ mod tests {
         std::os::unix::fs::symlink("loop", &loop_a).unwrap();
         let e = write_bytes(&loop_a, b"x").unwrap_err().to_string();
         assert!(e.contains("too many levels"), "{e}");
+    }
+
+    #[test]
+    fn an_interrupt_removes_the_temporaries_being_written() {
+        let tmp = tempfile::tempdir().unwrap();
+        let path = tmp.path().join("a.png");
+        write_with(&path, |temp| {
+            std::fs::write(temp, b"half")?;
+            assert!(IN_FLIGHT.lock().unwrap().iter().any(|p| p == temp));
+            // What the handler does before it exits (to this test's files only: the other
+            // tests write at the same time).
+            remove_in_flight(|p| p.starts_with(tmp.path()));
+            assert!(!temp.exists());
+            bail!("interrupted")
+        })
+        .unwrap_err();
+        assert!(!IN_FLIGHT
+            .lock()
+            .unwrap()
+            .iter()
+            .any(|p| p.starts_with(tmp.path())));
+        assert_eq!(std::fs::read_dir(tmp.path()).unwrap().count(), 0);
     }
 
     #[test]

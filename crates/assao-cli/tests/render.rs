@@ -569,3 +569,38 @@ fn bench_writes_table_csv_and_plot_naming_the_adapter() {
     let second = ok(&assao(&args));
     assert!(!second.contains("ray tracing"), "{second}");
 }
+
+#[cfg(unix)]
+#[test]
+fn an_interrupted_render_exits_130_and_leaves_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("big.png");
+    // About 12 s of CPU reference work: the interrupt comes long before it ends.
+    let child = std::process::Command::new(env!("CARGO_BIN_EXE_assao"))
+        .current_dir(common::repo())
+        .args([
+            "render",
+            "--scene",
+            "clutter",
+            "--size",
+            "2048x2048",
+            "--cpu",
+        ])
+        .arg("--out")
+        .arg(&out)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(700));
+    let sent = std::process::Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(sent.success());
+    let done = child.wait_with_output().unwrap();
+    let said = common::text(&done);
+    assert_eq!(done.status.code(), Some(130), "{said}");
+    assert!(said.contains("interrupted"), "{said}");
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+}
