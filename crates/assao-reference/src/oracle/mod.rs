@@ -19,8 +19,6 @@
 //! - §3.2 besides orthographic (P32 = 0) matrices, P33 ≠ 0 (not a pure perspective), P00 ≤ 0
 //!   (mirrored), P11 ≤ 0 (Y-flipped) and P23 = 0 (no depth translation) are rejected.
 //! - §3.3 `L_near` is floored at `MIN_RADIUS` like every radius, so radius 0 gives no infinities.
-//! - §4.2 `R_eff` uses the distance |P| of the centre before the precision pull (the spec
-//!   applies the pull "after this").
 //! - §4.5 depth edges in generate compare the neighbours with the centre's stored depth, not the
 //!   precision-pulled `P_z`; detail AO (§4.7) uses the pulled `P` as the spec says.
 //! - §4.9 step 2 (thin-feature fade) uses the final edges (depth × normal), unquantised.
@@ -33,6 +31,10 @@
 //!   the sub-texel fraction (typically to 8 bits), so compare those passes with a tolerance.
 //! - §2.2 a scissor with right or bottom 0 means the whole viewport; left > right or
 //!   top > bottom is an error.
+//!
+//! Not open, but easy to misread (the spec says it; ports get it wrong):
+//! - §4.2 `R_eff` uses the distance |P| of the centre before the precision pull (the spec
+//!   applies the pull "after this").
 
 mod apply;
 mod blur;
