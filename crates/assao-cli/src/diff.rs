@@ -55,7 +55,7 @@ pub struct DiffArgs {
     /// Render size of each scene.
     #[arg(long, default_value = "128x72", value_name = "WxH")]
     pub size: String,
-    /// Also write a difference image per preset and scene: DIR/<preset>.<scene>.png,
+    /// Also write a difference image per preset and scene: DIR/PRESET.SCENE.png,
     /// |new − old| × 8, clamped.
     #[arg(long, value_name = "DIR")]
     pub images: Option<PathBuf>,

@@ -2,7 +2,7 @@
 //! (`assao-spec.md`) independently of the WGSL templates, with every intermediate exposed so
 //! the GPU port can be checked pass by pass. Plus [`converged`], a many-tap estimator.
 //!
-//! The preset's [`Features`](assao_model::Features) choose the code path; its quality chooses
+//! The preset's [`Features`] choose the code path; its quality chooses
 //! the fixed tap count ([`Quality::fixed_taps`](assao_model::Quality::fixed_taps)), with
 //! ADAPTIVE meaning the base + importance + adaptive path.
 //!

@@ -173,7 +173,7 @@ impl Constants {
 }
 
 /// The 20 pattern rotation/scale matrices (spec §3.4), re-derived: for slice a and sub-index
-/// s, b = (0, 1, 4, 3, 2)[s], θ = (a + b/5)·π/2 + angle offset,
+/// s, b = `(0, 1, 4, 3, 2)[s]`, θ = (a + b/5)·π/2 + angle offset,
 /// k = (1 + (a − 1.5 + (b − 2)/5)·0.07)·radius offset, stored (k cos θ, −k sin θ, −k sin θ, −k cos θ).
 pub fn rot_scale_matrices(angle_offset: f32, radius_offset: f32) -> [[[f32; 4]; 5]; 4] {
     const MAP: [f32; 5] = [0.0, 1.0, 4.0, 3.0, 2.0];
