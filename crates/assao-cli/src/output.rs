@@ -1,7 +1,7 @@
 //! Output files: each is written under a hidden temporary name beside it and renamed into
 //! place, so a failed or interrupted write never leaves a half-written file under the asked
 //! name; a failed write removes its temporary file, and so does Ctrl-C or SIGTERM once
-//! [`remove_temporaries_on_interrupt`] is installed.
+//! [`remove_temporaries_on_interrupt`] is installed (for bundle directories too).
 
 use anyhow::{bail, Context as _, Result};
 use std::path::{Path, PathBuf};
@@ -10,11 +10,13 @@ use std::sync::Mutex;
 /// The temporaries being written now (by any thread).
 static IN_FLIGHT: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
 
-/// Makes Ctrl-C and SIGTERM remove the temporaries being written, then exit with status 130
-/// (the shell's code for an interrupted command).
+/// Makes Ctrl-C and SIGTERM remove the temporaries being written (files here, a bundle's
+/// directory in [`assao_compiler::bundle::abandon_writes`]), then exit with status 130 (the
+/// shell's code for an interrupted command).
 pub fn remove_temporaries_on_interrupt() -> Result<()> {
     ctrlc::set_handler(|| {
         remove_in_flight(|_| true);
+        assao_compiler::bundle::abandon_writes();
         eprintln!("interrupted; no output was left half-written");
         std::process::exit(130);
     })

@@ -223,3 +223,52 @@ fn check_of_a_file_and_a_missing_preset_directory_say_what_is_wrong_once() {
     // The cause once: the error's message holds it, so it is not also printed as a source.
     assert_eq!(err.matches("os error 2").count(), 1, "{err}");
 }
+
+#[cfg(unix)]
+#[test]
+fn an_interrupted_rebuild_leaves_a_whole_bundle_and_no_temporary() {
+    // SIGINT at delays spread over a rebuild (about 0.8 s in a debug build): whenever it
+    // lands, the command exits 130 (or 0, if it finished first), the name holds a whole
+    // bundle (the same inputs give the same bytes, old or new) and nothing is left beside it.
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("b");
+    ok(&assao(&["build", "--out", out.to_str().unwrap()]));
+    let whole = files(&out);
+    let mut interrupted = 0;
+    for step in 0..10 {
+        let child = std::process::Command::new(env!("CARGO_BIN_EXE_assao"))
+            .current_dir(common::repo())
+            .args(["build", "--out"])
+            .arg(&out)
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(std::time::Duration::from_millis(100 + 80 * step));
+        let sent = std::process::Command::new("kill")
+            .args(["-INT", &child.id().to_string()])
+            .status()
+            .unwrap();
+        let done = child.wait_with_output().unwrap();
+        let said = common::text(&done);
+        match done.status.code() {
+            Some(130) => {
+                interrupted += 1;
+                assert!(said.contains("interrupted"), "{said}");
+            }
+            // Finished before the signal came (the kill then finds no process or a zombie).
+            Some(0) => {}
+            other => panic!("exit {other:?} after SIGINT at step {step} ({sent}): {said}"),
+        }
+        assert!(
+            files(&out) == whole,
+            "step {step}: the bundle changed or is partial"
+        );
+        let entries: Vec<_> = std::fs::read_dir(tmp.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(entries, ["b"], "step {step}: left beside the bundle");
+    }
+    assert!(interrupted > 0, "no build was interrupted");
+}

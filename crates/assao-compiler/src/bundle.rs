@@ -29,6 +29,7 @@ use serde::Serialize;
 use sha2::{Digest, Sha256};
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
+use std::sync::{Mutex, MutexGuard};
 
 /// A user's text file (preset, manifest, table), refusing what is not a regular file: a
 /// device such as `/dev/zero` or a FIFO would be read without end.
@@ -818,21 +819,29 @@ impl Bundle {
             });
         }
         std::fs::create_dir_all(&parent).map_err(|e| Error::io(&parent, e))?;
+        // From here to the end of the swap, a Ctrl-C handler's `abandon_writes` waits.
+        let mut writes = WRITES.lock();
         remove_stale_siblings(&parent, &name);
         let tmp = parent.join(format!(".{name}.{TMP_TAG}-{}", std::process::id()));
         if tmp.exists() {
             std::fs::remove_dir_all(&tmp).map_err(|e| Error::io(&tmp, e))?;
         }
+        writes.push(tmp.clone());
         let result = self.write_into(&tmp).and_then(|()| {
             let old =
                 replacing.then(|| parent.join(format!(".{name}.{OLD_TAG}-{}", std::process::id())));
-            swap_into_place(&tmp, dir, old.as_deref(), |from, to| {
+            swap_into_place(&tmp, dir, old.as_deref(), exchange, |from, to| {
                 std::fs::rename(from, to)
             })
         });
-        if result.is_err() && tmp.exists() {
-            let _ = std::fs::remove_dir_all(&tmp);
+        // After an exchange `tmp` holds the previous bundle; after a failure, the unfinished one.
+        if tmp.exists() {
+            let removed = std::fs::remove_dir_all(&tmp).map_err(|e| Error::io(&tmp, e));
+            if result.is_ok() {
+                removed?;
+            }
         }
+        writes.retain(|p| *p != tmp);
         result
     }
 
@@ -895,25 +904,78 @@ impl Bundle {
     }
 }
 
-/// Renames the finished `tmp` to `dir`. With `old` (`dir` exists), the previous bundle is
-/// moved there first and removed after; if the final rename fails it is put back rather than
-/// leave nothing under `dir`. `rename` is `std::fs::rename` (a parameter so that a test can
-/// make it fail).
+/// Puts the finished `tmp` in place as `dir`. Where `dir` exists (`old` is given), the two are
+/// exchanged in one step where the OS and file system can (`exchange`; `tmp` then holds the
+/// previous bundle, for the caller to remove), so that `dir` names a complete bundle at every
+/// moment, even if the process is killed. Otherwise the previous bundle is renamed to `old`
+/// first and removed after; if the final rename fails it is put back rather than leave
+/// nothing under `dir`. `exchange` is [`exchange`] and `rename` `std::fs::rename`
+/// (parameters so that a test can make them fail).
 fn swap_into_place(
     tmp: &Path,
     dir: &Path,
     old: Option<&Path>,
+    exchange: impl Fn(&Path, &Path) -> std::io::Result<()>,
     rename: impl Fn(&Path, &Path) -> std::io::Result<()>,
 ) -> Result<(), Error> {
     let Some(old) = old else {
         return rename(tmp, dir).map_err(|e| Error::io(dir, e));
     };
+    // Any failure (not supported here, or a real error) falls back to the two renames, which
+    // report a real error themselves.
+    if exchange(tmp, dir).is_ok() {
+        return Ok(());
+    }
     rename(dir, old).map_err(|e| Error::io(dir, e))?;
     if let Err(e) = rename(tmp, dir) {
         let _ = rename(old, dir);
         return Err(Error::io(dir, e));
     }
     std::fs::remove_dir_all(old).map_err(|e| Error::io(old, e))
+}
+
+/// Exchanges two directories in one step: Linux's `renameat2` with `RENAME_EXCHANGE`.
+#[cfg(all(target_os = "linux", target_env = "gnu"))]
+fn exchange(a: &Path, b: &Path) -> std::io::Result<()> {
+    use nix::fcntl::{renameat2, RenameFlags, AT_FDCWD};
+    renameat2(AT_FDCWD, a, AT_FDCWD, b, RenameFlags::RENAME_EXCHANGE).map_err(Into::into)
+}
+
+/// Where the OS has no exchange of two paths: always an error, so the renames are used.
+#[cfg(not(all(target_os = "linux", target_env = "gnu")))]
+fn exchange(_: &Path, _: &Path) -> std::io::Result<()> {
+    Err(std::io::ErrorKind::Unsupported.into())
+}
+
+/// The temporary directories of the bundle writes in progress. A write holds the lock from
+/// choosing its temporary to the end of its swap, so [`abandon_writes`] never finds a bundle
+/// half swapped.
+static WRITES: Writes = Writes(Mutex::new(Vec::new()));
+
+struct Writes(Mutex<Vec<PathBuf>>);
+
+impl Writes {
+    fn lock(&self) -> MutexGuard<'_, Vec<PathBuf>> {
+        self.0.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
+    /// Waits for a write in progress to finish, removes what is left of the temporaries and
+    /// keeps the lock, so that no write starts after it.
+    fn abandon(&self) {
+        let mut writes = self.lock();
+        for tmp in writes.drain(..) {
+            let _ = std::fs::remove_dir_all(tmp);
+        }
+        std::mem::forget(writes);
+    }
+}
+
+/// For a Ctrl-C or SIGTERM handler that exits next: waits for a bundle write in progress to
+/// finish (a bundle's files are in memory by then, so that takes milliseconds), removes its
+/// temporary directory and blocks any later write, so that the process leaves neither a
+/// half-written bundle nor a temporary behind.
+pub fn abandon_writes() {
+    WRITES.abandon();
 }
 
 /// The tags of [`Bundle::write`]'s sibling directories, `.NAME.TAG-PID`: the bundle being
@@ -1009,7 +1071,7 @@ mod tests {
             }
             std::fs::rename(from, to)
         };
-        let e = swap_into_place(&tmp, &dir, Some(&old), rename).unwrap_err();
+        let e = swap_into_place(&tmp, &dir, Some(&old), unsupported, rename).unwrap_err();
         assert!(e.to_string().contains("injected failure"), "{e}");
         assert_eq!(calls.get(), 3);
         assert_eq!(text_of(&dir), "previous");
@@ -1017,8 +1079,65 @@ mod tests {
         assert_eq!(text_of(&tmp), "new", "the caller removes the temporary");
 
         // Without a failure the new bundle replaces the previous one, which is removed.
-        swap_into_place(&tmp, &dir, Some(&old), |f, t| std::fs::rename(f, t)).unwrap();
+        swap_into_place(&tmp, &dir, Some(&old), unsupported, |f, t| {
+            std::fs::rename(f, t)
+        })
+        .unwrap();
         assert_eq!(text_of(&dir), "new");
         assert!(!old.exists() && !tmp.exists());
+    }
+
+    /// An exchange that is never available (the fallback path).
+    fn unsupported(_: &Path, _: &Path) -> std::io::Result<()> {
+        Err(std::io::ErrorKind::Unsupported.into())
+    }
+
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    #[test]
+    fn replacing_a_bundle_exchanges_the_two_directories_in_one_step() {
+        let root = tempfile::tempdir().unwrap();
+        let (tmp, dir, old) = (
+            root.path().join("tmp"),
+            root.path().join("bundle"),
+            root.path().join("old"),
+        );
+        dir_with(&tmp, "new");
+        dir_with(&dir, "previous");
+        // No rename is made: the exchange alone swaps them.
+        let no_rename = |_: &Path, _: &Path| -> std::io::Result<()> { panic!("renamed") };
+        swap_into_place(&tmp, &dir, Some(&old), exchange, no_rename).unwrap();
+        assert_eq!(text_of(&dir), "new");
+        assert_eq!(
+            text_of(&tmp),
+            "previous",
+            "the caller removes the previous bundle"
+        );
+        assert!(!old.exists());
+    }
+
+    #[test]
+    fn abandoning_writes_waits_for_the_write_in_progress_and_removes_its_temporary() {
+        let root = tempfile::tempdir().unwrap();
+        let tmp = root.path().join(".b.assao-tmp-1");
+        dir_with(&tmp, "half");
+        let writes = Writes(Mutex::new(Vec::new()));
+        let abandoned = std::sync::atomic::AtomicBool::new(false);
+        std::thread::scope(|scope| {
+            let mut guard = writes.lock();
+            guard.push(tmp.clone());
+            scope.spawn(|| {
+                writes.abandon();
+                abandoned.store(true, std::sync::atomic::Ordering::SeqCst);
+            });
+            // The handler waits while the write holds the lock.
+            std::thread::sleep(std::time::Duration::from_millis(50));
+            assert!(!abandoned.load(std::sync::atomic::Ordering::SeqCst));
+            assert!(tmp.exists());
+            drop(guard);
+        });
+        assert!(abandoned.load(std::sync::atomic::Ordering::SeqCst));
+        assert!(!tmp.exists());
+        // The lock stays taken: no write starts after an abandon.
+        assert!(writes.0.try_lock().is_err());
     }
 }
