@@ -1,6 +1,7 @@
 //! Where the AO is computed: the GPU through the runtime, or the CPU oracle (`--cpu`); and the
 //! preset and setting options every rendering command shares.
 
+use crate::memory;
 use anyhow::{bail, Context as _, Result};
 use assao_model::settings::SetError;
 use assao_model::{NormalSource, PassKey, Stage};
@@ -89,6 +90,8 @@ pub enum Engine {
         /// The passes `shaders` was chosen for, so that a run of frames with one preset
         /// renders and validates a custom preset's modules once, not per frame.
         keys: Vec<PassKey>,
+        /// The adapter's memory is host memory (a CPU adapter such as lavapipe).
+        on_cpu: bool,
     },
     Cpu,
 }
@@ -139,7 +142,19 @@ impl Engine {
             effect,
             shaders: ShaderSource::Embedded,
             keys: Vec::new(),
+            on_cpu: adapter.get_info().device_type == wgpu::DeviceType::Cpu,
         })
+    }
+
+    /// Refuses a frame of `size` (the value of `option`) that would not fit in the host's
+    /// available memory on this engine, with `extra` bytes held beside it (a sheet's tiles).
+    pub fn check_memory(&self, option: &str, size: [u32; 2], extra: u64) -> Result<()> {
+        let per_px = match self {
+            Engine::Cpu => memory::CPU_ORACLE_BYTES_PER_PX,
+            Engine::Gpu { on_cpu: true, .. } => memory::CPU_ADAPTER_BYTES_PER_PX,
+            Engine::Gpu { .. } => memory::GPU_HOST_BYTES_PER_PX,
+        };
+        memory::check(option, size, per_px, extra, memory::available())
     }
 
     /// The AO of one frame, one byte per pixel.
@@ -156,6 +171,7 @@ impl Engine {
                 effect,
                 shaders,
                 keys,
+                ..
             } => {
                 let wanted_keys = pass_keys_for(preset)?;
                 if *keys != wanted_keys {

@@ -15,6 +15,7 @@ mod build;
 mod diff;
 mod engine;
 mod images;
+mod memory;
 mod output;
 mod projection;
 mod render;

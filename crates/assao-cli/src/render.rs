@@ -156,8 +156,9 @@ pub fn render(args: RenderArgs) -> Result<()> {
     let scene = load_scene(&args.scene)?;
     let preset = args.effect.preset()?;
     let settings = args.effect.settings(&preset)?;
-    let frame = scene.render(size, args.scene_args.convention());
     let mut engine = Engine::new(args.effect.cpu)?;
+    engine.check_memory("--size", size, 0)?;
+    let frame = scene.render(size, args.scene_args.convention());
     let ao = ao_of(&mut engine, &frame, &args.scene_args, &preset, &settings)?;
     images::save_grey(&args.out, size, &ao)?;
     println!(
@@ -176,8 +177,11 @@ pub fn sheet(args: SheetArgs) -> Result<()> {
     let presets = Preset::builtin();
     let scenes = Scene::builtin();
     // Before the GPU is opened: a grid too large fails at once.
-    images::grid_size(size, presets.len() * scenes.len(), presets.len() as u32)?;
+    let grid = images::grid_size(size, presets.len() * scenes.len(), presets.len() as u32)?;
     let mut engine = Engine::new(args.cpu)?;
+    // Beside each frame: the tiles so far (a byte a pixel) and the sheet they make.
+    let tiles_bytes = 2 * u64::from(grid[0]) * u64::from(grid[1]);
+    engine.check_memory("--size", size, tiles_bytes)?;
     let mut tiles = Vec::new();
     for scene in &scenes {
         let frame = scene.render(size, args.scene_args.convention());

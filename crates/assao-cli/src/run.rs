@@ -116,6 +116,7 @@ pub fn run(args: RunArgs) -> Result<()> {
         scissor,
     };
     let mut engine = Engine::new(args.effect.cpu)?;
+    engine.check_memory(&args.depth.display().to_string(), size, 0)?;
     let ao = engine.ao(&input, &preset, &settings)?;
     images::save_grey(&args.out, size, &ao)?;
     println!(
