@@ -6,7 +6,8 @@ use anyhow::{bail, Result};
 
 /// Peak host memory a pixel of `assao render` costs on each engine: upper bounds of what
 /// `tests/memory.rs` measures (the growth of the peak resident set between two sizes, over the
-/// growth in pixels), with about 15 % to spare; the same test fails if one is exceeded.
+/// growth in pixels; the test fails if a figure is exceeded), 16 % and 24 % above the peaks of
+/// release builds at 8192x8192 (96 and 135 bytes a pixel, `/usr/bin/time -f %M`).
 /// The CPU oracle: the scene's buffers (48 bytes a pixel) and the oracle's planes.
 pub const CPU_ORACLE_BYTES_PER_PX: u64 = 112;
 /// The GPU path on an adapter whose memory is host memory (lavapipe): the scene, the uploads,
