@@ -176,10 +176,8 @@ pub fn load_normals(path: &Path) -> Result<(Vec<[f32; 3]>, [u32; 2])> {
 /// Writes one byte per pixel as greyscale: PNG, or EXR (float) by extension. Written to a
 /// temporary file first and renamed ([`crate::output`]).
 pub fn save_grey(path: &Path, size: [u32; 2], bytes: &[u8]) -> Result<()> {
-    let exr = path
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("exr"));
-    let img: image::DynamicImage = if exr {
+    let format = output_format(path)?;
+    let img: image::DynamicImage = if format == image::ImageFormat::OpenExr {
         let floats: Vec<f32> = bytes.iter().flat_map(|&b| [b as f32 / 255.0; 3]).collect();
         image::Rgb32FImage::from_raw(size[0], size[1], floats)
             .context("image size")?
@@ -189,15 +187,29 @@ pub fn save_grey(path: &Path, size: [u32; 2], bytes: &[u8]) -> Result<()> {
             .context("image size")?
             .into()
     };
-    let format = if exr {
-        image::ImageFormat::OpenExr
-    } else {
-        image::ImageFormat::Png
-    };
-    crate::output::write_with(path, |temp| {
-        img.save_with_format(temp, format)
-            .with_context(|| format!("writing {}", path.display()))
-    })
+    // Encoded in memory, then written in one call that reports every error: `image`'s own
+    // file writer buffers, and an error of the last buffer's write (a full disk) is lost
+    // when the buffer is dropped, leaving a short file and a success.
+    let mut encoded = std::io::Cursor::new(Vec::new());
+    img.write_to(&mut encoded, format)
+        .map_err(|e| anyhow::anyhow!("encoding {}: {e}", path.display()))?;
+    crate::output::write_bytes(path, encoded.into_inner())
+}
+
+/// The format an image output is written in, from its extension: `.png` (8-bit grey) or
+/// `.exr`; any other name is refused rather than written as PNG under it.
+pub fn output_format(path: &Path) -> Result<image::ImageFormat> {
+    let ext = path
+        .extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase());
+    match ext.as_deref() {
+        Some("png") => Ok(image::ImageFormat::Png),
+        Some("exr") => Ok(image::ImageFormat::OpenExr),
+        _ => bail!(
+            "{}: an image output is PNG (name it .png, 8-bit grey) or EXR (.exr)",
+            path.display()
+        ),
+    }
 }
 
 const GUTTER: u32 = 2;

@@ -97,8 +97,15 @@ fn destination(path: &Path) -> Result<PathBuf> {
     bail!("{}: too many levels of symbolic links", path.display())
 }
 
-/// The temporary sibling of `path` (its parent directory created).
-fn temporary(path: &Path) -> Result<PathBuf> {
+/// Checks that `path` can be written as an output (a file name, not a directory, FIFO or
+/// device, under directories that exist or can be made), so that a command refuses a bad
+/// `--out` before its work rather than after.
+pub fn check(path: &Path) -> Result<()> {
+    check_target(&destination(path)?).map(drop)
+}
+
+/// [`check`] of a destination; its file name and the directory it goes in.
+fn check_target(path: &Path) -> Result<(&std::ffi::OsStr, &Path)> {
     let name = path
         .file_name()
         .with_context(|| format!("{}: not a file name", path.display()))?;
@@ -112,6 +119,25 @@ fn temporary(path: &Path) -> Result<PathBuf> {
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(Path::new("."));
+    // The nearest existing ancestor must be a directory for the rest to be made in it.
+    let mut up = Some(dir);
+    while let Some(d) = up.filter(|d| !d.as_os_str().is_empty()) {
+        match std::fs::metadata(d) {
+            Ok(meta) if meta.is_dir() => break,
+            Ok(_) => bail!(
+                "{}: {} is a file, not a directory",
+                path.display(),
+                d.display()
+            ),
+            Err(_) => up = d.parent(),
+        }
+    }
+    Ok((name, dir))
+}
+
+/// The temporary sibling of `path` (its parent directory created).
+fn temporary(path: &Path) -> Result<PathBuf> {
+    let (name, dir) = check_target(path)?;
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     Ok(dir.join(temporary_name(&name.to_string_lossy())))
 }

@@ -604,3 +604,59 @@ fn an_interrupted_render_exits_130_and_leaves_nothing() {
     assert!(said.contains("interrupted"), "{said}");
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
 }
+
+#[cfg(target_os = "linux")]
+#[test]
+fn an_image_write_cut_short_fails_and_leaves_nothing() {
+    // A file-size limit of 1 KiB (SIGXFSZ ignored, so the write fails with EFBIG) stands in
+    // for a full disk: the PNG (about 1.8 KB) cannot be written whole. The command must fail
+    // and leave neither the image nor its temporary (image's own buffered file writer once
+    // lost that error and left 1024 bytes under the name with exit 0).
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("ao.png");
+    let done = std::process::Command::new("bash")
+        .current_dir(common::repo())
+        .arg("-c")
+        .arg(r#"trap '' XFSZ; ulimit -f 1; exec "$0" "$@""#)
+        .arg(env!("CARGO_BIN_EXE_assao"))
+        .args([
+            "render", "--scene", "pillars", "--size", "128x72", "--cpu", "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let said = common::text(&done);
+    assert_eq!(done.status.code(), Some(1), "{said}");
+    assert!(said.contains("File too large"), "{said}");
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+}
+
+#[test]
+fn an_output_the_tool_cannot_write_is_refused_before_the_work() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("plain");
+    std::fs::write(&file, "x").unwrap();
+    let cases = [
+        (dir.path().join("ao.jpg"), "an image output is PNG"),
+        (dir.path().join("ao"), "an image output is PNG"),
+        (file.join("ao.png"), "plain is a file, not a directory"),
+        (dir.path().to_owned(), "an image output is PNG"),
+    ];
+    for (out, needle) in cases {
+        let o = out.to_str().unwrap();
+        for args in [
+            &[
+                "render", "--scene", "pillars", "--size", "64x36", "--out", o,
+            ][..],
+            &["sheet", "--size", "16x9", "--out", o][..],
+        ] {
+            let done = assao(args);
+            let said = common::text(&done);
+            assert_eq!(done.status.code(), Some(1), "{args:?}: {said}");
+            assert!(said.contains(needle), "{args:?}: {said}");
+            // Refused before the engine opened.
+            assert!(!said.contains("GPU:"), "{args:?}: {said}");
+        }
+    }
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+}
