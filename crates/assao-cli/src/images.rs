@@ -14,9 +14,12 @@ fn open(path: &Path) -> Result<image::DynamicImage> {
         .map_err(|e| anyhow::anyhow!("{}: not a readable EXR or PNG image: {e}", path.display()))
 }
 
-/// True when the file starts with the OpenEXR magic number.
+/// True when the file starts with the OpenEXR magic number; an error for anything but a
+/// regular file (a FIFO would block here for ever).
 fn is_exr(path: &Path) -> Result<bool> {
     use std::io::Read as _;
+    assao_compiler::bundle::regular_file(path)
+        .with_context(|| format!("{}: cannot read", path.display()))?;
     let mut magic = [0u8; 4];
     let mut file =
         std::fs::File::open(path).with_context(|| format!("{}: cannot open", path.display()))?;

@@ -109,8 +109,13 @@ pub fn load_scene(name: &str) -> Result<Scene> {
     }
     Scene::builtin_named(name).with_context(|| {
         let names: Vec<String> = Scene::builtin().into_iter().map(|s| s.name).collect();
+        let what = if path.exists() {
+            "not a regular file"
+        } else {
+            "no such file"
+        };
         format!(
-            "--scene {name}: no such file and not a built-in scene ({})",
+            "--scene {name}: {what} and not a built-in scene ({})",
             names.join(", ")
         )
     })

@@ -660,3 +660,53 @@ fn an_output_the_tool_cannot_write_is_refused_before_the_work() {
     }
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
 }
+
+#[cfg(unix)]
+#[test]
+fn inputs_that_are_not_regular_files_are_refused_not_waited_on() {
+    let dir = tempfile::tempdir().unwrap();
+    let fifo = dir.path().join("depth.exr");
+    assert!(std::process::Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap()
+        .success());
+    let out = dir.path().join("ao.png");
+    let (f, o) = (fifo.to_str().unwrap(), out.to_str().unwrap());
+    // Under `timeout`: a read of the FIFO would wait for a writer for ever.
+    let limited = |args: &[&str]| {
+        std::process::Command::new("timeout")
+            .arg("60")
+            .arg(env!("CARGO_BIN_EXE_assao"))
+            .args(args)
+            .current_dir(common::repo())
+            .output()
+            .unwrap()
+    };
+    let run = limited(&[
+        "run", "--depth", f, "--fov-y", "60", "--near", "0.1", "--out", o,
+    ]);
+    fails(&run, "depth.exr: cannot read: not a regular file");
+    let depth = dir.path().join("d.png");
+    image::ImageBuffer::<image::Luma<u16>, _>::from_pixel(8, 8, image::Luma([30000]))
+        .save(&depth)
+        .unwrap();
+    let d = depth.to_str().unwrap();
+    let normals = limited(&[
+        "run",
+        "--depth",
+        d,
+        "--normals",
+        f,
+        "--fov-y",
+        "60",
+        "--near",
+        "0.1",
+        "--out",
+        o,
+    ]);
+    fails(&normals, "depth.exr: cannot read: not a regular file");
+    let scene = limited(&["render", "--scene", f, "--out", o]);
+    fails(&scene, "not a regular file and not a built-in scene");
+    assert!(!out.exists());
+}

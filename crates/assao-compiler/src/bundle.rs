@@ -34,13 +34,26 @@ use std::sync::{Mutex, MutexGuard};
 /// A user's text file (preset, manifest, table), refusing what is not a regular file: a
 /// device such as `/dev/zero` or a FIFO would be read without end.
 pub fn read_text_file(path: &Path) -> std::io::Result<String> {
-    if !std::fs::metadata(path)?.is_file() {
-        return Err(std::io::Error::new(
-            std::io::ErrorKind::InvalidInput,
-            "not a regular file",
-        ));
-    }
+    regular_file(path)?;
     std::fs::read_to_string(path)
+}
+
+/// [`read_text_file`] for bytes (a bundle's module files).
+pub fn read_file(path: &Path) -> std::io::Result<Vec<u8>> {
+    regular_file(path)?;
+    std::fs::read(path)
+}
+
+/// An error unless `path` is a regular file (after links): a FIFO would block its reader
+/// for ever, a device such as `/dev/zero` would be read without end.
+pub fn regular_file(path: &Path) -> std::io::Result<()> {
+    if std::fs::metadata(path)?.is_file() {
+        return Ok(());
+    }
+    Err(std::io::Error::new(
+        std::io::ErrorKind::InvalidInput,
+        "not a regular file",
+    ))
 }
 
 /// The manifest's `format` value; a directory whose manifest has it is a bundle.
