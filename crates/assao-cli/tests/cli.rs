@@ -272,3 +272,33 @@ fn an_interrupted_rebuild_leaves_a_whole_bundle_and_no_temporary() {
     }
     assert!(interrupted > 0, "no build was interrupted");
 }
+
+#[cfg(unix)]
+#[test]
+fn a_build_through_a_symbolic_link_replaces_the_bundle_it_points_to() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (real, link) = (tmp.path().join("real"), tmp.path().join("link"));
+    ok(&assao(&["build", "--out", real.to_str().unwrap()]));
+    std::os::unix::fs::symlink("real", &link).unwrap();
+    std::fs::write(real.join("modules/stale.wgsl"), "old").unwrap();
+    ok(&assao(&["build", "--out", link.to_str().unwrap()]));
+    assert!(std::fs::symlink_metadata(&link)
+        .unwrap()
+        .file_type()
+        .is_symlink());
+    assert!(
+        !real.join("modules/stale.wgsl").exists(),
+        "the bundle was not replaced"
+    );
+    // A dangling link gets its bundle where it points.
+    let dangling = tmp.path().join("dangling");
+    std::os::unix::fs::symlink("made", &dangling).unwrap();
+    ok(&assao(&["build", "--out", dangling.to_str().unwrap()]));
+    assert!(tmp.path().join("made/manifest.ron").is_file());
+    let mut names: Vec<_> = std::fs::read_dir(tmp.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    names.sort();
+    assert_eq!(names, ["dangling", "link", "made", "real"]);
+}
