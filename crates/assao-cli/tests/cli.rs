@@ -215,7 +215,16 @@ fn check_of_a_file_and_a_missing_preset_directory_say_what_is_wrong_once() {
     assert!(!out.status.success());
     let text =
         String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr);
-    assert!(text.contains("notes.txt is not a directory"), "{text}");
+    assert!(text.contains("notes.txt: is not an ASSAO bundle"), "{text}");
+    assert!(!text.contains("run `assao build"), "{text}");
+    assert_eq!(text.matches("not an ASSAO bundle").count(), 1, "{text}");
+    // A directory that is not a bundle: the same, not a list of differences.
+    let other = tmp.path().join("src");
+    std::fs::create_dir(&other).unwrap();
+    std::fs::write(other.join("main.rs"), "fn main() {}").unwrap();
+    let out = assao(&["build", "--check", other.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1), "{}", common::text(&out));
+    assert!(common::text(&out).contains("src: is not an ASSAO bundle"));
     let missing = tmp.path().join("missing");
     let out = assao(&["build", "--presets", missing.to_str().unwrap()]);
     assert!(!out.status.success());

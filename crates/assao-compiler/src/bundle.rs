@@ -875,13 +875,17 @@ impl Bundle {
     /// Compares with a bundle on disk: the differences (missing, extra or changed files), empty
     /// when `dir` is up to date.
     pub fn check(&self, dir: &Path) -> Result<Vec<String>, Error> {
-        if !dir.is_dir() {
-            let what = if dir.exists() {
-                "is not a directory"
-            } else {
-                "does not exist"
-            };
-            return Ok(vec![format!("{} {what}", dir.display())]);
+        if !dir.exists() {
+            return Ok(vec![format!("{} does not exist", dir.display())]);
+        }
+        // Something else there is an error, not a difference: a build would refuse it too.
+        if !is_bundle(dir)? {
+            return Err(Error::Bundle {
+                path: dir.display().to_string(),
+                message: format!(
+                    "is not an ASSAO bundle (no {MANIFEST} with format \"{FORMAT}\"), so there is nothing to check"
+                ),
+            });
         }
         let mut on_disk = BTreeSet::new();
         for sub in [dir.to_owned(), dir.join(MODULES_DIR)] {
