@@ -164,6 +164,8 @@ fn a_partial_that_includes_itself_is_an_error_not_a_stack_overflow() {
     for (file, include) in [
         ("generate.wgsl.hbs", "{{> generate}}"),
         ("edges.wgsl.hbs", "{{~> generate }}"),
+        // A partial block includes its partial as well.
+        ("common.wgsl.hbs", "{{#> common}}{{/common}}"),
     ] {
         let dir = broken_templates(|t| format!("{t}\n{include}\n"), file);
         let err = TemplateSet::from_dir(dir.path())
@@ -173,6 +175,35 @@ fn a_partial_that_includes_itself_is_an_error_not_a_stack_overflow() {
         assert!(
             text.starts_with(&format!("{}/", dir.path().display()))
                 && text.contains("includes itself"),
+            "{text}"
+        );
+    }
+}
+
+#[test]
+fn constructs_handlebars_would_recurse_on_are_errors_not_a_stack_overflow() {
+    // Each would overflow the stack (an abort, not an error) in handlebars' parser or
+    // renderer: an inline partial that includes itself, a dynamic partial, and blocks nested
+    // thousands deep (directly or as a chain of `else if`).
+    let deep = "{{#if true}}".repeat(3000) + &"{{/if}}".repeat(3000);
+    let chain = "{{#if a}}".to_owned() + &"{{else if a}}".repeat(3000) + "{{/if}}";
+    for (addition, needle) in [
+        (
+            "{{#*inline \"loop\"}}x{{> loop}}{{/inline}}\n{{> loop}}".to_owned(),
+            "inline partials",
+        ),
+        ("{{> (lookup this \"p\")}}".to_owned(), "dynamic partials"),
+        (deep, "blocks nest 33 deep"),
+        (chain, "blocks nest 33 deep"),
+    ] {
+        let dir = broken_templates(|t| format!("{t}\n{addition}\n"), "blur.wgsl.hbs");
+        let err = TemplateSet::from_dir(dir.path())
+            .err()
+            .unwrap_or_else(|| panic!("{needle}: accepted"));
+        let text = err.to_string();
+        assert!(
+            text.starts_with(&format!("{}/blur.wgsl.hbs:", dir.path().display()))
+                && text.contains(needle),
             "{text}"
         );
     }

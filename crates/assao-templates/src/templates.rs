@@ -116,6 +116,14 @@ impl TemplateSet {
         registry.register_escape_fn(handlebars::no_escape);
         let mut raw = BTreeMap::new();
         for (index, (name, text)) in sources.into_iter().enumerate() {
+            // Before handlebars parses it: parsing recurses too.
+            if let Some((line, message)) = unsupported_construct(&text) {
+                return Err(Error::Template {
+                    file: in_dir(name),
+                    line,
+                    message,
+                });
+            }
             registry
                 .register_template_string(partial_name(name), instrument(index, &text))
                 .map_err(|e| Error::Template {
@@ -178,14 +186,16 @@ fn file_of_partial(partial: &str) -> Option<&'static str> {
         .find(|f| partial_name(f) == partial)
 }
 
-/// The partials a template includes (`{{> name}}`, `{{~> name}}`), with their 1-based lines.
+/// The partials a template includes (`{{> name}}`, `{{~> name}}`, and partial blocks
+/// `{{#> name}}`), with their 1-based lines.
 fn includes(text: &str) -> Vec<(&str, usize)> {
     let mut out = Vec::new();
     for (i, line) in text.lines().enumerate() {
         let mut rest = line;
         while let Some(at) = rest.find("{{") {
             rest = rest[at + 2..].trim_start_matches('~').trim_start();
-            if let Some(after) = rest.strip_prefix('>') {
+            let tag = rest.strip_prefix('#').unwrap_or(rest).trim_start();
+            if let Some(after) = tag.strip_prefix('>') {
                 let after = after.trim_start();
                 let end = after
                     .find(|c: char| !(c.is_ascii_alphanumeric() || c == '_' || c == '-'))
@@ -195,6 +205,68 @@ fn includes(text: &str) -> Vec<(&str, usize)> {
         }
     }
     out
+}
+
+/// The deepest block nesting a template may have. Handlebars parses and renders blocks by
+/// recursion, so thousands of levels overflow the stack; the templates here nest 3 deep.
+const MAX_NESTING: usize = 32;
+
+/// What handlebars could recurse on without end or too deep, which the templates do not
+/// need: inline partials (`{{#*inline}}`, which may include themselves), dynamic partials
+/// (`{{> (expr)}}`, whose target is not known before rendering) and blocks nested deeper than
+/// [`MAX_NESTING`] (each `{{else if}}` of a chain counts as one more level, as handlebars nests
+/// it). The 1-based line and a message.
+fn unsupported_construct(text: &str) -> Option<(usize, String)> {
+    // Levels each open block adds: 1, plus 1 for each `else <helper>` of its chain.
+    let mut open: Vec<usize> = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        let mut rest = line;
+        while let Some(at) = rest.find("{{") {
+            rest = rest[at + 2..]
+                .trim_start_matches('{')
+                .trim_start_matches('~')
+                .trim_start();
+            if rest.starts_with("#*") {
+                return Some((
+                    i + 1,
+                    "inline partials (`{{#*inline}}`) are not supported: write the text where it is used, or in one of the template files as a partial".into(),
+                ));
+            }
+            let tag = rest.strip_prefix('#').unwrap_or(rest).trim_start();
+            if tag
+                .strip_prefix('>')
+                .is_some_and(|t| t.trim_start().starts_with('('))
+            {
+                return Some((
+                    i + 1,
+                    "dynamic partials (`{{> (...)}}`) are not supported: name the partial".into(),
+                ));
+            }
+            if rest.starts_with('!') {
+                continue;
+            }
+            if rest.starts_with('#') {
+                open.push(1);
+            } else if rest.starts_with('/') {
+                open.pop();
+            } else if let Some(after) = rest.strip_prefix("else") {
+                let helper = after.trim_start();
+                if !helper.is_empty() && !helper.starts_with('}') && !helper.starts_with('~') {
+                    if let Some(top) = open.last_mut() {
+                        *top += 1;
+                    }
+                }
+            }
+            let depth: usize = open.iter().sum();
+            if depth > MAX_NESTING {
+                return Some((
+                    i + 1,
+                    format!("blocks nest {depth} deep here, more than the {MAX_NESTING} supported (count each `else if` of a chain as one level)"),
+                ));
+            }
+        }
+    }
+    None
 }
 
 /// A template that includes itself through its partials (handlebars would recurse until the
