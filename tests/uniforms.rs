@@ -3,6 +3,7 @@
 use assao_model::constants::{self, FIELDS};
 use assao_model::uniforms::{
     pack_constants, scissors, sizes, FrameInputs, InputError, Projection, ProjectionError,
+    VIEW_RANGE,
 };
 use assao_model::{kernel, DepthPrecision, NormalSource, Preset, Settings};
 
@@ -84,6 +85,31 @@ fn unsupported_projections_are_rejected() {
         Projection::from_columns(nan),
         Err(ProjectionError::NotFinite)
     );
+    // Finite, but out of f32's reach once squared: a near plane too close or too far, a field
+    // of view whose tangent overflows. The range's ends themselves are accepted, both
+    // conventions, finite and infinite far planes.
+    let out = |m| {
+        matches!(
+            Projection::from_columns(m),
+            Err(ProjectionError::OutOfRange { .. })
+        )
+    };
+    for lh in [true, false] {
+        for far in [1e3, f32::INFINITY] {
+            assert!(out(perspective(lh, 1e-20, far, [1.0, 1.0])), "near 1e-20");
+            assert!(out(reversed(perspective(lh, 1e-20, far, [1.0, 1.0]))));
+            assert!(!out(perspective(lh, VIEW_RANGE.0, far, [1.0, 1.0])));
+            assert!(!out(reversed(perspective(lh, 1e-3, far, [1.0, 1.0]))));
+        }
+        assert!(
+            out(perspective(lh, 1e19, f32::INFINITY, [1.0, 1.0])),
+            "near 1e19"
+        );
+        assert!(!out(perspective(lh, 1e17, f32::INFINITY, [1.0, 1.0])));
+    }
+    let mut wide = perspective(true, 0.1, 100.0, [1.0, 1.0]);
+    wide[0][0] = 1e-40;
+    assert!(out(wide), "1 / P00 = inf");
 }
 
 #[test]

@@ -18,7 +18,13 @@ pub enum ProjectionError {
     Flipped(f32, f32),
     #[error("the projection's depth terms are degenerate (P22 = {0}, P23 = {1})")]
     DegenerateDepth(f32, f32),
+    #[error("the projection's {what} is {value:e}, outside 2^-60..=2^60 ({:e} to {:e}), where the effect's f32 arithmetic (which squares view-space distances) stays normal", VIEW_RANGE.0, VIEW_RANGE.1)]
+    OutOfRange { what: &'static str, value: f32 },
 }
+
+/// The magnitudes a view-space quantity may have (the tangents of the half field of view, the
+/// near plane's depth): their squares, which the effect forms, stay normal f32 numbers.
+pub const VIEW_RANGE: (f32, f32) = (1.0 / (1u64 << 60) as f32, (1u64 << 60) as f32);
 
 /// What the shaders need of a perspective projection with [0, 1] clip depth (D3D, Vulkan,
 /// WebGPU, Metal): left- or right-handed, standard or reversed Z, finite or infinite far.
@@ -90,11 +96,29 @@ impl Projection {
         if mul == 0.0 {
             return Err(ProjectionError::DegenerateDepth(a, b));
         }
-        Ok(Projection {
+        let projection = Projection {
             depth_mul: mul,
             depth_add: add,
             tan_half_fov: [1.0 / p00, 1.0 / p11],
-        })
+        };
+        let in_range = |what, value: f32| {
+            if value.is_finite() && (VIEW_RANGE.0..=VIEW_RANGE.1).contains(&value.abs()) {
+                Ok(())
+            } else {
+                Err(ProjectionError::OutOfRange { what, value })
+            }
+        };
+        in_range("tan(fov x / 2) (1 / P00)", projection.tan_half_fov[0])?;
+        in_range("tan(fov y / 2) (1 / P11)", projection.tan_half_fov[1])?;
+        // The near plane is the nearer of the two depth ends (0 and 1) in front of the camera;
+        // the other is the far plane, which may be infinite.
+        let near = [0.0, 1.0]
+            .map(|d| projection.view_depth(d))
+            .into_iter()
+            .filter(|z| *z > 0.0)
+            .fold(f32::INFINITY, f32::min);
+        in_range("near plane's view depth", near)?;
+        Ok(projection)
     }
 
     /// Linear view depth of a stored depth (the shader's formula, without the sky guard).
