@@ -51,8 +51,8 @@ fn numbers<T: std::str::FromStr, const N: usize>(
 }
 
 pub fn run(args: RunArgs) -> Result<()> {
-    images::output_format(&args.out)?;
     crate::output::check(&args.out)?;
+    images::output_format(&args.out)?;
     let preset = args.effect.preset()?;
     let settings = args.effect.settings(&preset)?;
     let (depth, size) = images::load_depth(&args.depth)?;

@@ -640,7 +640,7 @@ fn an_output_the_tool_cannot_write_is_refused_before_the_work() {
         (dir.path().join("ao.jpg"), "an image output is PNG"),
         (dir.path().join("ao"), "an image output is PNG"),
         (file.join("ao.png"), "plain is a file, not a directory"),
-        (dir.path().to_owned(), "an image output is PNG"),
+        (dir.path().to_owned(), "is a directory"),
     ];
     for (out, needle) in cases {
         let o = out.to_str().unwrap();
