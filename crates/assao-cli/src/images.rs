@@ -167,13 +167,33 @@ pub fn load_depth(path: &Path) -> Result<(Vec<f32>, [u32; 2])> {
 /// Encoded normals: the R, G and B channels of an EXR (raw floats) or RGB of an 8- or 16-bit
 /// PNG (value / max).
 pub fn load_normals(path: &Path) -> Result<(Vec<[f32; 3]>, [u32; 2])> {
-    if is_exr(path)? {
-        return exr_normals(path);
+    let (normals, size) = if is_exr(path)? {
+        exr_normals(path)?
+    } else {
+        let img = open(path)?;
+        let size = [img.width(), img.height()];
+        let rgb = img.to_rgb32f();
+        (rgb.pixels().map(|p| p.0).collect(), size)
+    };
+    warn_odd_normals(path, &normals, size);
+    Ok((normals, size))
+}
+
+/// Warns of non-finite normal components (an EXR can hold NaN and ±∞): the effect has no
+/// meaningful AO for such a pixel.
+fn warn_odd_normals(path: &Path, normals: &[[f32; 3]], size: [u32; 2]) {
+    let odd = |n: &[f32; 3]| n.iter().any(|c| !c.is_finite());
+    if let Some(i) = normals.iter().position(odd) {
+        eprintln!(
+            "warning: {}: normal {:?} at pixel ({}, {}) is not finite ({} pixels); the AO of \
+             those pixels is meaningless",
+            path.display(),
+            normals[i],
+            i as u32 % size[0],
+            i as u32 / size[0],
+            normals.iter().filter(|n| odd(n)).count()
+        );
     }
-    let img = open(path)?;
-    let size = [img.width(), img.height()];
-    let rgb = img.to_rgb32f();
-    Ok((rgb.pixels().map(|p| p.0).collect(), size))
 }
 
 /// Writes one byte per pixel as greyscale: PNG, or EXR (float) by extension. Written to a

@@ -215,6 +215,30 @@ fn run_reads_exr_and_16_bit_png_depth() {
         said.contains("depth_odd.exr: depth inf at pixel (3, 0) (2 pixels outside [0, 1])"),
         "{said}"
     );
+    // Non-finite normals: one warning naming the first pixel and the count.
+    let odd_normals = dir.path().join("normals_odd.exr");
+    let mut n: Vec<f32> = vec![0.5; (w * h * 3) as usize];
+    n[3 * 7] = f32::NAN;
+    n[3 * 9 + 2] = f32::NEG_INFINITY;
+    image::Rgb32FImage::from_raw(w, h, n)
+        .unwrap()
+        .save(&odd_normals)
+        .unwrap();
+    let said = ok(&assao(
+        &[
+            &["run", "--depth", odd.to_str().unwrap(), "--normals"][..],
+            &[odd_normals.to_str().unwrap(), "--preset", "high"],
+            &projection,
+            &["--out", dir.path().join("ao_odd_n.png").to_str().unwrap()],
+        ]
+        .concat(),
+    ));
+    assert!(
+        said.contains(
+            "normals_odd.exr: normal [NaN, 0.5, 0.5] at pixel (7, 0) is not finite (2 pixels)"
+        ),
+        "{said}"
+    );
     let two = dir.path().join("depth_uv.exr");
     write_exr(&two, &["U", "V"]);
     fails(
