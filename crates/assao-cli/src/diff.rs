@@ -86,7 +86,11 @@ fn run(args: &DiffArgs, out: &mut impl Write) -> Result<bool> {
     let mut files = FileCounts::default();
     if args.target.is_empty() {
         let (a, b) = (old.dir.join(MANIFEST), new.dir.join(MANIFEST));
-        let change = compare((&a, &old.manifest_text), (&b, &new.manifest_text));
+        let change = compare(
+            (&a, &old.manifest_text),
+            (&b, &new.manifest_text),
+            !args.summary,
+        );
         files.report(out, args.summary, MANIFEST, None, &change)?;
     }
     let slugs: BTreeSet<&String> = old.modules.keys().chain(new.modules.keys()).collect();
@@ -109,7 +113,9 @@ fn run(args: &DiffArgs, out: &mut impl Write) -> Result<bool> {
                         Change::Unchanged
                     } else {
                         match (std::str::from_utf8(&bytes_a), std::str::from_utf8(&bytes_b)) {
-                            (Ok(ta), Ok(tb)) if target.is_text() => compare((&a, ta), (&b, tb)),
+                            (Ok(ta), Ok(tb)) if target.is_text() => {
+                                compare((&a, ta), (&b, tb), !args.summary)
+                            }
                             _ => Change::Binary(sha_a, sha_b),
                         }
                     }
@@ -189,9 +195,28 @@ enum Change {
     Binary(Option<String>, Option<String>),
 }
 
-fn compare((a, old): (&Path, &str), (b, new): (&Path, &str)) -> Change {
+/// The largest product of two files' line counts [`compare`] diffs line by line (10,000
+/// lines each; the largest module of the default bundle has 1,634).
+const DIFF_MAX_LINE_PRODUCT: usize = 100_000_000;
+
+/// How two texts compare; `with_text` false (a summary) skips the unified diff itself.
+fn compare((a, old): (&Path, &str), (b, new): (&Path, &str), with_text: bool) -> Change {
     if old == new {
         return Change::Unchanged;
+    }
+    if !with_text {
+        return Change::Text(String::new());
+    }
+    // A line diff costs up to the product of the line counts (two unrelated 100,000-line
+    // files took minutes); past DIFF_MAX_LINE_PRODUCT the change is reported without one
+    // (no deadline: the report stays the same from run to run).
+    let (old_lines, new_lines) = (old.lines().count(), new.lines().count());
+    if old_lines.saturating_mul(new_lines) > DIFF_MAX_LINE_PRODUCT {
+        return Change::Text(format!(
+            "  ({old_lines} -> {new_lines} lines: too large to diff line by line here; compare {} and {} with a diff tool)\n",
+            a.display(),
+            b.display()
+        ));
     }
     let text = similar::TextDiff::from_lines(old, new)
         .unified_diff()
@@ -620,6 +645,12 @@ fn render_all(
     }
     let (adapter, device, queue) = gpu::request_device()?;
     eprintln!("GPU: {}", gpu::summary(&adapter));
+    let per_px = if adapter.get_info().device_type == wgpu::DeviceType::Cpu {
+        crate::memory::DIFF_CPU_ADAPTER_BYTES_PER_PX
+    } else {
+        crate::memory::DIFF_GPU_HOST_BYTES_PER_PX
+    };
+    crate::memory::check("--size", size, per_px, 0, crate::memory::available())?;
     let effect = |dir: &Path, stage: Stage| {
         Effect::new(
             &device,

@@ -18,6 +18,14 @@ pub const CPU_ADAPTER_BYTES_PER_PX: u64 = 168;
 /// wgpu's staging of each, 8), the read-back (4) and the AO (1). Derived from those buffers,
 /// not measured (no discrete GPU runs the tests); rounded up.
 pub const GPU_HOST_BYTES_PER_PX: u64 = 96;
+/// `assao diff`'s renders on a CPU adapter: every built-in scene's frame (7 × 48 bytes) kept
+/// for both bundles' effects of each stage (the peak grew by 530 to 900 bytes a pixel between
+/// sizes from 256² to 1024², release, `/usr/bin/time -f %M assao diff A B --size S
+/// --summary`; `tests/memory.rs` checks it as an upper bound only, so noisy is it).
+pub const DIFF_CPU_ADAPTER_BYTES_PER_PX: u64 = 1000;
+/// `assao diff` on a discrete GPU: the seven frames and each render's host buffers, as
+/// [`GPU_HOST_BYTES_PER_PX`] for each scene (derived, not measured).
+pub const DIFF_GPU_HOST_BYTES_PER_PX: u64 = 7 * GPU_HOST_BYTES_PER_PX;
 /// What a process needs beside the pixels (code, the device, shaders; measured about 30 MiB
 /// for the CPU oracle and 100 MiB with lavapipe), counted once.
 const BASE_BYTES: u64 = 128 << 20;

@@ -286,3 +286,28 @@ fn a_bundle_without_supplied_normal_modules_renders_with_reconstructed_ones() {
     assert!(text.contains("(compute, reconstructed normals)"), "{text}");
     assert!(text.contains("the bundles are identical"), "{text}");
 }
+
+#[test]
+fn files_too_large_to_diff_line_by_line_are_reported_without_a_line_diff() {
+    // Two unrelated 20,000-line versions of one module: a line diff would cost minutes; the
+    // report names both files instead, at once, and the summary needs no diff at all.
+    let tmp = tempfile::tempdir().unwrap();
+    let (a, b) = (tmp.path().join("a"), tmp.path().join("b"));
+    for dir in [&a, &b] {
+        common::ok(&assao(&["build", "--out", s(dir)]));
+    }
+    let file = format!("modules/{MODULE}.naga.wgsl");
+    for (dir, tag) in [(&a, "a"), (&b, "b")] {
+        let text: String = (0..20_000)
+            .map(|i| format!("let {tag}{i} = {i};\n"))
+            .collect();
+        std::fs::write(dir.join(&file), text).unwrap();
+    }
+    let full = run(&["diff", s(&a), s(&b), "--no-render"], 1);
+    assert!(
+        full.contains("(20000 -> 20000 lines: too large to diff line by line here; compare"),
+        "{full}"
+    );
+    let summary = run(&["diff", s(&a), s(&b), "--no-render", "--summary"], 1);
+    assert!(summary.contains(&format!("changed  {file}")), "{summary}");
+}

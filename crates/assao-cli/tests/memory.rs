@@ -1,7 +1,8 @@
-//! The per-pixel memory figures `assao render`, `sheet` and `run` check a size against
+//! The per-pixel memory figures `assao render`, `sheet`, `run` and `diff` check a size against
 //! (`src/memory.rs`) hold for what the tool really uses: the growth of the peak resident set
-//! of `assao render` between two sizes, over the growth in pixels, is at most each figure and
-//! not far below it (a figure much too high would refuse sizes that fit).
+//! of `assao render` (and `assao diff`) between two sizes, over the growth in pixels, is at
+//! most each figure and not far below it (a figure much too high would refuse sizes that
+//! fit).
 //! Linux only: the peak comes from `getrusage(RUSAGE_CHILDREN)`.
 #![cfg(target_os = "linux")]
 
@@ -53,6 +54,41 @@ fn the_memory_per_pixel_bounds_what_a_render_uses() {
     } else {
         ("GPU host memory", memory::GPU_HOST_BYTES_PER_PX)
     };
+    // `assao diff` of two bundles, rendering every preset and scene with both, after the
+    // renders (its peak is above theirs).
+    let bundles = tempfile::tempdir().unwrap();
+    let (old, new) = (bundles.path().join("old"), bundles.path().join("new"));
+    for dir in [&old, &new] {
+        common::ok(&common::assao(&["build", "--out", dir.to_str().unwrap()]));
+    }
+    let diff_peak = |side: u32| {
+        let size = format!("{side}x{side}");
+        let (o, n) = (old.to_str().unwrap(), new.to_str().unwrap());
+        common::ok(&common::assao(&[
+            "diff",
+            o,
+            n,
+            "--size",
+            &size,
+            "--summary",
+        ]));
+        children_peak()
+    };
+    let (e, f) = (diff_peak(128), diff_peak(384));
+    assert!(
+        e >= d,
+        "the diff at 128² peaks below the render at {large}²: {e} < {d}"
+    );
+    let diff = (f - e) as f64 / f64::from(384 * 384 - 128 * 128);
+    let diff_bound = if said.contains("(Cpu;") {
+        memory::DIFF_CPU_ADAPTER_BYTES_PER_PX
+    } else {
+        memory::DIFF_GPU_HOST_BYTES_PER_PX
+    };
+    assert!(
+        diff <= diff_bound as f64,
+        "diff: {diff:.1} bytes a pixel measured against the figure {diff_bound}"
+    );
     for (what, measured, bound) in [
         ("CPU oracle", cpu, memory::CPU_ORACLE_BYTES_PER_PX),
         (gpu_what, gpu, gpu_bound),
