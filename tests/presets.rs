@@ -155,6 +155,12 @@ fn custom_presets_toggle_features_from_a_base() {
         .features
         .contains(Features::NORMAL_EDGES | Features::DEPTH_EDGES));
     assert_eq!((p.settings.radius, p.settings.blur_pass_count), (0.5, 4));
+
+    // A byte-order mark is skipped, and an error's position counts from after it.
+    let p = Preset::parse("bom", "bom.ron", "\u{feff}(base: \"low\")").unwrap();
+    assert_eq!(p.quality, Quality::Low);
+    let err = Preset::parse("bom", "bom.ron", "\u{feff}(base: \"low\", radius: 1)").unwrap_err();
+    assert_eq!((err.line, err.column), (1, 15), "{err}");
 }
 
 /// (source, expected line, expected field, a word the message must contain)

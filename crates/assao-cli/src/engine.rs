@@ -68,8 +68,8 @@ pub fn load_preset(name: &str) -> Result<Preset> {
     }
     let path = Path::new(name);
     if path.is_file() {
-        let source =
-            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+        let source = assao_compiler::bundle::read_text_file(path)
+            .with_context(|| format!("reading {}", path.display()))?;
         let stem = path
             .file_stem()
             .and_then(|s| s.to_str())

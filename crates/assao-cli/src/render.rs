@@ -105,7 +105,9 @@ pub fn parse_size(option: &str, text: &str) -> Result<[u32; 2]> {
 pub fn load_scene(name: &str) -> Result<Scene> {
     let path = Path::new(name);
     if path.is_file() {
-        return Ok(Scene::load(path)?);
+        let source = assao_compiler::bundle::read_text_file(path)
+            .with_context(|| format!("reading {}", path.display()))?;
+        return Ok(Scene::parse(&path.display().to_string(), &source)?);
     }
     Scene::builtin_named(name).with_context(|| {
         let names: Vec<String> = Scene::builtin().into_iter().map(|s| s.name).collect();

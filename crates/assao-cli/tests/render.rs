@@ -313,6 +313,39 @@ fn user_errors_name_their_input() {
         &assao(&["render", "--scene", "sky", "--set", "colour=1", "--out", o]),
         "unknown setting `colour`",
     );
+    // Text that is not UTF-8 is named by line and column; a byte-order mark is skipped.
+    let latin1 = dir.path().join("latin1.ron");
+    std::fs::write(&latin1, b"(\n  base: \"h\xe9\",\n)").unwrap();
+    fails(
+        &assao(&[
+            "render",
+            "--scene",
+            "sky",
+            "--preset",
+            latin1.to_str().unwrap(),
+            "--out",
+            o,
+        ]),
+        "latin1.ron: not UTF-8 text: line 2, column 11 (byte 12)",
+    );
+    let bom_scene = dir.path().join("bom.ron");
+    std::fs::write(
+        &bom_scene,
+        "\u{feff}(name: \"bom\", camera: (position: (0, 1, 5), look_at: (0, 0, 0), fov_y_degrees: 60, near: 0.1), primitives: [Plane(point: (0, 0, 0), normal: (0, 1, 0))])",
+    )
+    .unwrap();
+    let bom_out = tempfile::tempdir().unwrap();
+    let bom_png = bom_out.path().join("bom.png");
+    ok(&assao(&[
+        "render",
+        "--scene",
+        bom_scene.to_str().unwrap(),
+        "--size",
+        "16x9",
+        "--cpu",
+        "--out",
+        bom_png.to_str().unwrap(),
+    ]));
     let bad_scene = dir.path().join("bad.ron");
     std::fs::write(&bad_scene, "(name: \"bad\", camera: (position: (0, 1, 5), look_at: (0, 0, 0), fov_y_degrees: 60, near: -1), primitives: [])").unwrap();
     fails(

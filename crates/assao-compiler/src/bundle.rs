@@ -33,9 +33,28 @@ use std::sync::{Mutex, MutexGuard};
 
 /// A user's text file (preset, manifest, table), refusing what is not a regular file: a
 /// device such as `/dev/zero` or a FIFO would be read without end.
+/// A leading byte-order mark is dropped; text that is not UTF-8 is an error naming the line
+/// and column of the first bad byte.
 pub fn read_text_file(path: &Path) -> std::io::Result<String> {
-    regular_file(path)?;
-    std::fs::read_to_string(path)
+    let bytes = read_file(path)?;
+    let mut text = String::from_utf8(bytes).map_err(|e| {
+        let good = &e.as_bytes()[..e.utf8_error().valid_up_to()];
+        let line = good.iter().filter(|b| **b == b'\n').count() + 1;
+        let start = good.iter().rposition(|b| *b == b'\n').map_or(0, |i| i + 1);
+        // Columns count characters, as the RON errors' do.
+        let column = String::from_utf8_lossy(&good[start..]).chars().count() + 1;
+        std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            format!(
+                "not UTF-8 text: line {line}, column {column} (byte {})",
+                good.len()
+            ),
+        )
+    })?;
+    if text.starts_with('\u{feff}') {
+        text.drain(..'\u{feff}'.len_utf8());
+    }
+    Ok(text)
 }
 
 /// [`read_text_file`] for bytes (a bundle's module files).
