@@ -55,6 +55,32 @@ pub fn run(args: RunArgs) -> Result<()> {
     images::output_format(&args.out)?;
     let preset = args.effect.preset()?;
     let settings = args.effect.settings(&preset)?;
+    // The options first: a mistake in one is reported before the images are decoded.
+    let unpack: [f32; 2] = numbers("--normals-unpack", &args.normals_unpack, "numbers")?;
+    if unpack.iter().any(|v| !v.is_finite()) {
+        bail!(
+            "--normals-unpack {}: both numbers must be finite",
+            args.normals_unpack
+        );
+    }
+    if unpack[0] == 0.0 {
+        // As an engine manifest's `normals.encoding.mul`.
+        bail!(
+            "--normals-unpack {}: MUL 0 would decode every normal to the same vector",
+            args.normals_unpack
+        );
+    }
+    let scissor = match &args.scissor {
+        // The effect checks the order (spec §2.2).
+        Some(s) => Some(numbers(
+            "--scissor",
+            s,
+            "whole numbers of pixels (0 or more)",
+        )?),
+        None => None,
+    };
+    assao_model::uniforms::check_scissor(scissor)
+        .with_context(|| format!("--scissor {}", args.scissor.as_deref().unwrap_or("")))?;
     let (depth, size) = images::load_depth(&args.depth)?;
     assao_model::uniforms::check_viewport(size).with_context(|| {
         format!(
@@ -79,29 +105,6 @@ pub fn run(args: RunArgs) -> Result<()> {
             }
             Some(n)
         }
-        None => None,
-    };
-    let unpack: [f32; 2] = numbers("--normals-unpack", &args.normals_unpack, "numbers")?;
-    if unpack.iter().any(|v| !v.is_finite()) {
-        bail!(
-            "--normals-unpack {}: both numbers must be finite",
-            args.normals_unpack
-        );
-    }
-    if unpack[0] == 0.0 {
-        // As an engine manifest's `normals.encoding.mul`.
-        bail!(
-            "--normals-unpack {}: MUL 0 would decode every normal to the same vector",
-            args.normals_unpack
-        );
-    }
-    let scissor = match &args.scissor {
-        // The effect checks the order (spec §2.2).
-        Some(s) => Some(numbers(
-            "--scissor",
-            s,
-            "whole numbers of pixels (0 or more)",
-        )?),
         None => None,
     };
     let (projection, clip_depth) = args.projection.build(size)?;

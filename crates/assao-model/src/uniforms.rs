@@ -158,6 +158,17 @@ pub enum InputError {
     Scissor([u32; 4]),
 }
 
+/// The scissor, if any, is in order: left ≤ right and top ≤ bottom, unless right or bottom
+/// is 0 (the whole viewport, spec §2.2).
+pub fn check_scissor(scissor: Option<[u32; 4]>) -> Result<(), InputError> {
+    match scissor {
+        Some(s @ [l, t, r, b]) if r != 0 && b != 0 && (l > r || t > b) => {
+            Err(InputError::Scissor(s))
+        }
+        _ => Ok(()),
+    }
+}
+
 /// The viewport is in the supported range, 1..=[`MAX_VIEWPORT`] a side.
 pub fn check_viewport(viewport: [u32; 2]) -> Result<(), InputError> {
     let [w, h] = viewport;
@@ -296,11 +307,7 @@ pub fn pack_constants_into(
     settings.validate()?;
     check_viewport(inputs.viewport)?;
     let [w, h] = inputs.viewport;
-    if let Some(s @ [l, t, r, b]) = inputs.scissor {
-        if r != 0 && b != 0 && (l > r || t > b) {
-            return Err(InputError::Scissor(s));
-        }
-    }
+    check_scissor(inputs.scissor)?;
     let [full, half, quarter] = sizes(inputs.viewport);
     let (full_scissor, half_scissor) = scissors(inputs.viewport, inputs.scissor);
     let recip = |v: [u32; 2], k: f32| [k / v[0] as f32, k / v[1] as f32];
