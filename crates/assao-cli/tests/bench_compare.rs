@@ -96,5 +96,47 @@ fn bad_files_name_the_file_and_line() {
         "nan.csv:2: configuration high,supplied,f32,2,2,,64,64, field `gpu_ms_median`: `fast` is not a number",
     );
     fails(&run(&tmp.path().join("missing.csv")), "missing.csv");
+    // Numbers no bench writes, a repeated column name, quoted fields and a `|` (which would
+    // break the report's table).
+    let bad = |name: &str, text: String| {
+        let path = tmp.path().join(name);
+        std::fs::write(&path, text).unwrap();
+        run(&path)
+    };
+    for v in ["NaN", "inf", "1e309", "-0.5"] {
+        fails(
+            &bad(
+                "odd.csv",
+                format!("{HEADER}\nhigh,supplied,f32,2,2,,64,64,{v},1.0,,0.1,0.1\n"),
+            ),
+            &format!("field `gpu_ms_median`: `{v}` is not a finite number ≥ 0"),
+        );
+    }
+    fails(
+        &bad("twice.csv", HEADER.replace(",passes,", ",preset,") + "\n"),
+        "twice.csv:1: column 11 repeats the name `preset`",
+    );
+    fails(
+        &bad(
+            "quoted.csv",
+            format!("{HEADER}\n\"high\",supplied,f32,2,2,,64,64,0.1,1.0,,0.1,0.1\n"),
+        ),
+        "quoted.csv:2: `\"high\"`: a bench.csv field holds no quotes or `|`",
+    );
+    fails(
+        &bad(
+            "bar.csv",
+            format!("{HEADER}\nhi|gh,supplied,f32,2,2,,64,64,0.1,1.0,,0.1,0.1\n"),
+        ),
+        "bar.csv:2: `hi|gh`",
+    );
+    // A byte-order mark before the comment line is skipped.
+    let bom = tmp.path().join("bom.csv");
+    std::fs::write(
+        &bom,
+        format!("\u{feff}# adapter: A\n{HEADER}\nhigh,supplied,f32,2,2,,64,64,0.1,1.0,,0.1,0.1\n"),
+    )
+    .unwrap();
+    common::ok(&compare(&bom, &good, &tmp.path().join("bom.md")));
     assert!(!out.exists(), "no output after an error");
 }

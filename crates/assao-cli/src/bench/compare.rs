@@ -76,6 +76,23 @@ impl Table {
                         );
                     }
                 }
+                if let Some((i, name)) = cells
+                    .iter()
+                    .enumerate()
+                    .find(|(i, c)| cells[..*i].contains(c))
+                {
+                    bail!(
+                        "{}:{line_no}: column {} repeats the name `{name}`",
+                        path.display(),
+                        i + 1
+                    );
+                }
+                if let Some(c) = cells.iter().find(|c| c.contains('"')) {
+                    bail!(
+                        "{}:{line_no}: `{c}`: quoted fields are not part of a bench.csv",
+                        path.display()
+                    );
+                }
                 header = Some(cells);
                 continue;
             };
@@ -85,6 +102,12 @@ impl Table {
                     path.display(),
                     cells.len(),
                     names.len()
+                );
+            }
+            if let Some(c) = cells.iter().find(|c| c.contains('"') || c.contains('|')) {
+                bail!(
+                    "{}:{line_no}: `{c}`: a bench.csv field holds no quotes or `|`",
+                    path.display()
                 );
             }
             let row: BTreeMap<String, String> = names.iter().cloned().zip(cells).collect();
@@ -139,9 +162,17 @@ impl Table {
         if v.is_empty() {
             return Ok(None);
         }
-        v.parse()
-            .map(Some)
-            .with_context(|| format!("{}, field `{field}`: `{v}` is not a number", self.at(key)))
+        let x: f64 = v
+            .parse()
+            .with_context(|| format!("{}, field `{field}`: `{v}` is not a number", self.at(key)))?;
+        // Every number a bench writes (times, errors, counts, ratios) is finite and not negative.
+        if !(x.is_finite() && x >= 0.0) {
+            bail!(
+                "{}, field `{field}`: `{v}` is not a finite number ≥ 0 (a bench writes none)",
+                self.at(key)
+            );
+        }
+        Ok(Some(x))
     }
 
     /// `pass=ms` pairs of the `passes` column.
