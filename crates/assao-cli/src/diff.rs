@@ -195,9 +195,22 @@ enum Change {
     Binary(Option<String>, Option<String>),
 }
 
-/// The largest product of two files' line counts [`compare`] diffs line by line (10,000
-/// lines each; the largest module of the default bundle has 1,634).
-const DIFF_MAX_LINE_PRODUCT: usize = 100_000_000;
+/// The most work [`compare`] spends on a line diff, lines times differing lines: about a
+/// second (two 10,000-line files that share nothing are within it; a bundle's manifest,
+/// 17,000 lines, is diffed unless over 7,000 of its lines change).
+const DIFF_MAX_WORK: usize = 500_000_000;
+
+/// How many lines one text has that the other lacks, counted with multiplicity.
+fn unshared_lines(old: &str, new: &str) -> usize {
+    let mut count: std::collections::HashMap<&str, isize> = std::collections::HashMap::new();
+    for line in old.lines() {
+        *count.entry(line).or_default() += 1;
+    }
+    for line in new.lines() {
+        *count.entry(line).or_default() -= 1;
+    }
+    count.values().map(|c| c.unsigned_abs()).sum()
+}
 
 /// How two texts compare; `with_text` false (a summary) skips the unified diff itself.
 fn compare((a, old): (&Path, &str), (b, new): (&Path, &str), with_text: bool) -> Change {
@@ -207,11 +220,12 @@ fn compare((a, old): (&Path, &str), (b, new): (&Path, &str), with_text: bool) ->
     if !with_text {
         return Change::Text(String::new());
     }
-    // A line diff costs up to the product of the line counts (two unrelated 100,000-line
-    // files took minutes); past DIFF_MAX_LINE_PRODUCT the change is reported without one
-    // (no deadline: the report stays the same from run to run).
+    // A line diff costs about (lines) × (lines that differ): two unrelated 100,000-line files
+    // took minutes. Past DIFF_MAX_WORK the change is reported without one, decided from the
+    // lines only one side has (a lower bound of the lines that differ; no deadline, so the
+    // report stays the same from run to run).
     let (old_lines, new_lines) = (old.lines().count(), new.lines().count());
-    if old_lines.saturating_mul(new_lines) > DIFF_MAX_LINE_PRODUCT {
+    if (old_lines + new_lines).saturating_mul(unshared_lines(old, new)) > DIFF_MAX_WORK {
         return Change::Text(format!(
             "  ({old_lines} -> {new_lines} lines: too large to diff line by line here; compare {} and {} with a diff tool)\n",
             a.display(),
