@@ -139,28 +139,58 @@ fn check_target(path: &Path) -> Result<(&std::ffi::OsStr, &Path)> {
 fn temporary(path: &Path) -> Result<PathBuf> {
     let (name, dir) = check_target(path)?;
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    Ok(dir.join(temporary_name(&name.to_string_lossy())))
+    let name = name.to_string_lossy();
+    remove_stale_temporaries(dir, &name);
+    Ok(dir.join(temporary_name(&name)))
 }
 
 /// The most bytes a file name may have on the common file systems (ext4, XFS, APFS, NTFS).
 const NAME_MAX: usize = 255;
 
-/// `.NAME.partial`; a name too long for that to fit keeps its first bytes and adds a hash of
-/// the whole name, so two long names with a common start still get different temporaries.
+/// `.NAME.PID.partial`: the process id keeps two processes writing the same output from
+/// sharing (and mixing) one temporary. A name too long for that to fit keeps its first bytes
+/// and adds a hash of the whole name, so two long names with a common start still differ.
 fn temporary_name(name: &str) -> String {
-    let short = format!(".{name}.partial");
-    if short.len() <= NAME_MAX {
+    format!("{}.{}.partial", temporary_stem(name), std::process::id())
+}
+
+/// `.NAME`, or for a long name `.PREFIX~HASH`: what [`temporary_name`] puts before the pid.
+fn temporary_stem(name: &str) -> String {
+    // Room for `.` + a pid of up to 10 digits + `.partial`.
+    const SUFFIX: usize = 1 + 10 + ".partial".len();
+    let short = format!(".{name}");
+    if short.len() + SUFFIX <= NAME_MAX {
         return short;
     }
     use std::hash::{Hash as _, Hasher as _};
     let mut hasher = std::collections::hash_map::DefaultHasher::new();
     name.hash(&mut hasher);
-    let tail = format!("~{:016x}.partial", hasher.finish());
-    let mut keep = NAME_MAX - 1 - tail.len();
+    let tail = format!("~{:016x}", hasher.finish());
+    let mut keep = NAME_MAX - SUFFIX - 1 - tail.len();
     while !name.is_char_boundary(keep) {
         keep -= 1;
     }
     format!(".{}{tail}", &name[..keep])
+}
+
+/// Removes the temporaries of `name` in `dir` that processes which no longer run left (a
+/// write killed by SIGKILL, which no handler sees).
+fn remove_stale_temporaries(dir: &Path, name: &str) {
+    let stem = format!("{}.", temporary_stem(name));
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for entry in entries.flatten() {
+        let file = entry.file_name();
+        let pid = file
+            .to_str()
+            .and_then(|f| f.strip_prefix(&stem))
+            .and_then(|rest| rest.strip_suffix(".partial"))
+            .and_then(|pid| pid.parse::<u32>().ok());
+        if pid.is_some_and(|pid| !assao_compiler::bundle::process_runs(pid)) {
+            let _ = std::fs::remove_file(entry.path());
+        }
+    }
 }
 
 #[cfg(test)]
@@ -180,6 +210,37 @@ mod tests {
         assert!(!tmp.path().join("x").exists());
         let left: Vec<_> = std::fs::read_dir(tmp.path()).unwrap().collect();
         assert_eq!(left.len(), 1, "only outdir/ is left: {left:?}");
+    }
+
+    #[test]
+    fn temporaries_carry_the_pid_and_dead_processes_ones_are_removed() {
+        let tmp = tempfile::tempdir().unwrap();
+        let path = tmp.path().join("ao.png");
+        let own = format!(".ao.png.{}.partial", std::process::id());
+        assert_eq!(temporary_name("ao.png"), own);
+        // Left by a killed write (a pid above Linux's 2^22 limit cannot run), by a process
+        // that runs (this one: pid 1 might not be visible), and another output's.
+        let dead = tmp
+            .path()
+            .join(format!(".ao.png.{}.partial", 4_194_305 + 7));
+        let other = tmp
+            .path()
+            .join(format!(".other.png.{}.partial", 4_194_305 + 7));
+        let running = tmp.path().join(&own);
+        for p in [&dead, &other, &running] {
+            std::fs::write(p, "half").unwrap();
+        }
+        write_bytes(&path, b"whole").unwrap();
+        assert!(
+            !dead.exists(),
+            "a dead process's temporary of this output stays"
+        );
+        assert!(other.exists(), "another output's temporary was removed");
+        assert_eq!(std::fs::read(&path).unwrap(), b"whole");
+        assert!(
+            !running.exists(),
+            "this process's own temporary was renamed into place"
+        );
     }
 
     #[test]

@@ -68,7 +68,11 @@ fn matches_rows_and_reports_speed_up_and_errors() {
     assert!(md.contains("| generate | 0.6000 | 0.3500 |"), "{md}");
     assert!(md.contains("| blur-smart | 0.2000 | — |"), "{md}");
     assert!(md.contains("| blur-smart-pair | — | 0.0500 |"), "{md}");
-    assert!(!tmp.path().join(".compare.md.partial").exists());
+    assert!(!std::fs::read_dir(tmp.path()).unwrap().any(|e| e
+        .unwrap()
+        .file_name()
+        .to_string_lossy()
+        .ends_with(".partial")));
 }
 
 #[test]

@@ -1063,14 +1063,15 @@ fn remove_stale_siblings(parent: &Path, name: &str) {
                 .parse::<u32>()
                 .ok()
         });
-        if pid.is_some_and(|pid| !running(pid)) {
+        if pid.is_some_and(|pid| !process_runs(pid)) {
             let _ = std::fs::remove_dir_all(entry.path());
         }
     }
 }
 
-/// Whether process `pid` runs (true where that cannot be told).
-fn running(pid: u32) -> bool {
+/// Whether process `pid` runs (true where that cannot be told): whether what it left may
+/// still be in use.
+pub fn process_runs(pid: u32) -> bool {
     if pid == std::process::id() {
         return true;
     }
