@@ -469,7 +469,7 @@ fn user_errors_name_their_input() {
     );
     fails(
         &run(&[&fov[..], &["--set", "blur_pass_count=1e12"]].concat()),
-        "1000000000000 is outside its valid range [0, 6]",
+        "1e12 is outside its valid range [0, 6]",
     );
     let report = dir.path().join("report");
     let r = report.to_str().unwrap();

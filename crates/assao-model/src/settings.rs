@@ -15,7 +15,7 @@ pub struct SettingSpec {
 
 /// A setting outside its valid range, or not finite.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
-#[error("setting `{name}` = {value} is outside its valid range [{min}, {max}]{extra}")]
+#[error("setting `{name}` = {} is outside its valid range [{}, {}]{extra}", readable(*.value), readable(*.min), readable(*.max))]
 pub struct SettingError {
     pub name: &'static str,
     pub value: f64,
@@ -23,6 +23,16 @@ pub struct SettingError {
     pub max: f64,
     /// Extra explanation (empty or starting with "; ").
     pub extra: String,
+}
+
+/// A number as a person reads it: plain (`0.5`, `100000`), or in exponent form past a
+/// million or below 10^-4 (`1e30` rather than 31 digits, `1e308` rather than 309).
+fn readable(v: f64) -> String {
+    if v != 0.0 && v.is_finite() && !(1e-4..1e6).contains(&v.abs()) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
 }
 
 /// Why [`Settings::set`] refused a value.
