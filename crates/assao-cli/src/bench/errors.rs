@@ -68,14 +68,29 @@ fn cache_path(dir: &Path, kind: &str, parts: &[String]) -> PathBuf {
     dir.join(format!("{kind}-{hex}.f32"))
 }
 
+/// A cached reference, or `None` (built again) when there is none or it cannot be one: the
+/// wrong length, or a value outside [0, 1] (every reference is a visibility or an AO; NaN
+/// marks a pixel without one, sky or border). A damaged file is reported, not used.
 fn load_cached(path: &Path, len: usize) -> Option<Vec<f32>> {
     let bytes = std::fs::read(path).ok()?;
-    (bytes.len() == 4 * len).then(|| {
-        bytes
-            .chunks_exact(4)
-            .map(|c| f32::from_le_bytes(c.try_into().expect("4 bytes")))
-            .collect()
-    })
+    if bytes.len() != 4 * len {
+        return None;
+    }
+    let values: Vec<f32> = bytes
+        .chunks_exact(4)
+        .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+        .collect();
+    if let Some(v) = values
+        .iter()
+        .find(|v| !(v.is_nan() || (0.0..=1.0).contains(*v)))
+    {
+        eprintln!(
+            "warning: {}: a cached reference holds {v}, outside [0, 1]; building it again",
+            path.display()
+        );
+        return None;
+    }
+    Some(values)
 }
 
 fn store_cached(path: &Path, values: &[f32]) -> Result<()> {
@@ -296,4 +311,26 @@ pub fn measure(
         vs_converged,
         vs_truth,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_cached_reference_is_used_only_if_it_can_be_one() {
+        let tmp = tempfile::tempdir().unwrap();
+        let path = tmp.path().join("truth.f32");
+        let write = |values: &[f32]| store_cached(&path, values).unwrap();
+        write(&[0.0, 0.5, f32::NAN, 1.0]);
+        let read = load_cached(&path, 4).unwrap();
+        assert_eq!(read[..2], [0.0, 0.5]);
+        assert!(read[2].is_nan());
+        assert_eq!(load_cached(&path, 5), None, "the wrong length");
+        for bad in [1.5, -0.25, f32::INFINITY] {
+            write(&[0.5, bad, 0.5, 0.5]);
+            assert_eq!(load_cached(&path, 4), None, "{bad}");
+        }
+        assert_eq!(load_cached(&tmp.path().join("none.f32"), 4), None);
+    }
 }
