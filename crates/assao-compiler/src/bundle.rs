@@ -1112,16 +1112,18 @@ mod tests {
         std::fs::read_to_string(path.join("name")).unwrap()
     }
 
+    /// `tmp` holding a new bundle and `dir` a previous one under `root`, and the `old` path.
+    fn new_and_previous(root: &Path) -> (PathBuf, PathBuf, PathBuf) {
+        let [tmp, dir, old] = ["tmp", "bundle", "old"].map(|n| root.join(n));
+        dir_with(&tmp, "new");
+        dir_with(&dir, "previous");
+        (tmp, dir, old)
+    }
+
     #[test]
     fn a_failed_final_rename_puts_the_previous_bundle_back() {
         let root = tempfile::tempdir().unwrap();
-        let (tmp, dir, old) = (
-            root.path().join("tmp"),
-            root.path().join("bundle"),
-            root.path().join("old"),
-        );
-        dir_with(&tmp, "new");
-        dir_with(&dir, "previous");
+        let (tmp, dir, old) = new_and_previous(root.path());
         // The second rename (tmp -> dir) fails; the others are real.
         let calls = Cell::new(0);
         let rename = |from: &Path, to: &Path| {
@@ -1156,13 +1158,7 @@ mod tests {
     #[test]
     fn replacing_a_bundle_exchanges_the_two_directories_in_one_step() {
         let root = tempfile::tempdir().unwrap();
-        let (tmp, dir, old) = (
-            root.path().join("tmp"),
-            root.path().join("bundle"),
-            root.path().join("old"),
-        );
-        dir_with(&tmp, "new");
-        dir_with(&dir, "previous");
+        let (tmp, dir, old) = new_and_previous(root.path());
         // No rename is made: the exchange alone swaps them.
         let no_rename = |_: &Path, _: &Path| -> std::io::Result<()> { panic!("renamed") };
         swap_into_place(&tmp, &dir, Some(&old), exchange, no_rename).unwrap();
