@@ -210,6 +210,28 @@ fn constructs_handlebars_would_recurse_on_are_errors_not_a_stack_overflow() {
 }
 
 #[test]
+fn a_wgsl_error_without_a_position_names_the_pass_template() {
+    // naga's parser stops at its recursion limit without a span.
+    let parens = "(".repeat(300) + "1.0" + &")".repeat(300);
+    let dir = broken_templates(
+        |t| format!("{t}\nconst TOO_DEEP: f32 = {parens};\n"),
+        "apply.wgsl.hbs",
+    );
+    let templates = TemplateSet::from_dir(dir.path()).unwrap();
+    let key = PassKey::all_in(Stage::Compute)
+        .into_iter()
+        .find(|k| k.pass.template() == "apply.wgsl.hbs")
+        .unwrap();
+    let err = compile(&templates, &key).expect_err("too deep for naga");
+    let text = err.to_string();
+    assert!(
+        text.starts_with(&format!("{}/apply.wgsl.hbs:0: ", dir.path().display()))
+            && text.contains("naga gives no position"),
+        "{text}"
+    );
+}
+
+#[test]
 fn entry_point_names_come_from_the_back_ends() {
     let templates = TemplateSet::embedded().unwrap();
     let m = compile(&templates, &high_generate()).unwrap();

@@ -46,11 +46,16 @@ fn wgsl_error(
     message: String,
     detail: String,
 ) -> Error {
-    let (file, line) = rendered
-        .location(generated_line)
-        .map_or(("<generated>".to_owned(), 0), |l| {
-            (format!("{}/{}", rendered.dir, l.file), l.line)
-        });
+    // Without a position from naga (its recursion limit, say), the pass's own template is
+    // the best guess there is, and the message says so.
+    let (file, line, message) = match rendered.location(generated_line) {
+        Some(l) => (format!("{}/{}", rendered.dir, l.file), l.line, message),
+        None => (
+            format!("{}/{}", rendered.dir, key.pass.template()),
+            0,
+            format!("{message} (naga gives no position; this is the module's own template, the line may be in a partial it includes)"),
+        ),
+    };
     Error::Wgsl {
         file,
         line,
