@@ -397,14 +397,17 @@ fn tokenize(source: &str) -> Vec<Token> {
             continue;
         } else if let Some(end) = string_end(&chars, i) {
             i = end;
+            let text: String = chars[start..end].iter().collect();
             if c == '"' && end >= start + 2 && chars[end - 1] == '"' {
                 // The key as serde sees it: escapes (`\u{6f}`, `\"`) decoded, so that a
                 // path built from a deserialized key finds it.
-                let text: String = chars[start..end].iter().collect();
                 Kind::Str(
                     ron::from_str::<String>(&text)
                         .unwrap_or_else(|_| text[1..text.len() - 1].to_owned()),
                 )
+            } else if c == 'r' {
+                // A raw string (`r"soft"`, `r#"a "b""#`) is a string key too.
+                ron::from_str::<String>(&text).map_or(Kind::Atom, Kind::Str)
             } else {
                 Kind::Atom
             }
@@ -568,6 +571,10 @@ mod tests {
         let escaped = SpanIndex::scan("(inline: {\"s\\u{6f}ft\": 1, \"a\\\"b\": 2})");
         assert_eq!(escaped.find("inline.soft").unwrap().start, (1, 11));
         assert!(escaped.find("inline.a\"b").is_some());
+        // Raw strings are keys too.
+        let raw = SpanIndex::scan("(inline: {r\"soft\": 1, r#\"a\"b\"#: 2})");
+        assert_eq!(raw.find("inline.soft").unwrap().start, (1, 11));
+        assert!(raw.find("inline.a\"b").is_some());
         let n = index.find("n").unwrap();
         assert_eq!(&source[n.value_bytes.0..n.value_bytes.1], "4");
         // Multi-byte characters: columns count characters, byte ranges bytes.
