@@ -79,6 +79,9 @@ pub fn diff(args: DiffArgs) -> Result<()> {
 
 /// Whether anything differs.
 fn run(args: &DiffArgs, out: &mut impl Write) -> Result<bool> {
+    if let Some(dir) = &args.images {
+        crate::output::check_dir("--images", dir)?;
+    }
     let targets = parse_targets(&args.target)?;
     let size = parse_size("--size", &args.size)?;
     let old = BundleView::load(&args.old)?;

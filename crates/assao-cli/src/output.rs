@@ -104,6 +104,28 @@ pub fn check(path: &Path) -> Result<()> {
     check_target(&destination(path)?).map(drop)
 }
 
+/// Checks, before any work, that `dir` (an option's value, `option`) can be an output
+/// directory: a directory, or a path whose nearest existing ancestor is one.
+pub fn check_dir(option: &str, dir: &Path) -> Result<()> {
+    let mut up = Some(dir);
+    while let Some(d) = up.filter(|d| !d.as_os_str().is_empty()) {
+        match std::fs::metadata(d) {
+            Ok(meta) if meta.is_dir() => return Ok(()),
+            Ok(_) if d == dir => bail!(
+                "{option} {}: is a file, not a directory (give a directory to write into)",
+                dir.display()
+            ),
+            Ok(_) => bail!(
+                "{option} {}: {} is a file, not a directory",
+                dir.display(),
+                d.display()
+            ),
+            Err(_) => up = d.parent(),
+        }
+    }
+    Ok(())
+}
+
 /// [`check`] of a destination; its file name and the directory it goes in.
 fn check_target(path: &Path) -> Result<(&std::ffi::OsStr, &Path)> {
     let name = path

@@ -715,6 +715,23 @@ fn an_output_the_tool_cannot_write_is_refused_before_the_work() {
             assert!(!said.contains("GPU:"), "{args:?}: {said}");
         }
     }
+    // Output directories: a file there is refused before any work too.
+    let f = file.to_str().unwrap();
+    for (args, needle) in [
+        (&["bench", "--quick", "--out", f][..], "--out "),
+        (
+            &["bench", "--quick", "--cache", f, "--out", "unused"][..],
+            "--cache ",
+        ),
+        (&["diff", "old", "new", "--images", f][..], "--images "),
+    ] {
+        let said = common::text(&assao(args));
+        assert!(
+            said.contains(&format!("{needle}{f}: is a file, not a directory")),
+            "{args:?}: {said}"
+        );
+        assert!(!said.contains("GPU:"), "{args:?}: {said}");
+    }
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
 }
 

@@ -95,6 +95,9 @@ pub struct BenchArgs {
 
 pub fn bench(args: BenchArgs) -> Result<()> {
     let started = Instant::now();
+    // Before any work: a report that cannot be written is refused now, not at the end.
+    crate::output::check_dir("--out", &args.out)?;
+    crate::output::check_dir("--cache", &args.cache)?;
     let sizes: Vec<[u32; 2]> = if args.errors_only {
         Vec::new()
     } else {
