@@ -264,6 +264,39 @@ fn what_is_not_a_bundle_is_an_error_naming_it() {
         )),
         "{err}"
     );
+
+    // A module file that is a FIFO is refused, not waited on (under `timeout`).
+    #[cfg(unix)]
+    {
+        let (a, b) = (tmp.path().join("a"), tmp.path().join("b"));
+        for dir in [&a, &b] {
+            common::ok(&assao(&["build", "--out", s(dir)]));
+        }
+        let module = b.join(format!("modules/{MODULE}.wgsl"));
+        std::fs::remove_file(&module).unwrap();
+        assert!(std::process::Command::new("mkfifo")
+            .arg(&module)
+            .status()
+            .unwrap()
+            .success());
+        let out = std::process::Command::new("timeout")
+            .args([
+                "60",
+                env!("CARGO_BIN_EXE_assao"),
+                "diff",
+                s(&a),
+                s(&b),
+                "--no-render",
+            ])
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2), "{}", common::text(&out));
+        assert!(
+            common::text(&out).contains("not a regular file"),
+            "{}",
+            common::text(&out)
+        );
+    }
 }
 
 #[test]
