@@ -678,6 +678,7 @@ const INVALID_VALUES: &str = "
 radius: 1.0 | radius: -0.5 | 11 | radius | primitives[1].radius | outside
 radius: 1.0 | radius: 0.0 | 11 | radius | primitives[1].radius | outside
 normal: (0.0, 1.0, 0.0) | normal: (0.0, 0.0, 0.0) | 10 | normal | primitives[0].normal | non-zero
+normal: (0.0, 1.0, 0.0) | normal: (1e308, 1e308, 1e308) | 10 | normal | primitives[0].normal | length f64 cannot hold
 half_extents: (0.5, 0.5, 0.5) | half_extents: (0.5, 0.0, 0.5) | 12 | half_extents | primitives[2].half_extents | positive
 center: (0.0, 1.0, 0.0) | center: (0.0, NaN, 0.0) | 11 | center | primitives[1].center | finite
 fov_y_degrees: 60.0 | fov_y_degrees: 180.0 | 6 | fov_y_degrees | camera.fov_y_degrees | (0, 180)

@@ -264,8 +264,14 @@ fn check_primitive(p: &Primitive) -> Result<(), Problem> {
     match p {
         Primitive::Plane { point, normal } => {
             finite("point", *point)?;
-            if finite("normal", *normal)?.normalize_or_zero() == DVec3::ZERO {
-                return Err(("normal", "must be non-zero".into()));
+            let n = finite("normal", *normal)?;
+            if n.normalize_or_zero() == DVec3::ZERO {
+                let why = if n == DVec3::ZERO {
+                    "must be non-zero"
+                } else {
+                    "has a length f64 cannot hold (too large or too small to normalise); scale it"
+                };
+                return Err(("normal", why.into()));
             }
         }
         Primitive::Sphere { center, radius } => {
