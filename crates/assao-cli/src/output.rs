@@ -77,24 +77,18 @@ pub fn write_bytes(path: &Path, bytes: impl AsRef<[u8]>) -> Result<()> {
 /// link is kept, as a plain write would keep it). An existing FIFO, device or socket is
 /// refused: renaming over it would replace it, and writing into it is not writing a file.
 fn destination(path: &Path) -> Result<PathBuf> {
-    let mut target = path.to_owned();
-    // A chain of links, followed as far as the OS follows one (40 on Linux).
-    for _ in 0..40 {
-        match std::fs::symlink_metadata(&target) {
-            Ok(meta) if meta.file_type().is_symlink() => {
-                let link = std::fs::read_link(&target)
-                    .with_context(|| format!("{}: cannot read the link", path.display()))?;
-                target = target.parent().unwrap_or(Path::new("")).join(link);
-            }
-            Ok(meta) if !meta.is_file() && !meta.is_dir() => bail!(
+    let target = assao_compiler::bundle::follow_links(path)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    if let Ok(meta) = std::fs::metadata(&target) {
+        if !meta.is_file() && !meta.is_dir() {
+            bail!(
                 "{}: is not a regular file (a FIFO, device or socket); give the name of a file \
                  to write",
                 path.display()
-            ),
-            _ => return Ok(target),
+            );
         }
     }
-    bail!("{}: too many levels of symbolic links", path.display())
+    Ok(target)
 }
 
 /// Checks that `path` can be written as an output (a file name, not a directory, FIFO or
@@ -107,23 +101,32 @@ pub fn check(path: &Path) -> Result<()> {
 /// Checks, before any work, that `dir` (an option's value, `option`) can be an output
 /// directory: a directory, or a path whose nearest existing ancestor is one.
 pub fn check_dir(option: &str, dir: &Path) -> Result<()> {
+    match file_in_the_way(dir) {
+        None => Ok(()),
+        Some(d) if d == dir => bail!(
+            "{option} {}: is a file, not a directory (give a directory to write into)",
+            dir.display()
+        ),
+        Some(d) => bail!(
+            "{option} {}: {} is a file, not a directory",
+            dir.display(),
+            d.display()
+        ),
+    }
+}
+
+/// The nearest existing one of `dir` and its ancestors when it is not a directory (so `dir`
+/// cannot be made or written into); `None` when it is one.
+fn file_in_the_way(dir: &Path) -> Option<&Path> {
     let mut up = Some(dir);
     while let Some(d) = up.filter(|d| !d.as_os_str().is_empty()) {
         match std::fs::metadata(d) {
-            Ok(meta) if meta.is_dir() => return Ok(()),
-            Ok(_) if d == dir => bail!(
-                "{option} {}: is a file, not a directory (give a directory to write into)",
-                dir.display()
-            ),
-            Ok(_) => bail!(
-                "{option} {}: {} is a file, not a directory",
-                dir.display(),
-                d.display()
-            ),
+            Ok(meta) if meta.is_dir() => return None,
+            Ok(_) => return Some(d),
             Err(_) => up = d.parent(),
         }
     }
-    Ok(())
+    None
 }
 
 /// [`check`] of a destination; its file name and the directory it goes in.
@@ -141,18 +144,12 @@ fn check_target(path: &Path) -> Result<(&std::ffi::OsStr, &Path)> {
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(Path::new("."));
-    // The nearest existing ancestor must be a directory for the rest to be made in it.
-    let mut up = Some(dir);
-    while let Some(d) = up.filter(|d| !d.as_os_str().is_empty()) {
-        match std::fs::metadata(d) {
-            Ok(meta) if meta.is_dir() => break,
-            Ok(_) => bail!(
-                "{}: {} is a file, not a directory",
-                path.display(),
-                d.display()
-            ),
-            Err(_) => up = d.parent(),
-        }
+    if let Some(d) = file_in_the_way(dir) {
+        bail!(
+            "{}: {} is a file, not a directory",
+            path.display(),
+            d.display()
+        );
     }
     Ok((name, dir))
 }

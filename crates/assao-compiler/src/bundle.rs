@@ -831,7 +831,10 @@ impl Bundle {
     pub fn write(&self, dir: &Path) -> Result<(), Error> {
         // A symbolic link is written through: the bundle replaces the one it points to and the
         // link stays, as a file output's link does.
-        let dir = &follow_links(dir)?;
+        let dir = &follow_links(dir).map_err(|e| Error::Bundle {
+            path: dir.display().to_string(),
+            message: e.to_string(),
+        })?;
         let name = dir
             .file_name()
             .ok_or_else(|| Error::Bundle {
@@ -973,24 +976,22 @@ fn swap_into_place(
     std::fs::remove_dir_all(old).map_err(|e| Error::io(old, e))
 }
 
-/// Where a bundle at `dir` goes: `dir`, or the end of the chain of symbolic links there
-/// (which need not exist yet).
-fn follow_links(dir: &Path) -> Result<PathBuf, Error> {
-    let mut target = dir.to_owned();
+/// Where a write to `path` goes: `path`, or the end of the chain of symbolic links there
+/// (which need not exist yet), so that a link is written through and stays. Bundles and the
+/// CLI's file outputs both write through it.
+pub fn follow_links(path: &Path) -> std::io::Result<PathBuf> {
+    let mut target = path.to_owned();
     // As far as the OS follows a chain (40 links on Linux).
     for _ in 0..40 {
         match std::fs::symlink_metadata(&target) {
             Ok(meta) if meta.file_type().is_symlink() => {
-                let link = std::fs::read_link(&target).map_err(|e| Error::io(&target, e))?;
+                let link = std::fs::read_link(&target)?;
                 target = target.parent().unwrap_or(Path::new("")).join(link);
             }
             _ => return Ok(target),
         }
     }
-    Err(Error::Bundle {
-        path: dir.display().to_string(),
-        message: "too many levels of symbolic links".into(),
-    })
+    Err(std::io::Error::other("too many levels of symbolic links"))
 }
 
 /// Exchanges two directories in one step: Linux's `renameat2` with `RENAME_EXCHANGE`.
