@@ -63,6 +63,14 @@ impl Table {
                 continue;
             }
             let cells: Vec<String> = line.split(',').map(str::to_owned).collect();
+            // No field a bench writes, header or value, has quotes (CSV quoting is not read
+            // here) or a `|` (it would break the report's tables).
+            if let Some(c) = cells.iter().find(|c| c.contains('"') || c.contains('|')) {
+                bail!(
+                    "{}:{line_no}: `{c}`: a bench.csv field holds no quotes or `|`",
+                    path.display()
+                );
+            }
             let Some(names) = &header else {
                 for required in KEY
                     .iter()
@@ -87,12 +95,6 @@ impl Table {
                         i + 1
                     );
                 }
-                if let Some(c) = cells.iter().find(|c| c.contains('"')) {
-                    bail!(
-                        "{}:{line_no}: `{c}`: quoted fields are not part of a bench.csv",
-                        path.display()
-                    );
-                }
                 header = Some(cells);
                 continue;
             };
@@ -102,12 +104,6 @@ impl Table {
                     path.display(),
                     cells.len(),
                     names.len()
-                );
-            }
-            if let Some(c) = cells.iter().find(|c| c.contains('"') || c.contains('|')) {
-                bail!(
-                    "{}:{line_no}: `{c}`: a bench.csv field holds no quotes or `|`",
-                    path.display()
                 );
             }
             let row: BTreeMap<String, String> = names.iter().cloned().zip(cells).collect();
