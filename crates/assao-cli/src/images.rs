@@ -108,7 +108,7 @@ fn exr_normals(path: &Path) -> Result<(Vec<[f32; 3]>, [u32; 2])> {
 /// [0, 1], which no depth buffer stores (±∞, negative): a dump in view units, say, not
 /// device depth.
 fn warn_odd_depth(path: &Path, values: &[f32], size: [u32; 2]) {
-    let at = |i: usize| format!("({}, {})", i as u32 % size[0], i as u32 / size[0]);
+    let at = |i| pixel(i, size);
     if let Some(i) = values.iter().position(|v| v.is_nan()) {
         eprintln!(
             "warning: {}: NaN depth at pixel {}; treated as sky",
@@ -179,18 +179,22 @@ pub fn load_normals(path: &Path) -> Result<(Vec<[f32; 3]>, [u32; 2])> {
     Ok((normals, size))
 }
 
+/// `(x, y)` of pixel `i` (a row-major index) of an image of `size`, for warnings.
+fn pixel(i: usize, size: [u32; 2]) -> String {
+    format!("({}, {})", i as u32 % size[0], i as u32 / size[0])
+}
+
 /// Warns of non-finite normal components (an EXR can hold NaN and ±∞): the effect has no
 /// meaningful AO for such a pixel.
 fn warn_odd_normals(path: &Path, normals: &[[f32; 3]], size: [u32; 2]) {
     let odd = |n: &[f32; 3]| n.iter().any(|c| !c.is_finite());
     if let Some(i) = normals.iter().position(odd) {
         eprintln!(
-            "warning: {}: normal {:?} at pixel ({}, {}) is not finite ({} pixels); the AO of \
-             those pixels is meaningless",
+            "warning: {}: normal {:?} at pixel {} is not finite ({} pixels); the AO of those \
+             pixels is meaningless",
             path.display(),
             normals[i],
-            i as u32 % size[0],
-            i as u32 / size[0],
+            pixel(i, size),
             normals.iter().filter(|n| odd(n)).count()
         );
     }
@@ -217,6 +221,13 @@ pub fn save_grey(path: &Path, size: [u32; 2], bytes: &[u8]) -> Result<()> {
     img.write_to(&mut encoded, format)
         .map_err(|e| anyhow::anyhow!("encoding {}: {e}", path.display()))?;
     crate::output::write_bytes(path, encoded.into_inner())
+}
+
+/// Checks, before any work, that `path` can take an image output: a writable file name
+/// ([`crate::output::check`]) with a format's extension ([`output_format`]).
+pub fn check_output(path: &Path) -> Result<()> {
+    crate::output::check(path)?;
+    output_format(path).map(drop)
 }
 
 /// The format an image output is written in, from its extension: `.png` (8-bit grey) or

@@ -160,8 +160,7 @@ pub fn scene_input<'a>(render: &'a Render, normals: Option<&'a [[f32; 3]]>) -> O
 
 pub fn render(args: RenderArgs) -> Result<()> {
     let size = parse_size("--size", &args.size)?;
-    crate::output::check(&args.out)?;
-    images::output_format(&args.out)?;
+    images::check_output(&args.out)?;
     let scene = load_scene(&args.scene)?;
     let preset = args.effect.preset()?;
     let settings = args.effect.settings(&preset)?;
@@ -183,8 +182,7 @@ pub fn render(args: RenderArgs) -> Result<()> {
 
 pub fn sheet(args: SheetArgs) -> Result<()> {
     let size = parse_size("--size", &args.size)?;
-    crate::output::check(&args.out)?;
-    images::output_format(&args.out)?;
+    images::check_output(&args.out)?;
     let presets = Preset::builtin();
     let scenes = Scene::builtin();
     // Before the GPU is opened: a grid too large fails at once.

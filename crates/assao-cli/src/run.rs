@@ -51,8 +51,7 @@ fn numbers<T: std::str::FromStr, const N: usize>(
 }
 
 pub fn run(args: RunArgs) -> Result<()> {
-    crate::output::check(&args.out)?;
-    images::output_format(&args.out)?;
+    images::check_output(&args.out)?;
     let preset = args.effect.preset()?;
     let settings = args.effect.settings(&preset)?;
     // The options first: a mistake in one is reported before the images are decoded.
