@@ -51,8 +51,8 @@ pub fn read_text_file(path: &Path) -> std::io::Result<String> {
             ),
         )
     })?;
-    if text.starts_with('\u{feff}') {
-        text.drain(..'\u{feff}'.len_utf8());
+    if text.starts_with(assao_model::locate::BOM) {
+        text.drain(..assao_model::locate::BOM.len_utf8());
     }
     Ok(text)
 }

@@ -255,8 +255,7 @@ struct RawEngine {
 impl EngineManifest {
     /// Parses and validates a manifest. `file` is how errors name the file.
     pub fn parse(file: &str, source: &str) -> Result<EngineManifest, EngineError> {
-        // A byte-order mark is not RON; positions start after it.
-        let source = source.strip_prefix('\u{feff}').unwrap_or(source);
+        let source = crate::locate::without_bom(source);
         let index = SpanIndex::scan(source);
         let at = |path: &str, message: String| {
             let (line, column) = index.position_of(path);

@@ -35,6 +35,15 @@ pub struct SpanIndex {
     tokens: Vec<(Pos, Pos)>,
 }
 
+/// The byte-order mark some editors (on Windows) put before a text: not RON, nor CSV.
+pub const BOM: char = '\u{feff}';
+
+/// `text` without a leading [`BOM`], which every RON parser of the toolkit skips, so that
+/// positions count from after it.
+pub fn without_bom(text: &str) -> &str {
+    text.strip_prefix(BOM).unwrap_or(text)
+}
+
 /// Deeper nesting is not indexed (ron refuses it anyway).
 const MAX_DEPTH: usize = 128;
 

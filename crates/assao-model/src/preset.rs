@@ -138,8 +138,7 @@ impl Preset {
 
     /// Parses and validates a preset. `file` is how errors name the file.
     pub fn parse(name: &str, file: &str, source: &str) -> Result<Preset, PresetError> {
-        // A byte-order mark (editors on Windows write one) is not RON; positions start after it.
-        let source = source.strip_prefix('\u{feff}').unwrap_or(source);
+        let source = crate::locate::without_bom(source);
         let at = |line: usize, column: usize, field: Option<&str>, message: String| PresetError {
             file: file.to_owned(),
             line,

@@ -65,8 +65,7 @@ const VECTOR_FIELDS: &[&str] = &[
 impl Scene {
     /// Parses and validates a scene. `file` only names the file in errors.
     pub fn parse(file: &str, source: &str) -> Result<Scene, SceneError> {
-        // A byte-order mark is not RON; positions start after it.
-        let source = source.strip_prefix('\u{feff}').unwrap_or(source);
+        let source = assao_model::locate::without_bom(source);
         let scene: Scene = ron::Options::default()
             .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
             .from_str(source)
