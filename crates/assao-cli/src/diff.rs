@@ -662,7 +662,7 @@ fn render_all(
     }
     let (adapter, device, queue) = gpu::request_device()?;
     eprintln!("GPU: {}", gpu::summary(&adapter));
-    let per_px = if adapter.get_info().device_type == wgpu::DeviceType::Cpu {
+    let per_px = if crate::memory::device_memory_is_host(&adapter) {
         crate::memory::DIFF_CPU_ADAPTER_BYTES_PER_PX
     } else {
         crate::memory::DIFF_GPU_HOST_BYTES_PER_PX

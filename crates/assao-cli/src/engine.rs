@@ -142,7 +142,7 @@ impl Engine {
             effect,
             shaders: ShaderSource::Embedded,
             keys: Vec::new(),
-            on_cpu: adapter.get_info().device_type == wgpu::DeviceType::Cpu,
+            on_cpu: memory::device_memory_is_host(&adapter),
         })
     }
 

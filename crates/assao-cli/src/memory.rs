@@ -26,6 +26,12 @@ pub const DIFF_CPU_ADAPTER_BYTES_PER_PX: u64 = 1000;
 /// `assao diff` on a discrete GPU: the seven frames and each render's host buffers, as
 /// [`GPU_HOST_BYTES_PER_PX`] for each scene (derived, not measured).
 pub const DIFF_GPU_HOST_BYTES_PER_PX: u64 = 7 * GPU_HOST_BYTES_PER_PX;
+/// Whether `adapter`'s memory is host memory (a CPU adapter such as lavapipe), so that the
+/// textures count against [`available`] too.
+pub fn device_memory_is_host(adapter: &wgpu::Adapter) -> bool {
+    adapter.get_info().device_type == wgpu::DeviceType::Cpu
+}
+
 /// What a process needs beside the pixels (code, the device, shaders; measured about 30 MiB
 /// for the CPU oracle and 100 MiB with lavapipe), counted once.
 const BASE_BYTES: u64 = 128 << 20;
