@@ -274,22 +274,8 @@ fn what_is_not_a_bundle_is_an_error_naming_it() {
         }
         let module = b.join(format!("modules/{MODULE}.wgsl"));
         std::fs::remove_file(&module).unwrap();
-        assert!(std::process::Command::new("mkfifo")
-            .arg(&module)
-            .status()
-            .unwrap()
-            .success());
-        let out = std::process::Command::new("timeout")
-            .args([
-                "60",
-                env!("CARGO_BIN_EXE_assao"),
-                "diff",
-                s(&a),
-                s(&b),
-                "--no-render",
-            ])
-            .output()
-            .unwrap();
+        common::mkfifo(&module);
+        let out = common::assao_within_a_minute(&["diff", s(&a), s(&b), "--no-render"]);
         assert_eq!(out.status.code(), Some(2), "{}", common::text(&out));
         assert!(
             common::text(&out).contains("not a regular file"),

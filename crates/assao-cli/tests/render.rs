@@ -740,23 +740,11 @@ fn an_output_the_tool_cannot_write_is_refused_before_the_work() {
 fn inputs_that_are_not_regular_files_are_refused_not_waited_on() {
     let dir = tempfile::tempdir().unwrap();
     let fifo = dir.path().join("depth.exr");
-    assert!(std::process::Command::new("mkfifo")
-        .arg(&fifo)
-        .status()
-        .unwrap()
-        .success());
+    common::mkfifo(&fifo);
     let out = dir.path().join("ao.png");
     let (f, o) = (fifo.to_str().unwrap(), out.to_str().unwrap());
     // Under `timeout`: a read of the FIFO would wait for a writer for ever.
-    let limited = |args: &[&str]| {
-        std::process::Command::new("timeout")
-            .arg("60")
-            .arg(env!("CARGO_BIN_EXE_assao"))
-            .args(args)
-            .current_dir(common::repo())
-            .output()
-            .unwrap()
-    };
+    let limited = common::assao_within_a_minute;
     let run = limited(&[
         "run", "--depth", f, "--fov-y", "60", "--near", "0.1", "--out", o,
     ]);

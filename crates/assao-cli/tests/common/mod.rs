@@ -8,6 +8,24 @@ pub fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
 
+/// `assao` as [`assao`] runs it, but under `timeout 60`: for inputs that could make a read
+/// wait for ever (a FIFO), so that such a bug fails the test instead of hanging it.
+pub fn assao_within_a_minute(args: &[&str]) -> Output {
+    Command::new("timeout")
+        .arg("60")
+        .arg(env!("CARGO_BIN_EXE_assao"))
+        .args(args)
+        .current_dir(repo())
+        .output()
+        .expect("run assao under timeout")
+}
+
+/// Makes a FIFO at `path` (coreutils' `mkfifo`).
+pub fn mkfifo(path: &Path) {
+    let made = Command::new("mkfifo").arg(path).status();
+    assert!(made.is_ok_and(|s| s.success()), "mkfifo {}", path.display());
+}
+
 pub fn assao(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_assao"))
         .current_dir(repo())
