@@ -186,25 +186,39 @@ fn file_of_partial(partial: &str) -> Option<&'static str> {
         .find(|f| partial_name(f) == partial)
 }
 
+/// Every handlebars tag of `text` with its 1-based line: what follows `{{` (and the further
+/// `{` of a triple stash, a `~` and spaces), to the end of the line.
+fn tags(text: &str) -> impl Iterator<Item = (usize, &str)> {
+    text.lines().enumerate().flat_map(|(i, line)| {
+        line.split("{{").skip(1).map(move |rest| {
+            let tag = rest
+                .trim_start_matches('{')
+                .trim_start_matches('~')
+                .trim_start();
+            (i + 1, tag)
+        })
+    })
+}
+
+/// What a partial tag (`> name`, or `#> name` for a partial block) names, trimmed; `None`
+/// for any other tag.
+fn partial_of(tag: &str) -> Option<&str> {
+    let tag = tag.strip_prefix('#').unwrap_or(tag).trim_start();
+    tag.strip_prefix('>').map(str::trim_start)
+}
+
 /// The partials a template includes (`{{> name}}`, `{{~> name}}`, and partial blocks
 /// `{{#> name}}`), with their 1-based lines.
 fn includes(text: &str) -> Vec<(&str, usize)> {
-    let mut out = Vec::new();
-    for (i, line) in text.lines().enumerate() {
-        let mut rest = line;
-        while let Some(at) = rest.find("{{") {
-            rest = rest[at + 2..].trim_start_matches('~').trim_start();
-            let tag = rest.strip_prefix('#').unwrap_or(rest).trim_start();
-            if let Some(after) = tag.strip_prefix('>') {
-                let after = after.trim_start();
-                let end = after
-                    .find(|c: char| !(c.is_ascii_alphanumeric() || c == '_' || c == '-'))
-                    .unwrap_or(after.len());
-                out.push((&after[..end], i + 1));
-            }
-        }
-    }
-    out
+    tags(text)
+        .filter_map(|(line, tag)| {
+            let after = partial_of(tag)?;
+            let end = after
+                .find(|c: char| !(c.is_ascii_alphanumeric() || c == '_' || c == '-'))
+                .unwrap_or(after.len());
+            Some((&after[..end], line))
+        })
+        .collect()
 }
 
 /// The deepest block nesting a template may have. Handlebars parses and renders blocks by
@@ -219,51 +233,40 @@ const MAX_NESTING: usize = 32;
 fn unsupported_construct(text: &str) -> Option<(usize, String)> {
     // Levels each open block adds: 1, plus 1 for each `else <helper>` of its chain.
     let mut open: Vec<usize> = Vec::new();
-    for (i, line) in text.lines().enumerate() {
-        let mut rest = line;
-        while let Some(at) = rest.find("{{") {
-            rest = rest[at + 2..]
-                .trim_start_matches('{')
-                .trim_start_matches('~')
-                .trim_start();
-            if rest.starts_with("#*") {
-                return Some((
-                    i + 1,
-                    "inline partials (`{{#*inline}}`) are not supported: write the text where it is used, or in one of the template files as a partial".into(),
-                ));
-            }
-            let tag = rest.strip_prefix('#').unwrap_or(rest).trim_start();
-            if tag
-                .strip_prefix('>')
-                .is_some_and(|t| t.trim_start().starts_with('('))
-            {
-                return Some((
-                    i + 1,
-                    "dynamic partials (`{{> (...)}}`) are not supported: name the partial".into(),
-                ));
-            }
-            if rest.starts_with('!') {
-                continue;
-            }
-            if rest.starts_with('#') {
-                open.push(1);
-            } else if rest.starts_with('/') {
-                open.pop();
-            } else if let Some(after) = rest.strip_prefix("else") {
-                let helper = after.trim_start();
-                if !helper.is_empty() && !helper.starts_with('}') && !helper.starts_with('~') {
-                    if let Some(top) = open.last_mut() {
-                        *top += 1;
-                    }
+    for (line, tag) in tags(text) {
+        if tag.starts_with("#*") {
+            return Some((
+                line,
+                "inline partials (`{{#*inline}}`) are not supported: write the text where it is used, or in one of the template files as a partial".into(),
+            ));
+        }
+        if partial_of(tag).is_some_and(|p| p.starts_with('(')) {
+            return Some((
+                line,
+                "dynamic partials (`{{> (...)}}`) are not supported: name the partial".into(),
+            ));
+        }
+        if tag.starts_with('!') {
+            continue;
+        }
+        if tag.starts_with('#') {
+            open.push(1);
+        } else if tag.starts_with('/') {
+            open.pop();
+        } else if let Some(after) = tag.strip_prefix("else") {
+            let helper = after.trim_start();
+            if !helper.is_empty() && !helper.starts_with('}') && !helper.starts_with('~') {
+                if let Some(top) = open.last_mut() {
+                    *top += 1;
                 }
             }
-            let depth: usize = open.iter().sum();
-            if depth > MAX_NESTING {
-                return Some((
-                    i + 1,
-                    format!("blocks nest {depth} deep here, more than the {MAX_NESTING} supported (count each `else if` of a chain as one level)"),
-                ));
-            }
+        }
+        let depth: usize = open.iter().sum();
+        if depth > MAX_NESTING {
+            return Some((
+                line,
+                format!("blocks nest {depth} deep here, more than the {MAX_NESTING} supported (count each `else if` of a chain as one level)"),
+            ));
         }
     }
     None
