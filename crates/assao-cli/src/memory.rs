@@ -26,6 +26,26 @@ pub const DIFF_CPU_ADAPTER_BYTES_PER_PX: u64 = 1000;
 /// `assao diff` on a discrete GPU: the seven frames and each render's host buffers, as
 /// [`GPU_HOST_BYTES_PER_PX`] for each scene (derived, not measured).
 pub const DIFF_GPU_HOST_BYTES_PER_PX: u64 = 7 * GPU_HOST_BYTES_PER_PX;
+/// `assao bench` on a CPU adapter keeps, for every timed size, the effects of both depth
+/// precisions with every preset's resources and the limit microbenchmarks' textures (all
+/// presets, one scene: the peak grew by 102 bytes a pixel between 512² and 1536², release,
+/// `/usr/bin/time -f %M assao bench --quick --scenes pillars --sizes S --frames 1 --warmup 1
+/// --settle-seconds 0 --limit-runs 1`; two scenes by 83 between 1024² and 2048²), rounded up;
+/// [`BENCH_CPU_ADAPTER_SCENE_BYTES_PER_PX`] more for each scene.
+pub const BENCH_CPU_ADAPTER_BYTES_PER_PX: u64 = 112;
+/// Each scene's depth and normal textures, kept for every timed size (12 bytes a pixel: three
+/// scenes grew the peak by 61 bytes a pixel instead of one's 37, Lowest only, same command).
+pub const BENCH_CPU_ADAPTER_SCENE_BYTES_PER_PX: u64 = 16;
+/// `assao bench`'s error references at `--error-size`, beside the scenes' own: the CPU
+/// oracle's and ray tracer's working planes and the error renders (every preset, one scene:
+/// the peak grew by 604 bytes a pixel between 128x72 and 384x216, release, `/usr/bin/time -f
+/// %M assao bench --errors-only --quick --scenes pillars --error-size S --cache EMPTY_DIR`),
+/// rounded up; [`BENCH_ERRORS_SCENE_BYTES_PER_PX`] more for each scene.
+pub const BENCH_ERRORS_BYTES_PER_PX: u64 = 640;
+/// Each scene's references, kept to the end of the run: the converged AO of every preset and
+/// normal source and the ray-traced visibility of every radius (15 planes of 4 bytes; three
+/// scenes grew the peak by 697 bytes a pixel instead of one's 604, same command).
+pub const BENCH_ERRORS_SCENE_BYTES_PER_PX: u64 = 64;
 /// Whether `adapter`'s memory is host memory (a CPU adapter such as lavapipe), so that the
 /// textures count against [`available`] too.
 pub fn device_memory_is_host(adapter: &wgpu::Adapter) -> bool {
@@ -49,12 +69,15 @@ pub fn check(
         return Ok(());
     };
     let pixels = u64::from(size[0]) * u64::from(size[1]);
-    let need = pixels * per_px + extra + BASE_BYTES;
+    let need = pixels
+        .saturating_mul(per_px)
+        .saturating_add(extra)
+        .saturating_add(BASE_BYTES);
     if need <= available {
         return Ok(());
     }
     // The largest square that fits, for the message.
-    let room = available.saturating_sub(extra + BASE_BYTES) / per_px;
+    let room = available.saturating_sub(extra.saturating_add(BASE_BYTES)) / per_px.max(1);
     let side = (room as f64).sqrt() as u64;
     bail!(
         "{option} {}x{}: needs about {} of memory ({per_px} bytes a pixel), but {} is available; \
@@ -64,6 +87,50 @@ pub fn check(
         gib(need),
         gib(available)
     )
+}
+
+/// Refuses `assao bench --error-size` and `--sizes` beyond the memory `available`. The error
+/// references of `scenes` scenes stay to the end of the run, so each timed size is checked with
+/// them as extra bytes. On a CPU adapter the bench also keeps every size's effects and inputs,
+/// so the sizes' needs add up (each is checked with the others' as extra bytes too); on a
+/// discrete GPU only one scene's host buffers at one size exist at a time.
+pub fn check_bench(
+    sizes: &[[u32; 2]],
+    error_size: [u32; 2],
+    scenes: usize,
+    device_memory_is_host: bool,
+    available: Option<u64>,
+) -> Result<()> {
+    let scenes = scenes as u64;
+    let error_per_px = BENCH_ERRORS_BYTES_PER_PX
+        .saturating_add(scenes.saturating_mul(BENCH_ERRORS_SCENE_BYTES_PER_PX));
+    check("--error-size", error_size, error_per_px, 0, available)?;
+    // The references stay while the sizes are timed.
+    let references =
+        (u64::from(error_size[0]) * u64::from(error_size[1])).saturating_mul(error_per_px);
+    let per_px = if device_memory_is_host {
+        BENCH_CPU_ADAPTER_BYTES_PER_PX
+            .saturating_add(scenes.saturating_mul(BENCH_CPU_ADAPTER_SCENE_BYTES_PER_PX))
+    } else {
+        GPU_HOST_BYTES_PER_PX
+    };
+    let bytes = |s: &[u32; 2]| (u64::from(s[0]) * u64::from(s[1])).saturating_mul(per_px);
+    let all = sizes.iter().map(bytes).fold(0u64, u64::saturating_add);
+    for size in sizes {
+        let others = if device_memory_is_host {
+            all.saturating_sub(bytes(size))
+        } else {
+            0
+        };
+        check(
+            "--sizes",
+            *size,
+            per_px,
+            others.saturating_add(references),
+            available,
+        )?;
+    }
+    Ok(())
 }
 
 /// The memory the system can give a new process without swapping: Linux's `MemAvailable`.
@@ -132,5 +199,56 @@ mod tests {
         assert!(check("--size", [1024, 1024], 112, 0, Some(gib)).is_ok());
         assert!(check("--size", [1024, 1024], 112, gib, Some(gib)).is_err());
         assert!(check("--size", [16384, 16384], 112, 0, None).is_ok());
+    }
+
+    #[test]
+    fn bench_sizes_add_up_on_a_cpu_adapter_only() {
+        let gib = 1u64 << 30;
+        let k4 = [3840, 2160];
+        // A few KiB of references.
+        const TINY: [u32; 2] = [16, 9];
+        // Seven scenes on a CPU adapter: 112 + 7 x 16 = 224 bytes a pixel, 1.73 GiB at 4K.
+        assert!(check_bench(&[k4], TINY, 7, true, Some(2 * gib)).is_ok());
+        // Two 4K sizes need twice that: refused, naming the option and the per-pixel figure.
+        let e = check_bench(&[k4, k4], TINY, 7, true, Some(2 * gib))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("--sizes 3840x2160: needs about 3.6 GiB")
+                && e.contains("224 bytes a pixel"),
+            "{e}"
+        );
+        // Fewer scenes need less; a discrete GPU holds one size's host buffers at a time.
+        assert!(check_bench(&[k4, k4], TINY, 1, true, Some(3 * gib)).is_ok());
+        assert!(check_bench(&[k4, k4, k4], TINY, 7, false, Some(gib)).is_ok());
+        assert!(check_bench(&[[16384, 16384]], TINY, 7, false, Some(gib)).is_err());
+        // Sizes beyond any u64 sum saturate instead of wrapping around to a small need.
+        let many = vec![[16384, 16384]; 1 << 12];
+        assert!(check_bench(&many, TINY, usize::MAX, true, Some(u64::MAX - 1)).is_err());
+    }
+
+    #[test]
+    fn bench_error_references_count_before_and_beside_the_sizes() {
+        let gib = 1u64 << 30;
+        // 4096x4096 errors of seven scenes: (640 + 7 x 64) bytes a pixel, 17 GiB.
+        let e = check_bench(&[], [4096, 4096], 7, false, Some(16 * gib))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("--error-size 4096x4096: needs about 17.1 GiB")
+                && e.contains("1088 bytes a pixel"),
+            "{e}"
+        );
+        assert!(check_bench(&[], [4096, 4096], 7, false, Some(18 * gib)).is_ok());
+        // 2048x2048 references (4.25 GiB) leave too little beside a 4K size on a CPU adapter
+        // (1.73 GiB) in 5.5 GiB, which each fits alone.
+        let k4 = [3840, 2160];
+        let room = Some(5 * gib + gib / 2);
+        assert!(check_bench(&[], [2048, 2048], 7, true, room).is_ok());
+        assert!(check_bench(&[k4], [16, 9], 7, true, room).is_ok());
+        let e = check_bench(&[k4], [2048, 2048], 7, true, room)
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("--sizes 3840x2160"), "{e}");
     }
 }

@@ -301,6 +301,19 @@ fn user_errors_name_their_input() {
         &assao(&["bench", "--quick", "--taps", "0", "--out", o]),
         "0 is not in 1..=65536",
     );
+    // References too large for the memory are refused before any work (16384² of the seven
+    // built-in scenes need about 272 GiB at 1088 bytes a pixel).
+    fails(
+        &assao(&[
+            "bench",
+            "--errors-only",
+            "--error-size",
+            "16384x16384",
+            "--out",
+            o,
+        ]),
+        "--error-size 16384x16384: needs about 272.1 GiB",
+    );
     fails(
         &assao(&["render", "--scene", "sky", "--preset", "ultra", "--out", o]),
         "--preset ultra",

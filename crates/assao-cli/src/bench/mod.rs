@@ -141,6 +141,13 @@ pub fn bench(args: BenchArgs) -> Result<()> {
         assao_runtime::check_viewport(&device, *s)
             .with_context(|| format!("--sizes {}x{} on {summary}", s[0], s[1]))?;
     }
+    crate::memory::check_bench(
+        &sizes,
+        error_size,
+        scenes.len(),
+        crate::memory::device_memory_is_host(&adapter),
+        crate::memory::available(),
+    )?;
     // The f16 axis needs r16float storage textures.
     let f16 = assao_runtime::supports_f16_storage(&device);
     if !f16 {
