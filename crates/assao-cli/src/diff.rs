@@ -662,10 +662,11 @@ fn render_all(
     }
     let (adapter, device, queue) = gpu::request_device()?;
     eprintln!("GPU: {}", gpu::summary(&adapter));
+    let scenes = Scene::builtin();
     let per_px = if crate::memory::device_memory_is_host(&adapter) {
         crate::memory::DIFF_CPU_ADAPTER_BYTES_PER_PX
     } else {
-        crate::memory::DIFF_GPU_HOST_BYTES_PER_PX
+        crate::memory::diff_gpu_host_bytes_per_px(scenes.len())
     };
     crate::memory::check("--size", size, per_px, 0, crate::memory::available())?;
     let effect = |dir: &Path, stage: Stage| {
@@ -689,7 +690,6 @@ fn render_all(
             );
         }
     }
-    let scenes = Scene::builtin();
     let (w, h) = (size[0], size[1]);
     if !args.summary {
         writeln!(

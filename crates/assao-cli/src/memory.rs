@@ -23,9 +23,12 @@ pub const GPU_HOST_BYTES_PER_PX: u64 = 96;
 /// sizes from 256² to 1024², release, `/usr/bin/time -f %M assao diff A B --size S
 /// --summary`; `tests/memory.rs` checks it as an upper bound only, so noisy is it).
 pub const DIFF_CPU_ADAPTER_BYTES_PER_PX: u64 = 1000;
-/// `assao diff` on a discrete GPU: the seven frames and each render's host buffers, as
-/// [`GPU_HOST_BYTES_PER_PX`] for each scene (derived, not measured).
-pub const DIFF_GPU_HOST_BYTES_PER_PX: u64 = 7 * GPU_HOST_BYTES_PER_PX;
+/// `assao diff` on a discrete GPU, which renders `scenes` scenes: every scene's frame and
+/// each render's host buffers, as [`GPU_HOST_BYTES_PER_PX`] for each scene (derived, not
+/// measured).
+pub fn diff_gpu_host_bytes_per_px(scenes: usize) -> u64 {
+    (scenes as u64).saturating_mul(GPU_HOST_BYTES_PER_PX)
+}
 /// `assao bench` on a CPU adapter keeps, for every timed size, the effects of both depth
 /// precisions with every preset's resources and the limit microbenchmarks' textures (all
 /// presets, one scene: the peak grew by 102 bytes a pixel between 512² and 1536², release,

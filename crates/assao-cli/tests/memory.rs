@@ -83,7 +83,7 @@ fn the_memory_per_pixel_bounds_what_a_render_uses() {
     let diff_bound = if said.contains("(Cpu;") {
         memory::DIFF_CPU_ADAPTER_BYTES_PER_PX
     } else {
-        memory::DIFF_GPU_HOST_BYTES_PER_PX
+        memory::diff_gpu_host_bytes_per_px(assao_reference::scene::Scene::builtin().len())
     };
     assert!(
         diff <= diff_bound as f64,
