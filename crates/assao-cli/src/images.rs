@@ -29,6 +29,15 @@ fn is_exr(path: &Path) -> Result<bool> {
     Ok(n == 4 && magic == [0x76, 0x2f, 0x31, 0x01])
 }
 
+/// The bit depth a PNG file's header gives (its first chunk, IHDR, must say it), or None for
+/// anything else.
+fn png_bit_depth(path: &Path) -> Option<u8> {
+    use std::io::Read as _;
+    let mut head = [0u8; 25];
+    std::fs::File::open(path).ok()?.read_exact(&mut head).ok()?;
+    (head[..8] == *b"\x89PNG\r\n\x1a\n" && head[12..16] == *b"IHDR").then_some(head[24])
+}
+
 /// An EXR layer's channels: name and samples (as f32), in the file's (alphabetical) order.
 type Channels = Vec<(String, Vec<f32>)>;
 
@@ -141,12 +150,12 @@ pub fn load_depth(path: &Path) -> Result<(Vec<f32>, [u32; 2])> {
     let img = open(path)?;
     let size = [img.width(), img.height()];
     let values: Vec<f32> = match &img {
-        image::DynamicImage::ImageRgb32F(_) | image::DynamicImage::ImageRgba32F(_) => img
-            .to_rgba32f()
-            .pixels()
-            .map(|p| p.0[0])
-            .collect(),
-        image::DynamicImage::ImageLuma16(i) => i.pixels().map(|p| p.0[0] as f32 / 65535.0).collect(),
+        image::DynamicImage::ImageRgb32F(_) | image::DynamicImage::ImageRgba32F(_) => {
+            img.to_rgba32f().pixels().map(|p| p.0[0]).collect()
+        }
+        image::DynamicImage::ImageLuma16(i) => {
+            i.pixels().map(|p| p.0[0] as f32 / 65535.0).collect()
+        }
         image::DynamicImage::ImageLumaA16(_)
         | image::DynamicImage::ImageRgb16(_)
         | image::DynamicImage::ImageRgba16(_) => img
@@ -154,11 +163,20 @@ pub fn load_depth(path: &Path) -> Result<(Vec<f32>, [u32; 2])> {
             .pixels()
             .map(|p| p.0[0] as f32 / 65535.0)
             .collect(),
-        other => bail!(
-            "{}: depth must be an EXR or a 16-bit PNG, this is {:?} (8 bits per channel are too coarse for depth)",
-            path.display(),
-            other.color()
-        ),
+        other => {
+            // A PNG of 1, 2 or 4 bits decodes to 8: the file's own depth is named.
+            let color = other.color();
+            let bits = png_bit_depth(path).map_or(
+                color.bits_per_pixel() / u16::from(color.channel_count()),
+                u16::from,
+            );
+            let unit = if bits == 1 { "bit" } else { "bits" };
+            bail!(
+                "{}: depth must be an EXR or a 16-bit PNG; this has {bits} {unit} per channel \
+                 ({color:?} decoded), too coarse for depth",
+                path.display(),
+            )
+        }
     };
     warn_odd_depth(path, &values, size);
     Ok((values, size))

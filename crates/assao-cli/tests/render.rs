@@ -326,6 +326,31 @@ fn user_errors_name_their_input() {
         &assao(&["render", "--scene", "sky", "--set", "colour=1", "--out", o]),
         "unknown setting `colour`",
     );
+    // Depth of fewer than 16 bits is refused, named by what the file holds: an 8-bit PNG, and
+    // a 1-bit one (which `image` decodes to 8 bits; 8x2 greyscale, written byte by byte since
+    // no encoder here writes 1-bit PNGs).
+    let l8 = dir.path().join("depth8.png");
+    image::GrayImage::from_pixel(8, 2, image::Luma([128]))
+        .save(&l8)
+        .unwrap();
+    let l1 = dir.path().join("depth1.png");
+    #[rustfmt::skip]
+    std::fs::write(&l1, [
+        0x89, 0x50, 0x4e, 0x47, 0x0d, 0x0a, 0x1a, 0x0a, 0x00, 0x00, 0x00, 0x0d, 0x49, 0x48, 0x44,
+        0x52, 0x00, 0x00, 0x00, 0x08, 0x00, 0x00, 0x00, 0x02, 0x01, 0x00, 0x00, 0x00, 0x00, 0x4d,
+        0xef, 0xa0, 0x40, 0x00, 0x00, 0x00, 0x0c, 0x49, 0x44, 0x41, 0x54, 0x78, 0x9c, 0x63, 0x58,
+        0xc5, 0xb0, 0x0a, 0x00, 0x02, 0xac, 0x01, 0x55, 0x83, 0x74, 0xf3, 0xab, 0x00, 0x00, 0x00,
+        0x00, 0x49, 0x45, 0x4e, 0x44, 0xae, 0x42, 0x60, 0x82,
+    ]).unwrap();
+    for (file, what) in [
+        (&l8, "this has 8 bits per channel (L8 decoded), too coarse"),
+        (&l1, "this has 1 bit per channel (L8 decoded), too coarse"),
+    ] {
+        fails(
+            &assao(&["run", "--depth", file.to_str().unwrap(), "--out", o]),
+            what,
+        );
+    }
     // Text that is not UTF-8 is named by line and column; a byte-order mark is skipped.
     let latin1 = dir.path().join("latin1.ron");
     std::fs::write(&latin1, b"(\n  base: \"h\xe9\",\n)").unwrap();
