@@ -13,13 +13,7 @@ mod common;
 #[path = "../src/memory.rs"]
 mod memory;
 
-use nix::sys::resource::{getrusage, UsageWho};
-
-/// The largest peak resident set of the children waited for so far, in bytes.
-fn children_peak() -> u64 {
-    let kib = getrusage(UsageWho::RUSAGE_CHILDREN).unwrap().max_rss();
-    u64::try_from(kib).unwrap() * 1024
-}
+use common::children_peak;
 
 /// Two scenes: the figures are a base plus so much a scene.
 const SCENES: &str = "pillars,stairs";

@@ -11,13 +11,7 @@ mod common;
 #[path = "../src/memory.rs"]
 mod memory;
 
-use nix::sys::resource::{getrusage, UsageWho};
-
-/// The largest peak resident set of the children waited for so far, in bytes.
-fn children_peak() -> u64 {
-    let kib = getrusage(UsageWho::RUSAGE_CHILDREN).unwrap().max_rss();
-    u64::try_from(kib).unwrap() * 1024
-}
+use common::children_peak;
 
 /// Peak bytes of `assao render` at `side`² (the peak of children only grows, so the sizes are
 /// rendered smallest first, each alone in this test binary), and what it printed.

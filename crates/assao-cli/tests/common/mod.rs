@@ -20,6 +20,15 @@ pub fn assao_within_a_minute(args: &[&str]) -> Output {
         .expect("run assao under timeout")
 }
 
+/// The largest peak resident set of the children waited for so far, in bytes: one figure for
+/// the whole test process, so a test binary that measures it runs one test that does.
+#[cfg(target_os = "linux")]
+pub fn children_peak() -> u64 {
+    use nix::sys::resource::{getrusage, UsageWho};
+    let kib = getrusage(UsageWho::RUSAGE_CHILDREN).unwrap().max_rss();
+    u64::try_from(kib).unwrap() * 1024
+}
+
 /// Makes a FIFO at `path` (coreutils' `mkfifo`).
 pub fn mkfifo(path: &Path) {
     let made = Command::new("mkfifo").arg(path).status();
