@@ -176,3 +176,27 @@ fn compute_pairs_the_last_two_smart_blurs() {
     assert!(assao_model::PassKey::from_slug("blur-smart-pair.any.none.any.any.fragment").is_err());
     assert!(assao_model::PassKey::from_slug("blur-smart-pair.any.none.any.any").is_ok());
 }
+
+#[test]
+fn a_quad_pass_dispatches_a_workgroup_per_block_of_its_invocations_texels() {
+    let key = |stage| PassKey::from_slug(&format!("apply-smart.any.none.any.any{stage}")).unwrap();
+    let compute = key("").dispatch();
+    assert_eq!(compute.workgroup_size, [8, 8, 1]);
+    assert_eq!(compute.texels_per_invocation, assao_model::QUAD);
+    // 16x16 pixels a workgroup: 1920/16 = 120, 1080/16 = 67.5 rounded up; the last row of
+    // workgroups covers the image's last 8 rows with half its quads.
+    assert_eq!(compute.workgroups([1920, 1080], 4), [120, 68, 1]);
+    assert_eq!(compute.workgroups([1, 1], 4), [1, 1, 1]);
+    assert_eq!(
+        compute.formula(),
+        "ceil(scissor_w/16) x ceil(scissor_h/16) x 1"
+    );
+    // A fragment invocation shades one texel.
+    assert_eq!(key(".fragment").dispatch().texels_per_invocation, [1, 1]);
+    // Every other compute pass computes one texel an invocation.
+    let one = PassKey::from_slug("apply-non-smart.any.none.any.any")
+        .unwrap()
+        .dispatch();
+    assert_eq!(one.texels_per_invocation, [1, 1]);
+    assert_eq!(one.workgroups([1920, 1080], 4), [240, 135, 1]);
+}

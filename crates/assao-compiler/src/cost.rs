@@ -250,7 +250,8 @@ pub fn module_cost(module: &naga::Module) -> Result<BTreeMap<String, Cost>, Stri
 }
 
 /// Renders, validates and counts one pass key: the cost of its per-texel entry point (the
-/// compute entry, or the fragment entry of a fragment module).
+/// compute entry, or the fragment entry of a fragment module), per texel of its extent (an
+/// invocation's count divided by the texels it computes).
 pub fn key_cost(templates: &TemplateSet, key: &PassKey) -> Result<Cost, Error> {
     let rendered = render(templates, key)?;
     let (module, _) = parse_and_validate(key, &rendered)?;
@@ -260,7 +261,12 @@ pub fn key_cost(templates: &TemplateSet, key: &PassKey) -> Result<Cost, Error> {
     };
     let mut costs =
         module_cost(&module).map_err(|e| Error::Internal(format!("{}: {e}", key.slug())))?;
-    costs
+    let per_invocation = costs
         .remove(entry)
-        .ok_or_else(|| Error::Internal(format!("{}: no entry point `{entry}`", key.slug())))
+        .ok_or_else(|| Error::Internal(format!("{}: no entry point `{entry}`", key.slug())))?;
+    // Per texel: an invocation of a quad pass computes four.
+    let [x, y] = key.dispatch().texels_per_invocation;
+    let mut per_texel = Cost::default();
+    per_texel.add(&per_invocation, 1.0 / f64::from(x * y));
+    Ok(per_texel)
 }

@@ -379,7 +379,8 @@ pub struct PassKey {
 const ANY: &str = "any";
 
 impl PassKey {
-    /// How this module is dispatched: [`Pass::dispatch`], with 16×16 workgroups for the
+    /// How this module is dispatched: [`Pass::dispatch`] (one texel an invocation in a
+    /// fragment module), with 16×16 workgroups for the
     /// compute depth MIP chain (one level-1 texel per invocation and slice: 2×2 of level 3 a
     /// group) and for the compute generate pass except at High. The generate sizes are
     /// measured, not derived: on an NVIDIA H100 at 3840×2160, 16×16 instead of 8×8 took
@@ -391,6 +392,10 @@ impl PassKey {
         let wide_generate = self.pass == Pass::Generate && self.quality != Some(Quality::High);
         if self.stage == Stage::Compute && (self.pass == Pass::DepthMip || wide_generate) {
             d.workgroup_size = crate::pass::TILE_WG;
+        }
+        // A fragment invocation shades one texel.
+        if self.stage == Stage::Fragment {
+            d.texels_per_invocation = [1, 1];
         }
         d
     }

@@ -37,7 +37,7 @@ pub use engine::{
 pub use features::Features;
 pub use key::{Key, KeyError, PassKey, Permutation};
 pub use pass::{
-    Dispatch, Extent, Layers, Pass, Reads, COMPUTE_ENTRY, FRAGMENT_ENTRY, VERTEX_ENTRY,
+    Dispatch, Extent, Layers, Pass, Reads, COMPUTE_ENTRY, FRAGMENT_ENTRY, QUAD, VERTEX_ENTRY,
 };
 pub use preset::{Preset, PresetError, PresetFieldError, BUILTIN_SOURCES};
 pub use settings::{SettingError, SettingSpec, Settings};

@@ -103,26 +103,37 @@ pub enum Layers {
     Slices,
 }
 
-/// How a pass is dispatched: workgroup size and the extent it covers.
+/// How a pass is dispatched: workgroup size, the texels each invocation computes and the
+/// extent it covers.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Dispatch {
+    /// Invocations a workgroup (the shader's `@workgroup_size`).
     pub workgroup_size: [u32; 3],
+    /// Texels of the extent each invocation computes, as a block: `[1, 1]`, or `[2, 2]` for
+    /// a pass whose invocations each compute a 2×2 quad (the module's cost counts are per
+    /// invocation, so a quad's are divided by 4 per texel).
+    pub texels_per_invocation: [u32; 2],
     pub extent: Extent,
     pub layers: Layers,
 }
 
 impl Dispatch {
+    /// Texels of the extent one workgroup covers (x, y).
+    pub fn workgroup_texels(&self) -> [u32; 2] {
+        [
+            self.workgroup_size[0] * self.texels_per_invocation[0],
+            self.workgroup_size[1] * self.texels_per_invocation[1],
+        ]
+    }
+
     /// Workgroup counts for a given extent size and slice count.
     pub fn workgroups(&self, extent: [u32; 2], slices: u32) -> [u32; 3] {
         let z = match self.layers {
             Layers::One => 1,
             Layers::Slices => slices,
         };
-        [
-            extent[0].div_ceil(self.workgroup_size[0]),
-            extent[1].div_ceil(self.workgroup_size[1]),
-            z,
-        ]
+        let [x, y] = self.workgroup_texels();
+        [extent[0].div_ceil(x), extent[1].div_ceil(y), z]
     }
 
     /// The dispatch size as a formula a porter can read, e.g. `ceil(Hw/8) x ceil(Hh/8) x 1`.
@@ -139,7 +150,7 @@ impl Dispatch {
             Layers::One => "1",
             Layers::Slices => "slices",
         };
-        let [x, y, _] = self.workgroup_size;
+        let [x, y] = self.workgroup_texels();
         format!("ceil({w}/{x}) x ceil({h}/{y}) x {z}")
     }
 
@@ -168,6 +179,8 @@ const WG: [u32; 3] = [8, 8, 1];
 /// (the border is a smaller share of the loads), the compute depth MIP chain and, where it
 /// measured faster, generate (`PassKey::dispatch`).
 pub(crate) const TILE_WG: [u32; 3] = [16, 16, 1];
+/// A 2×2 quad of texels an invocation ([`Dispatch::texels_per_invocation`]).
+pub const QUAD: [u32; 2] = [2, 2];
 
 /// The entry point of a compute-stage module (the templates declare it; the compiler checks).
 pub const COMPUTE_ENTRY: &str = "main";
@@ -278,6 +291,16 @@ impl Pass {
                 // 256 texels per group: a two-texel border is 56 % of the loads, not 125 %.
                 Pass::BlurSmartPair | Pass::ApplyNonSmartHalf => TILE_WG,
                 _ => WG,
+            },
+            texels_per_invocation: match self {
+                // Each invocation computes the 2×2 pixels over one half-resolution texel
+                // (one pixel of each slice), 16×16 pixels a group: measured faster than one
+                // pixel an invocation on an NVIDIA H100 (Medium 0.469 → 0.441 ms, Highest
+                // 0.849 → 0.819 ms at 3840×2160, byte-identical output;
+                // docs/bench/h100-df1fc60/candidates/quadapply-before-after.md). The same
+                // quads in the half apply and the smart blur pair measured no faster there.
+                Pass::ApplySmart => QUAD,
+                _ => [1, 1],
             },
             extent,
             layers,

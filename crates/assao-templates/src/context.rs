@@ -37,6 +37,8 @@ pub struct Context {
     /// The adaptive extra taps (index ≥ base taps) with their literals.
     pub adaptive_taps: Vec<AdaptiveTap>,
     pub wg: [u32; 3],
+    /// Compute: each invocation computes a 2×2 quad of texels (`Dispatch::texels_per_invocation`).
+    pub quad: bool,
     /// Generated WGSL: the uniform structs and this pass's binding declarations.
     pub structs: String,
     pub bindings: String,
@@ -169,6 +171,15 @@ fn tap_literal(t: &[f32; 4]) -> String {
     )
 }
 
+/// Whether an invocation computes a quad; the templates know one texel and the 2×2 quad.
+fn quad(texels_per_invocation: [u32; 2]) -> bool {
+    match texels_per_invocation {
+        [1, 1] => false,
+        assao_model::QUAD => true,
+        other => panic!("the templates have no {other:?} texels an invocation"),
+    }
+}
+
 /// Level 1, 2, 3 texels per axis of one workgroup of the compute MIP chain, and the entries of
 /// the level-1 and level-2 arrays. Level 2 takes one invocation per texel and slice (4 slices ×
 /// (side / 2)² = side²), level 3 a quarter of them: a square workgroup whose side 4 divides.
@@ -245,6 +256,7 @@ impl Context {
                 Vec::new()
             },
             wg: dispatch.workgroup_size,
+            quad: quad(dispatch.texels_per_invocation),
             half_tile: Tile::new(dispatch.workgroup_size, 1),
             pair_tile: Tile::new(dispatch.workgroup_size, 2),
             apply_tile: ApplyTile::new(dispatch.workgroup_size),
