@@ -148,6 +148,15 @@ fn expected(key: &PassKey) -> Cost {
             loads.push(("final_ao".into(), n));
             out("output", 1.0, &mut stores);
         }
+        // The fused blur and half apply: for its 32 x 32 pixels, 19 x 19 texels of slices 0
+        // and 3 (722 tile entries over 256 invocations, each computing 4 pixels), each entry
+        // blurred from its centre load and four bilinear taps (spec §5.3).
+        Pass::BlurApplyNonSmartHalf => {
+            let entries = 722.0 / 256.0 / 4.0;
+            loads.push(("final_ao".into(), entries));
+            bilinear("final_ao", 4.0 * entries, &mut loads, &mut samples);
+            out("output", 1.0, &mut stores);
+        }
     }
     let merge = |v: Vec<(String, f64)>| {
         let mut m = BTreeMap::new();

@@ -178,6 +178,51 @@ fn compute_pairs_the_last_two_smart_blurs() {
 }
 
 #[test]
+fn compute_fuses_the_non_smart_blur_into_the_half_apply() {
+    use assao_model::{Pass::*, Stage};
+    let lowest = perm(Quality::Lowest, Features::HALF_SLICES).unwrap();
+    assert!(lowest.fuses_last_blur(Stage::Compute));
+    assert!(!lowest.fuses_last_blur(Stage::Fragment));
+    for n in [1, 2, 6] {
+        // The one non-smart iteration (spec §5.4) runs inside the apply's dispatch.
+        assert_eq!(lowest.blur_steps(Stage::Compute, n), vec![]);
+        assert_eq!(lowest.apply_step(Stage::Compute, n), BlurApplyNonSmartHalf);
+        assert_eq!(lowest.blur_steps(Stage::Fragment, n), vec![BlurNonSmart]);
+        assert_eq!(lowest.apply_step(Stage::Fragment, n), ApplyNonSmartHalf);
+    }
+    // Without blur the plain half apply reads generate's output.
+    assert_eq!(lowest.apply_step(Stage::Compute, 0), ApplyNonSmartHalf);
+    // The compute modules: both applies, no separate non-smart blur.
+    let compute = lowest.passes_in(Stage::Compute);
+    assert_eq!(
+        &compute[compute.len() - 2..],
+        [ApplyNonSmartHalf, BlurApplyNonSmartHalf]
+    );
+    assert!(!compute.contains(&BlurNonSmart));
+    assert!(lowest.passes_in(Stage::Fragment).contains(&BlurNonSmart));
+    // Only the half apply with the non-smart blur and no adaptive sampling fuses.
+    let low = perm(Quality::Low, Features::empty()).unwrap();
+    assert!(!low.fuses_last_blur(Stage::Compute));
+    assert_eq!(low.apply_step(Stage::Compute, 2), ApplyNonSmart);
+    let smart = perm(
+        Quality::Lowest,
+        Features::HALF_SLICES | Features::SMART_BLUR,
+    )
+    .unwrap();
+    assert!(!smart.fuses_last_blur(Stage::Compute));
+    assert!(!BlurApplyNonSmartHalf.runs_in(Stage::Fragment));
+    let slug = "blur-apply-non-smart-half.any.none.any.any";
+    assert!(assao_model::PassKey::from_slug(&format!("{slug}.fragment")).is_err());
+    assert_eq!(
+        assao_model::PassKey::from_slug(slug)
+            .unwrap()
+            .dispatch()
+            .workgroups([1920, 1080], 2),
+        [60, 34, 1]
+    );
+}
+
+#[test]
 fn a_quad_pass_dispatches_a_workgroup_per_block_of_its_invocations_texels() {
     let key = |stage| PassKey::from_slug(&format!("apply-smart.any.none.any.any{stage}")).unwrap();
     let compute = key("").dispatch();

@@ -88,13 +88,17 @@ fn one_changed_template_line_shows_in_its_modules_and_the_presets_that_run_them(
     assert!(full.contains(&format!("\n-{LINE}\n+{CHANGED}\n")), "{full}");
     assert!(full.contains("\n@@ -"), "{full}");
     let headers: Vec<&str> = full.lines().filter(|l| l.starts_with("+++ ")).collect();
-    // The manifest (hashes), the compute module's 8 text targets and the fragment module's
-    // 6 (its GLSL ES vertex shader does not contain the line); the SPIR-V binaries are a line.
-    // REFLECTION.md restates the manifest and is not compared.
-    assert_eq!(headers.len(), 15, "{headers:#?}");
+    // The manifest (hashes), the compute module's 8 text targets, the fragment module's 6
+    // (its GLSL ES vertex shader does not contain the line) and the 8 of the compute module
+    // that fuses the blur into the same apply (`blur-` + MODULE); the SPIR-V binaries are a
+    // line. REFLECTION.md restates the manifest and is not compared.
+    assert_eq!(headers.len(), 23, "{headers:#?}");
     for h in &headers[1..] {
-        let expected = format!("+++ {}/modules/{MODULE}.", b.display());
-        assert!(h.starts_with(&expected), "{h}");
+        let module = |m: &str| format!("+++ {}/modules/{m}.", b.display());
+        assert!(
+            h.starts_with(&module(MODULE)) || h.starts_with(&module(&format!("blur-{MODULE}"))),
+            "{h}"
+        );
     }
     assert!(
         full.contains("  spv: changed (binary; bytes differ, sha256 "),
@@ -102,7 +106,7 @@ fn one_changed_template_line_shows_in_its_modules_and_the_presets_that_run_them(
     );
     assert!(full.contains("apply-smart.any.none.any.any: unchanged (9 files)"));
     assert!(
-        full.contains("files: 534 compared: 17 changed, 0 added, 0 removed"),
+        full.contains("files: 534 compared: 26 changed, 0 added, 0 removed"),
         "{full}"
     );
     // Only Lowest runs the non-smart half apply.
@@ -138,8 +142,8 @@ fn one_changed_template_line_shows_in_its_modules_and_the_presets_that_run_them(
     let summary = run(&["diff", s(&a), s(&b), "--size", SIZE, "--summary"], 1);
     let stdout = summary.split("\n--- stderr").next().unwrap();
     assert!(!stdout.contains("@@"), "{stdout}");
-    // 17 changed files, a differing render per scene and the counts.
-    assert!(stdout.lines().count() <= 24 + scenes, "{stdout}");
+    // 26 changed files, a differing render per scene and the counts.
+    assert!(stdout.lines().count() <= 33 + scenes, "{stdout}");
     assert!(stdout.contains(&format!("changed  modules/{MODULE}.wgsl\n")));
     assert!(stdout.contains("changed  manifest.ron\n"), "{stdout}");
 
@@ -148,8 +152,8 @@ fn one_changed_template_line_shows_in_its_modules_and_the_presets_that_run_them(
         &["diff", s(&a), s(&b), "--target", "wgsl,spv", "--no-render"],
         1,
     );
-    // Both stages' modules: the compute and the fragment module each changed in both.
-    assert!(wgsl.contains("files: 128 compared: 4 changed"), "{wgsl}");
+    // The three modules (compute, fragment, fused compute) each changed in both.
+    assert!(wgsl.contains("files: 128 compared: 6 changed"), "{wgsl}");
     assert!(!wgsl.contains("rmse") && !wgsl.contains("manifest.ron"));
     let same = run(
         &["diff", s(&a), s(&b), "--target", "blur.wgsl", "--no-render"],

@@ -638,9 +638,9 @@ fn bench_writes_table_csv_and_plot_naming_the_adapter() {
         assert!(limits.contains(&format!(", {format} stores ")), "{limits}");
         assert!(md.contains(&format!("| {format} stores | ")), "{md}");
     }
-    // The first per-pass profile (Lowest, supplied normals): the apply stores each
-    // full-resolution pixel once, the other passes write half-resolution slices (less than
-    // one store a pixel).
+    // The first per-pass profile (Lowest, supplied normals): the apply (with the blur fused
+    // into it) stores each full-resolution pixel once, the other passes write half-resolution
+    // slices (less than one store a pixel).
     let profile: Vec<Vec<&str>> = md
         .lines()
         .skip_while(|l| !l.starts_with("| pass | GPU ms (median) |"))
@@ -651,7 +651,7 @@ fn bench_writes_table_csv_and_plot_naming_the_adapter() {
     assert!(profile.len() > 3, "{md}");
     for row in &profile[2..] {
         let n: f64 = row[stores].parse().unwrap();
-        if row[1].starts_with("apply") {
+        if row[1].contains("apply") {
             assert_eq!(n, 1.0, "{row:?}");
         } else {
             assert!(n > 0.0 && n < 1.0, "{row:?}");

@@ -204,7 +204,10 @@ pub fn render_targets(key: &PassKey) -> Vec<RenderTarget> {
             rgba,
             TargetLayer::None,
         )],
-        Pass::ApplySmart | Pass::ApplyNonSmart | Pass::ApplyNonSmartHalf => {
+        Pass::ApplySmart
+        | Pass::ApplyNonSmart
+        | Pass::ApplyNonSmartHalf
+        | Pass::BlurApplyNonSmartHalf => {
             vec![target(0, "ao", Resource::Output, rgba, TargetLayer::None)]
         }
     }
@@ -450,7 +453,11 @@ fn compute_bindings(key: &PassKey) -> Vec<(&'static str, Resource, BindingKind)>
             list.push(("linear_clamp", R::LinearClampSampler, K::Sampler));
             list.push(ao_out);
         }
-        Pass::ApplySmart | Pass::ApplyNonSmart | Pass::ApplyNonSmartHalf => {
+        Pass::ApplySmart
+        | Pass::ApplyNonSmart
+        | Pass::ApplyNonSmartHalf
+        | Pass::BlurApplyNonSmartHalf => {
+            // The fused pass blurs its tile's texels from the blur's input with the sampler.
             if key.pass == Pass::ApplyNonSmartHalf {
                 // Filtered by hand from a workgroup tile (compute) or four loads (fragment).
                 list.push(("final_ao", R::FinalAo, load(TextureDim::D2Array)));

@@ -119,14 +119,50 @@ impl Permutation {
         } else {
             out.push(Pass::BlurNonSmart);
         }
-        out.push(if f.contains(Features::SMART_APPLY) {
+        if self.fuses_last_blur(stage) {
+            out.retain(|p| *p != Pass::BlurNonSmart);
+        }
+        out.push(self.apply());
+        if self.fuses_last_blur(stage) {
+            out.push(Pass::BlurApplyNonSmartHalf);
+        }
+        out
+    }
+
+    /// The apply pass (spec §5.5, §5.6).
+    fn apply(&self) -> Pass {
+        let f = self.features;
+        if f.contains(Features::SMART_APPLY) {
             Pass::ApplySmart
         } else if f.contains(Features::HALF_SLICES) {
             Pass::ApplyNonSmartHalf
         } else {
             Pass::ApplyNonSmart
-        });
-        out
+        }
+    }
+
+    /// Whether `stage` runs a non-smart blur iteration and the half apply as one
+    /// [`Pass::BlurApplyNonSmartHalf`] dispatch: compute, the half apply, the non-smart blur
+    /// (of which a frame runs at most one iteration) and no adaptive sampling (whose generate
+    /// reads the blurred base). On an NVIDIA H100 at 3840×2160 that made Lowest 1.20–1.28×
+    /// faster (0.205 → 0.164 ms with supplied normals; RMSE +4·10⁻⁵ against the converged
+    /// estimator; docs/bench/h100-df1fc60/candidates/fused-before-after.md).
+    pub fn fuses_last_blur(&self, stage: Stage) -> bool {
+        let f = self.features;
+        Pass::BlurApplyNonSmartHalf.runs_in(stage)
+            && self.apply() == Pass::ApplyNonSmartHalf
+            && !f.contains(Features::SMART_BLUR)
+            && !f.contains(Features::ADAPTIVE)
+    }
+
+    /// The pass that ends a frame of `blur_pass_count` blur passes in `stage`: the apply, or
+    /// [`Pass::BlurApplyNonSmartHalf`] where the blur is fused into it.
+    pub fn apply_step(&self, stage: Stage, blur_pass_count: u32) -> Pass {
+        if self.fuses_last_blur(stage) && self.blur_schedule(blur_pass_count).next().is_some() {
+            Pass::BlurApplyNonSmartHalf
+        } else {
+            self.apply()
+        }
     }
 
     /// The blur iterations a blur-pass setting runs, in order (spec §5.4): at most 6; at most
@@ -151,11 +187,15 @@ impl Permutation {
         })
     }
 
-    /// The blur passes a blur-pass setting dispatches in `stage`, in order: the iterations of
-    /// [`Self::blur_schedule`], where the compute stage runs the last two smart iterations as
-    /// one [`Pass::BlurSmartPair`].
+    /// The blur passes a blur-pass setting dispatches in `stage` before the apply step
+    /// ([`Self::apply_step`]), in order: the iterations of [`Self::blur_schedule`], where the
+    /// compute stage runs the last two smart iterations as one [`Pass::BlurSmartPair`] and
+    /// fuses a non-smart iteration into the half apply ([`Self::fuses_last_blur`]).
     pub fn blur_steps(&self, stage: Stage, blur_pass_count: u32) -> Vec<Pass> {
         let mut steps: Vec<Pass> = self.blur_schedule(blur_pass_count).collect();
+        if self.fuses_last_blur(stage) && steps.last() == Some(&Pass::BlurNonSmart) {
+            steps.pop();
+        }
         let n = steps.len();
         if Pass::BlurSmartPair.runs_in(stage)
             && n >= 2

@@ -45,6 +45,10 @@ pub enum Pass {
     ApplyNonSmart,
     /// P7: average of slices 0 and 3 (§5.6, Lowest).
     ApplyNonSmartHalf,
+    /// P6 + P7, compute stage only: the last [`Pass::BlurNonSmart`] iteration and
+    /// [`Pass::ApplyNonSmartHalf`] in one dispatch, the blurred texels (rounded to 8 bits as
+    /// the blur's store would) kept in workgroup memory ([`crate::Permutation::fuses_last_blur`]).
+    BlurApplyNonSmartHalf,
 }
 
 named_enum!(Pass {
@@ -63,6 +67,7 @@ named_enum!(Pass {
     ApplySmart => "apply-smart",
     ApplyNonSmart => "apply-non-smart",
     ApplyNonSmartHalf => "apply-non-smart-half",
+    BlurApplyNonSmartHalf => "blur-apply-non-smart-half",
 });
 
 /// Which axes of a [`crate::Key`] a pass's code depends on.
@@ -263,7 +268,8 @@ impl Pass {
             | Pass::ImportancePostB
             | Pass::ApplySmart
             | Pass::ApplyNonSmart
-            | Pass::ApplyNonSmartHalf => none,
+            | Pass::ApplyNonSmartHalf
+            | Pass::BlurApplyNonSmartHalf => none,
         }
     }
 
@@ -282,14 +288,17 @@ impl Pass {
             Pass::ImportanceGenerate | Pass::ImportancePostA | Pass::ImportancePostB => {
                 (Extent::Quarter, Layers::One)
             }
-            Pass::ApplySmart | Pass::ApplyNonSmart | Pass::ApplyNonSmartHalf => {
-                (Extent::FullScissor, Layers::One)
-            }
+            Pass::ApplySmart
+            | Pass::ApplyNonSmart
+            | Pass::ApplyNonSmartHalf
+            | Pass::BlurApplyNonSmartHalf => (Extent::FullScissor, Layers::One),
         };
         Dispatch {
             workgroup_size: match self {
                 // 256 texels per group: a two-texel border is 56 % of the loads, not 125 %.
-                Pass::BlurSmartPair | Pass::ApplyNonSmartHalf => TILE_WG,
+                Pass::BlurSmartPair | Pass::ApplyNonSmartHalf | Pass::BlurApplyNonSmartHalf => {
+                    TILE_WG
+                }
                 _ => WG,
             },
             texels_per_invocation: match self {
@@ -300,6 +309,9 @@ impl Pass {
                 // docs/bench/h100-df1fc60/candidates/quadapply-before-after.md). The same
                 // quads in the half apply and the smart blur pair measured no faster there.
                 Pass::ApplySmart => QUAD,
+                // 32×32 pixels a group from a 19×19 tile of blurred texels: the quads made the
+                // fused pass's tile border a smaller share (measured with them, below).
+                Pass::BlurApplyNonSmartHalf => QUAD,
                 _ => [1, 1],
             },
             extent,
@@ -308,11 +320,12 @@ impl Pass {
     }
 
     /// Whether a stage has this pass: [`Pass::PrepareNormals`] is fragment-only,
-    /// [`Pass::BlurSmartPair`] compute-only (it needs workgroup memory).
+    /// [`Pass::BlurSmartPair`] and [`Pass::BlurApplyNonSmartHalf`] compute-only (they need
+    /// workgroup memory).
     pub const fn runs_in(self, stage: Stage) -> bool {
         match self {
             Pass::PrepareNormals => matches!(stage, Stage::Fragment),
-            Pass::BlurSmartPair => matches!(stage, Stage::Compute),
+            Pass::BlurSmartPair | Pass::BlurApplyNonSmartHalf => matches!(stage, Stage::Compute),
             _ => true,
         }
     }
@@ -322,6 +335,7 @@ impl Pass {
         match self {
             Pass::BlurSmart | Pass::BlurWide | Pass::BlurNonSmart => 1,
             Pass::BlurSmartPair => 2,
+            Pass::BlurApplyNonSmartHalf => 1,
             _ => 0,
         }
     }
@@ -338,7 +352,10 @@ impl Pass {
             Pass::BlurSmart | Pass::BlurSmartPair | Pass::BlurWide | Pass::BlurNonSmart => {
                 "blur.wgsl.hbs"
             }
-            Pass::ApplySmart | Pass::ApplyNonSmart | Pass::ApplyNonSmartHalf => "apply.wgsl.hbs",
+            Pass::ApplySmart
+            | Pass::ApplyNonSmart
+            | Pass::ApplyNonSmartHalf
+            | Pass::BlurApplyNonSmartHalf => "apply.wgsl.hbs",
         }
     }
 }

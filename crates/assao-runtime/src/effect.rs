@@ -650,8 +650,12 @@ impl Effect {
             ));
             current = out;
         }
-        let apply = *perm.passes().last().expect("apply is last");
-        order.push((apply, Io::default()));
+        // The apply reads the final AO array: the last blur's, or with the blur fused into it
+        // (`Permutation::fuses_last_blur`) generate's.
+        order.push((
+            perm.apply_step(self.desc.stage, key.blur_passes),
+            Io::default(),
+        ));
 
         let stage = self.desc.stage;
         let mut steps = Vec::new();
@@ -666,7 +670,10 @@ impl Effect {
                 Pass::DepthMip => Written::Depths(io.mip),
                 Pass::ImportanceGenerate | Pass::ImportancePostB => Written::Importance,
                 Pass::ImportancePostA => Written::ImportancePong,
-                Pass::ApplySmart | Pass::ApplyNonSmart | Pass::ApplyNonSmartHalf => Written::Output,
+                Pass::ApplySmart
+                | Pass::ApplyNonSmart
+                | Pass::ApplyNonSmartHalf
+                | Pass::BlurApplyNonSmartHalf => Written::Output,
                 _ => [Written::Ping, Written::Pong, Written::Final][io.ao_out],
             };
             let label = label(pass);
@@ -941,6 +948,7 @@ fn label(pass: Pass) -> &'static str {
         Pass::ApplySmart => "assao_apply_smart",
         Pass::ApplyNonSmart => "assao_apply_non_smart",
         Pass::ApplyNonSmartHalf => "assao_apply_non_smart_half",
+        Pass::BlurApplyNonSmartHalf => "assao_blur_apply_non_smart_half",
     }
 }
 

@@ -69,6 +69,8 @@ fn load_offsets(entries: u32, stride: u32) -> Vec<u32> {
 /// more texel with weight 0).
 #[derive(Serialize)]
 pub struct ApplyTile {
+    /// The workgroup's pixels per axis.
+    pub pixels: u32,
     pub width: u32,
     /// Entries per slice.
     pub size: u32,
@@ -79,13 +81,15 @@ pub struct ApplyTile {
 }
 
 impl ApplyTile {
-    fn new(wg: [u32; 3]) -> ApplyTile {
-        assert_eq!(wg[0], wg[1], "the tiles assume square workgroups");
-        let width = wg[0] / 2 + 3;
+    /// The tile of a workgroup covering `pixels` (x, y) with `wg` invocations.
+    fn new(pixels: [u32; 2], wg: [u32; 3]) -> ApplyTile {
+        assert_eq!(pixels[0], pixels[1], "the tiles assume square workgroups");
+        let width = pixels[0] / 2 + 3;
         let size = width * width;
         let total = size * 2;
         let stride = wg[0] * wg[1];
         ApplyTile {
+            pixels: pixels[0],
             width,
             size,
             total,
@@ -259,7 +263,7 @@ impl Context {
             quad: quad(dispatch.texels_per_invocation),
             half_tile: Tile::new(dispatch.workgroup_size, 1),
             pair_tile: Tile::new(dispatch.workgroup_size, 2),
-            apply_tile: ApplyTile::new(dispatch.workgroup_size),
+            apply_tile: ApplyTile::new(dispatch.workgroup_texels(), dispatch.workgroup_size),
             mip_chain: mip_chain(dispatch.workgroup_size),
             f16: key.depth == Some(DepthPrecision::F16),
             structs: constants::wgsl_structs(),
