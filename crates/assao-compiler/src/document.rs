@@ -92,8 +92,13 @@ fn frame_section(o: &mut String) {
          runs `blur_pass_count` iterations (0..6; at most 1 without smart blur; at least 1 with \
          adaptive sampling): with smart blur the first n - 2 are `blur-wide`, the rest \
          `blur-smart`, where the compute stage runs the last two `blur-smart` iterations as one \
-         `blur-smart-pair` dispatch; dispatches alternate ao_ping -> ao_pong -> ao_ping ..., \
-         generate writes ao_ping (ao_final when n = 0) and the last one writes ao_final. With adaptive \
+         `blur-smart-pair` dispatch, and where a compute permutation lists both \
+         `apply-non-smart-half` and `blur-apply-non-smart-half` (Lowest), n = 1 is the one \
+         `blur-apply-non-smart-half` dispatch in place of `blur-non-smart` and the apply \
+         (generate then writes ao_final, which it reads) and n = 0 the plain \
+         `apply-non-smart-half`; dispatches alternate ao_ping -> ao_pong -> ao_ping ..., \
+         generate writes ao_ping (ao_final when no blur dispatch follows) and the last one \
+         writes ao_final. With adaptive \
          sampling, `adaptive-base` writes ao_final, then importance-generate -> importance, \
          post A -> importance_pong, post B -> importance, then generate reads ao_final as its \
          base and the blur chain runs as above.\n\
