@@ -116,11 +116,8 @@ impl Permutation {
             if Pass::BlurSmartPair.runs_in(stage) {
                 out.push(Pass::BlurSmartPair);
             }
-        } else {
+        } else if !self.fuses_last_blur(stage) {
             out.push(Pass::BlurNonSmart);
-        }
-        if self.fuses_last_blur(stage) {
-            out.retain(|p| *p != Pass::BlurNonSmart);
         }
         out.push(self.apply());
         if self.fuses_last_blur(stage) {

@@ -295,7 +295,8 @@ impl Pass {
         };
         Dispatch {
             workgroup_size: match self {
-                // 256 texels per group: a two-texel border is 56 % of the loads, not 125 %.
+                // The tiled passes, 256 invocations a group: a tile's two-texel border is then
+                // 56 % of the blur pair's loads, not 125 %.
                 Pass::BlurSmartPair | Pass::ApplyNonSmartHalf | Pass::BlurApplyNonSmartHalf => {
                     TILE_WG
                 }
