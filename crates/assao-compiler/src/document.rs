@@ -227,17 +227,16 @@ fn gl_names(t: &TargetEntry) -> String {
 fn module_section(o: &mut String, m: &ModuleEntry) {
     let _ = writeln!(o, "### `{}`\n", m.slug);
     let work = match m.stage {
-        Stage::Compute => match m.dispatch.texels_per_invocation {
-            [1, 1] => format!(
-                "workgroup size {:?}, dispatch {}",
+        Stage::Compute => {
+            let block = match m.dispatch.texels_per_invocation {
+                [1, 1] => String::new(),
+                [x, y] => format!(", each invocation computing a {x}x{y} block of texels"),
+            };
+            format!(
+                "workgroup size {:?}{block}, dispatch {}",
                 m.dispatch.workgroup_size, m.dispatch_formula
-            ),
-            [x, y] => format!(
-                "workgroup size {:?}, each invocation computing a {x}x{y} block of texels, \
-                 dispatch {}",
-                m.dispatch.workgroup_size, m.dispatch_formula
-            ),
-        },
+            )
+        }
         Stage::Fragment => m.dispatch_formula.clone(),
     };
     let _ = writeln!(

@@ -111,16 +111,17 @@ impl Permutation {
             ]);
         }
         out.push(Pass::Generate);
+        let fused = self.fuses_last_blur(stage);
         if f.contains(Features::SMART_BLUR) {
             out.extend([Pass::BlurWide, Pass::BlurSmart]);
             if Pass::BlurSmartPair.runs_in(stage) {
                 out.push(Pass::BlurSmartPair);
             }
-        } else if !self.fuses_last_blur(stage) {
+        } else if !fused {
             out.push(Pass::BlurNonSmart);
         }
         out.push(self.apply());
-        if self.fuses_last_blur(stage) {
+        if fused {
             out.push(Pass::BlurApplyNonSmartHalf);
         }
         out
@@ -155,11 +156,19 @@ impl Permutation {
     /// The pass that ends a frame of `blur_pass_count` blur passes in `stage`: the apply, or
     /// [`Pass::BlurApplyNonSmartHalf`] where the blur is fused into it.
     pub fn apply_step(&self, stage: Stage, blur_pass_count: u32) -> Pass {
-        if self.fuses_last_blur(stage) && self.blur_schedule(blur_pass_count).next().is_some() {
+        if self.fused_at(stage, blur_pass_count) {
             Pass::BlurApplyNonSmartHalf
         } else {
             self.apply()
         }
+    }
+
+    /// Whether a frame of `blur_pass_count` blur passes in `stage` runs its last blur
+    /// iteration inside the apply: the one decision [`Self::blur_steps`] and
+    /// [`Self::apply_step`] follow.
+    fn fused_at(&self, stage: Stage, blur_pass_count: u32) -> bool {
+        self.fuses_last_blur(stage)
+            && self.blur_schedule(blur_pass_count).last() == Some(Pass::BlurNonSmart)
     }
 
     /// The blur iterations a blur-pass setting runs, in order (spec §5.4): at most 6; at most
@@ -190,7 +199,7 @@ impl Permutation {
     /// fuses a non-smart iteration into the half apply ([`Self::fuses_last_blur`]).
     pub fn blur_steps(&self, stage: Stage, blur_pass_count: u32) -> Vec<Pass> {
         let mut steps: Vec<Pass> = self.blur_schedule(blur_pass_count).collect();
-        if self.fuses_last_blur(stage) && steps.last() == Some(&Pass::BlurNonSmart) {
+        if self.fused_at(stage, blur_pass_count) {
             steps.pop();
         }
         let n = steps.len();

@@ -310,8 +310,9 @@ impl Pass {
                 // docs/bench/h100-df1fc60/candidates/quadapply-before-after.md). The same
                 // quads in the half apply and the smart blur pair measured no faster there.
                 Pass::ApplySmart => QUAD,
-                // 32×32 pixels a group from a 19×19 tile of blurred texels: the quads made the
-                // fused pass's tile border a smaller share (measured with them, below).
+                // 32×32 pixels a group from a 19×19 tile of blurred texels: the quads make the
+                // tile border a smaller share; the fused pass was timed with them
+                // (`Permutation::fuses_last_blur`).
                 Pass::BlurApplyNonSmartHalf => QUAD,
                 _ => [1, 1],
             },
