@@ -113,7 +113,16 @@ fn expected(key: &PassKey) -> Cost {
         Pass::ImportancePostA | Pass::ImportancePostB => {
             bilinear("importance_in", 4.0, &mut loads, &mut samples);
             out("importance_out", 1.0, &mut stores);
-            atomics = flag(key.pass == Pass::ImportancePostB);
+            // Smoothing B adds to the load counter: each contributing fragment, or one
+            // invocation a compute workgroup (its partial sum in workgroup memory).
+            if key.pass == Pass::ImportancePostB {
+                atomics = if compute {
+                    let [x, y, z] = key.dispatch().workgroup_size;
+                    1.0 / f64::from(x * y * z)
+                } else {
+                    1.0
+                };
+            }
         }
         Pass::BlurSmart | Pass::BlurWide => {
             loads.push(("ao_in".into(), 5.0));

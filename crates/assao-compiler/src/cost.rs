@@ -27,7 +27,8 @@ pub struct Cost {
     pub samples: BTreeMap<String, f64>,
     /// `textureStore` calls per binding.
     pub stores: BTreeMap<String, f64>,
-    /// Atomic operations (the load counter).
+    /// Atomic operations on storage buffers (the load counter); those on workgroup memory
+    /// (a workgroup's partial sum) are not memory traffic and are not counted.
     pub atomics: f64,
 }
 
@@ -84,6 +85,21 @@ impl Walker<'_> {
                 "an image operand that is not a global variable ({other:?}): textures must not \
                  be passed as function arguments for the cost count"
             )),
+        }
+    }
+
+    /// The address space of the global variable that pointer `e` points into, if it does.
+    fn pointer_space(
+        &self,
+        f: &naga::Function,
+        e: Handle<Expression>,
+    ) -> Option<naga::AddressSpace> {
+        match f.expressions[e] {
+            Expression::GlobalVariable(g) => Some(self.module.global_variables[g].space),
+            Expression::AccessIndex { base, .. } | Expression::Access { base, .. } => {
+                self.pointer_space(f, base)
+            }
+            _ => None,
         }
     }
 
@@ -161,7 +177,14 @@ impl Walker<'_> {
                 Statement::ImageStore { image, .. } => {
                     *cost.stores.entry(self.global_name(f, *image)?).or_default() += 1.0
                 }
-                Statement::Atomic { .. } => cost.atomics += 1.0,
+                Statement::Atomic { pointer, .. } => {
+                    if matches!(
+                        self.pointer_space(f, *pointer),
+                        Some(naga::AddressSpace::Storage { .. })
+                    ) {
+                        cost.atomics += 1.0
+                    }
+                }
                 Statement::Call {
                     function,
                     arguments,

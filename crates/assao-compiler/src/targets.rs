@@ -414,9 +414,10 @@ pub fn emit_all(
         }
         let options = hlsl::Options {
             shader_model,
-            // Every workgroup array (the prepare pass's tile) is written before it is read, so
-            // naga's zero-initialisation (`tile = (float3[324])0;` and a barrier) is not needed,
-            // and glslang's HLSL front end rejects that array cast.
+            // Every workgroup variable (the tiles, importance smoothing B's sum) is written
+            // before a barrier and read after it, so naga's zero-initialisation (`tile =
+            // (float3[324])0;` and a barrier) is not needed, and glslang's HLSL front end
+            // rejects that array cast.
             zero_initialize_workgroup_memory: false,
             ..Default::default()
         };
