@@ -35,6 +35,9 @@ pub struct EffectDesc {
     pub debug_groups: bool,
 }
 
+// In release builds `debug_groups` defaults to false, which clippy --release takes for a
+// derivable impl; in debug builds it is true.
+#[allow(clippy::derivable_impls)]
 impl Default for EffectDesc {
     fn default() -> Self {
         EffectDesc {
