@@ -1,12 +1,14 @@
 # Sourced by scripts/test and scripts/main: installs the Debian packages a command needs when
 # they are missing (as root, with apt-get), and sets the environment the GPU code runs in.
-# Usage: ensure_packages PACKAGE...   (spirv-tools, glslang-tools, mesa-vulkan-drivers)
+# Usage: ensure_packages PACKAGE...   (spirv-tools, glslang-tools, mesa-vulkan-drivers,
+# vulkan-validationlayers, or any Debian package by name)
 
 have_package_files() {
     case "$1" in
         spirv-tools) command -v spirv-val >/dev/null 2>&1 ;;
         glslang-tools) command -v glslangValidator >/dev/null 2>&1 ;;
         mesa-vulkan-drivers) compgen -G "/usr/share/vulkan/icd.d/lvp_icd.*.json" >/dev/null ;;
+        vulkan-validationlayers) [ -e /usr/share/vulkan/explicit_layer.d/VkLayer_khronos_validation.json ] ;;
         *) dpkg -s "$1" >/dev/null 2>&1 ;;
     esac
 }

@@ -193,7 +193,7 @@ fn check_naga_module(r: &mut Report, m: &ModuleEntry, t: &TargetEntry, module: &
         let want: BTreeSet<(u32, u32, String)> = m
             .bindings
             .iter()
-            .map(|b| (b.group, b.binding, backend_name(t.target, b.name)))
+            .map(|b| (b.group, b.binding, backend_name(t.target, &b.name)))
             .collect();
         r.expect_eq("bindings (group, binding, name)", got, want);
     } else {
@@ -263,7 +263,7 @@ fn check_naga_module(r: &mut Report, m: &ModuleEntry, t: &TargetEntry, module: &
                     let want: Vec<(String, Option<u32>)> = m
                         .render_targets
                         .iter()
-                        .map(|rt| (backend_name(t.target, rt.name), Some(rt.location)))
+                        .map(|rt| (backend_name(t.target, &rt.name), Some(rt.location)))
                         .collect();
                     r.expect_eq("fragment outputs (name, location)", outputs, want);
                 } else {
@@ -674,7 +674,7 @@ fn check_hlsl(r: &mut Report, m: &ModuleEntry, t: &TargetEntry, src: &str) {
             }
             let want = format!(
                 "static const SamplerState {} = {heap};",
-                backend_name(t.target, b.name)
+                backend_name(t.target, &b.name)
             );
             if !top.contains(&want.as_str()) {
                 r.fail(format!("{which}: no line `{want}`"));
@@ -687,7 +687,7 @@ fn check_hlsl(r: &mut Report, m: &ModuleEntry, t: &TargetEntry, src: &str) {
             .unwrap_or(&b.hlsl_register);
         let decl: Vec<&&str> = top
             .iter()
-            .filter(|l| l.contains(&format!(" {} : register(", backend_name(t.target, b.name))))
+            .filter(|l| l.contains(&format!(" {} : register(", backend_name(t.target, &b.name))))
             .collect();
         let [line] = decl.as_slice() else {
             r.fail(format!(
@@ -705,7 +705,7 @@ fn check_hlsl(r: &mut Report, m: &ModuleEntry, t: &TargetEntry, src: &str) {
         }
         let shape = match b.kind {
             BindingKind::Uniform { .. } => {
-                line.starts_with(&format!("cbuffer {} ", backend_name(t.target, b.name)))
+                line.starts_with(&format!("cbuffer {} ", backend_name(t.target, &b.name)))
             }
             BindingKind::Texture { dim, .. } => line.starts_with(if dim == TextureDim::D2Array {
                 "Texture2DArray<"
@@ -738,13 +738,13 @@ fn check_hlsl(r: &mut Report, m: &ModuleEntry, t: &TargetEntry, src: &str) {
     let names: BTreeSet<String> = m
         .bindings
         .iter()
-        .map(|b| backend_name(t.target, b.name))
+        .map(|b| backend_name(t.target, &b.name))
         .collect();
     let samplers: BTreeSet<String> = m
         .bindings
         .iter()
         .filter(|b| b.class == BindingClass::Sampler)
-        .map(|b| backend_name(t.target, b.name))
+        .map(|b| backend_name(t.target, &b.name))
         .collect();
     for line in &top {
         let declared = if let Some((head, _)) = line.split_once(": register(") {
@@ -826,7 +826,7 @@ fn check_msl(r: &mut Report, m: &ModuleEntry, t: &TargetEntry, src: &str, usage:
     let by_name: BTreeMap<String, &BindingReflection> = m
         .bindings
         .iter()
-        .map(|b| (backend_name(t.target, b.name), b))
+        .map(|b| (backend_name(t.target, &b.name), b))
         .collect();
     for ep in &t.entry_points {
         let keyword = match ep.stage {
@@ -882,7 +882,7 @@ fn check_msl(r: &mut Report, m: &ModuleEntry, t: &TargetEntry, src: &str, usage:
             );
             let want = format!("[[{}({})]]", msl_table(b.class), b.msl_slot);
             match (
-                params.get(&backend_name(t.target, b.name)),
+                params.get(&backend_name(t.target, &b.name)),
                 used.contains(&gb(b)),
             ) {
                 (Some(attr), _) if *attr != want => r.fail(format!(
@@ -1192,7 +1192,7 @@ fn drift_in_any_field_is_reported() {
         (
             "binding name",
             compute_tex,
-            Box::new(|m| binding(m, BindingClass::SampledTexture).name = "renamed"),
+            Box::new(|m| binding(m, BindingClass::SampledTexture).name = "renamed".into()),
             &[
                 Target::Wgsl,
                 Target::NagaWgsl,
@@ -1328,7 +1328,7 @@ fn named_outputs<'a>(
 fn wanted_outputs(m: &ModuleEntry, target: Target) -> BTreeSet<(String, u32)> {
     m.render_targets
         .iter()
-        .map(|rt| (backend_name(target, rt.name), rt.location))
+        .map(|rt| (backend_name(target, &rt.name), rt.location))
         .collect()
 }
 

@@ -22,15 +22,12 @@
 use crate::images;
 use crate::render::parse_size;
 use anyhow::{anyhow, bail, Context as _, Result};
-use assao_compiler::bundle::{FORMAT, MANIFEST, MODULES_DIR};
+use assao_compiler::bundle::{Manifest, PresetEntry, MANIFEST, MODULES_DIR};
 use assao_compiler::Target;
-use assao_model::locate::SpanIndex;
-use assao_model::settings::SetError;
-use assao_model::{Features, NormalSource, Quality, Settings, Stage};
+use assao_model::{NormalSource, Stage};
 use assao_reference::scene::{DepthConvention, Scene};
 use assao_runtime::offline::{self, OfflineInput};
 use assao_runtime::{gpu, DepthPrecision, Effect, EffectDesc, Preset, ShaderSource};
-use ron::{Map, Value};
 use std::collections::{BTreeMap, BTreeSet};
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -373,58 +370,35 @@ impl BundleView {
             ),
             Err(e) => return Err(e).with_context(|| format!("{}: cannot read", path.display())),
         };
-        let value: Value = ron::from_str(&text).map_err(|e| {
-            anyhow!(
-                "{}:{}:{}: not an ASSAO bundle manifest: {}",
-                path.display(),
-                e.span.start.line,
-                e.span.start.col,
-                e.code
-            )
-        })?;
-        let spans = SpanIndex::scan(&text);
-        let m = Fields {
-            path: &path,
-            spans: &spans,
-            at: String::new(),
-        };
-        let root = m.map(&value)?;
-        if m.string(root, "format").ok() != Some(FORMAT) {
-            bail!(
-                "{}: not an ASSAO bundle (its {MANIFEST} has no format \"{FORMAT}\")",
-                dir.display()
-            );
-        }
+        let manifest =
+            Manifest::parse(&path.display().to_string(), &text).map_err(|e| anyhow!("{e}"))?;
         let mut modules = BTreeMap::new();
-        for (i, module) in m.seq(root, "modules")?.iter().enumerate() {
-            let m = m.at(format!("modules[{i}]"));
-            let module = m.map(module)?;
-            let slug = m.string(module, "slug")?;
+        for (i, module) in manifest.modules.iter().enumerate() {
+            let slug = &module.slug;
+            let place = |field: &str, what: &str| {
+                anyhow!("{}: field `modules[{i}].{field}` {what}", path.display())
+            };
             if slug.is_empty() || slug.contains(['/', '\\']) || slug.starts_with('.') {
-                return Err(m.error("slug", "is not a module slug"));
+                return Err(place("slug", "is not a module slug"));
             }
             let mut targets = BTreeMap::new();
-            for (j, entry) in m.seq(module, "targets")?.iter().enumerate() {
-                let m = m.at(format!("modules[{i}].targets[{j}]"));
-                let entry = m.map(entry)?;
-                // Skipped targets have no file. The target's own field is an enum variant,
-                // which `ron::Value` cannot name, so the file name says which target it is.
-                let Some(file) = m.opt_string(entry, "file")? else {
-                    continue;
-                };
-                let target = Target::ALL
-                    .iter()
-                    .find(|t| file == module_file(slug, **t))
-                    .ok_or_else(|| m.error("file", "names no target file of this module"))?;
-                targets.insert(*target, m.opt_string(entry, "sha256")?.map(str::to_owned));
+            for (j, entry) in module.targets.iter().enumerate() {
+                // Skipped targets have no file.
+                let Some(file) = &entry.file else { continue };
+                if *file != module_file(slug, entry.target) {
+                    return Err(place(
+                        &format!("targets[{j}].file"),
+                        "names no target file of this module",
+                    ));
+                }
+                targets.insert(entry.target, entry.sha256.clone());
             }
-            modules.insert(slug.to_owned(), targets);
+            modules.insert(slug.clone(), targets);
         }
-        let presets = m
-            .seq(root, "presets")?
+        let presets = manifest
+            .presets
             .iter()
-            .enumerate()
-            .map(|(i, p)| m.at(format!("presets[{i}]")).preset(p))
+            .map(|p| preset(&path, p))
             .collect::<Result<_>>()?;
         Ok(BundleView {
             dir: dir.to_owned(),
@@ -435,138 +409,25 @@ impl BundleView {
     }
 }
 
-/// Field access into a parsed manifest, with errors naming the file, the line and column of
-/// the field (of its structure, for a missing one) and the field.
-struct Fields<'a> {
-    path: &'a Path,
-    spans: &'a SpanIndex,
-    at: String,
-}
-
-impl<'a> Fields<'a> {
-    fn at(&self, at: String) -> Fields<'a> {
-        Fields {
-            path: self.path,
-            spans: self.spans,
-            at,
-        }
-    }
-
-    /// `file:line:column` of `field` (a path from the root), or of what encloses it.
-    fn place(&self, field: &str) -> String {
-        let (line, column) = self.spans.position_of(field);
-        format!("{}:{line}:{column}", self.path.display())
-    }
-
-    fn error(&self, field: &str, what: &str) -> anyhow::Error {
-        let dot = if self.at.is_empty() { "" } else { "." };
-        let full = format!("{}{dot}{field}", self.at);
-        anyhow!("{}: field `{full}` {what}", self.place(&full))
-    }
-
-    fn map<'v>(&self, value: &'v Value) -> Result<&'v Map> {
-        match value {
-            Value::Map(map) => Ok(map),
-            _ => Err(anyhow!(
-                "{}: `{}` is not a structure",
-                self.place(&self.at),
-                if self.at.is_empty() {
-                    "(root)"
-                } else {
-                    &self.at
-                }
-            )),
-        }
-    }
-
-    fn get<'v>(&self, map: &'v Map, field: &str) -> Result<&'v Value> {
-        map.get(&Value::String(field.to_owned()))
-            .ok_or_else(|| self.error(field, "is missing"))
-    }
-
-    fn string<'v>(&self, map: &'v Map, field: &str) -> Result<&'v str> {
-        match self.get(map, field)? {
-            Value::String(s) => Ok(s),
-            _ => Err(self.error(field, "is not a string")),
-        }
-    }
-
-    fn opt_string<'v>(&self, map: &'v Map, field: &str) -> Result<Option<&'v str>> {
-        match self.get(map, field)? {
-            Value::Option(None) => Ok(None),
-            Value::Option(Some(v)) => match &**v {
-                Value::String(s) => Ok(Some(s)),
-                _ => Err(self.error(field, "is not a string")),
-            },
-            _ => Err(self.error(field, "is not Some(\"...\") or None")),
-        }
-    }
-
-    fn number(&self, map: &Map, field: &str) -> Result<f64> {
-        match self.get(map, field)? {
-            Value::Number(n) => Ok(n.into_f64()),
-            _ => Err(self.error(field, "is not a number")),
-        }
-    }
-
-    fn seq<'v>(&self, map: &'v Map, field: &str) -> Result<&'v [Value]> {
-        match self.get(map, field)? {
-            Value::Seq(items) => Ok(items),
-            _ => Err(self.error(field, "is not a list")),
-        }
-    }
-
-    /// A preset's definition. The manifest holds every field of [`Preset`], so nothing falls
-    /// back to the built-in presets (a custom preset renders as it was built).
-    fn preset(&self, value: &Value) -> Result<Preset> {
-        let p = self.map(value)?;
-        let name = self.string(p, "name")?.to_owned();
-        let features = self.string(p, "features")?;
-        let features = Features::from_slug(features)
-            .ok_or_else(|| self.error("features", "is not a feature slug"))?;
-        // `quality` is an enum variant, which `ron::Value` reads as a unit; every permutation
-        // slug starts with the quality's name.
-        let first = self.seq(p, "permutations")?.first();
-        let slug = first
-            .map(|v| self.at(format!("{}.permutations[0]", self.at)).map(v))
-            .transpose()?
-            .map(|perm| self.string(perm, "slug"))
-            .transpose()?
-            .unwrap_or_default();
-        let quality = slug
-            .split('.')
-            .next()
-            .and_then(Quality::from_name)
-            .ok_or_else(|| self.error("permutations", "has no slug naming a quality"))?;
-        let mut settings = Settings::default();
-        let s = self.at(format!("{}.settings", self.at));
-        let table = s.map(self.get(p, "settings")?)?;
-        for key in table.keys() {
-            let Value::String(key) = key else {
-                return Err(self.error("settings", "has a key that is not a name"));
-            };
-            match settings.set(key, s.number(table, key)?) {
-                Ok(()) => {}
-                Err(SetError::Unknown(_)) => return Err(s.error(key, "is not a setting")),
-                Err(SetError::Value(e)) => return Err(s.error(key, &e.to_string())),
-            }
-        }
-        settings
-            .validate()
-            .map_err(|e| anyhow!("{}: preset `{name}`: {e}", self.path.display()))?;
-        let preset = Preset {
-            name,
-            quality,
-            features,
-            radius_multiplier: self.number(p, "radius_multiplier")? as f32,
-            near_limit_multiplier: self.number(p, "near_limit_multiplier")? as f32,
-            settings,
-        };
-        preset
-            .check()
-            .map_err(|e| anyhow!("{}: {e}", self.path.display()))?;
-        Ok(preset)
-    }
+/// A preset's definition from its manifest entry. The manifest holds every field of
+/// [`Preset`], so nothing falls back to the built-in presets (a custom preset renders as it
+/// was built).
+fn preset(path: &Path, p: &PresetEntry) -> Result<Preset> {
+    p.settings
+        .validate()
+        .map_err(|e| anyhow!("{}: preset `{}`: {e}", path.display(), p.name))?;
+    let preset = Preset {
+        name: p.name.clone(),
+        quality: p.quality,
+        features: p.features,
+        radius_multiplier: p.radius_multiplier,
+        near_limit_multiplier: p.near_limit_multiplier,
+        settings: p.settings,
+    };
+    preset
+        .check()
+        .map_err(|e| anyhow!("{}: {e}", path.display()))?;
+    Ok(preset)
 }
 
 /// How a preset is rendered: the first of compute with supplied normals, compute with

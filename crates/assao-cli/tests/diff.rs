@@ -231,7 +231,10 @@ fn what_is_not_a_bundle_is_an_error_naming_it() {
     std::fs::write(plain.join("manifest.ron"), "(format: \"something-else\")").unwrap();
     let err = run(&["diff", s(&plain), s(&plain)], 2);
     assert!(
-        err.contains("not an ASSAO bundle (its manifest.ron"),
+        err.contains(&format!(
+            "{}:1:2: field `format`: `something-else` is not an ASSAO bundle manifest",
+            plain.join("manifest.ron").display()
+        )),
         "{err}"
     );
 
@@ -244,26 +247,40 @@ fn what_is_not_a_bundle_is_an_error_naming_it() {
     let manifest = plain.join("manifest.ron");
     assert!(err.contains(&format!("{}:2:", manifest.display())), "{err}");
 
+    // A manifest without a version, or of another version, is refused by its version.
     std::fs::write(plain.join("manifest.ron"), "(format: \"assao-bundle\")").unwrap();
     let err = run(&["diff", s(&plain), s(&plain)], 2);
     assert!(
         err.contains(&format!(
-            "{}:1:1: field `modules` is missing",
+            "{}:1:1: field `format_version`: missing",
             manifest.display()
         )),
+        "{err}"
+    );
+    std::fs::write(
+        plain.join("manifest.ron"),
+        "(format: \"assao-bundle\", format_version: 1)",
+    )
+    .unwrap();
+    let err = run(&["diff", s(&plain), s(&plain)], 2);
+    assert!(
+        err.contains("version 1, but this reader understands version"),
         "{err}"
     );
 
     // A wrong field deep inside: its own line and column.
     std::fs::write(
         &manifest,
-        "(format: \"assao-bundle\",\n  modules: [\n    (slug: 7, targets: []),\n  ],\n)",
+        format!(
+            "(\n  format: \"assao-bundle\",\n  format_version: {},\n  modules: [\n    (slug: 7, targets: []),\n  ],\n)",
+            assao_manifest::FORMAT_VERSION
+        ),
     )
     .unwrap();
     let err = run(&["diff", s(&plain), s(&plain)], 2);
     assert!(
         err.contains(&format!(
-            "{}:3:6: field `modules[0].slug` is not a string",
+            "{}:5:12: field `modules[0].slug`: Expected string",
             manifest.display()
         )),
         "{err}"

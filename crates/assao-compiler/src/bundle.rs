@@ -16,16 +16,14 @@
 //! bytes; with an engine manifest, then the manifest (by file name) the same way.
 
 use crate::compile::{compile, generator, CompiledModule};
-use crate::reflect::BindingReflection;
-use crate::targets::{Emitted, EntryPoint, Target};
+use crate::targets::{Emitted, Target};
 use crate::{Error, TemplateSet};
-use assao_model::bindings::{BindingKind, ObjectInfo, RenderTarget, Resource, OBJECTS};
+use assao_model::bindings::{BindingKind, ObjectInfo, Resource, OBJECTS};
 use assao_model::constants::{self, Field};
 use assao_model::{
-    Api, Capabilities, DepthInput, DepthPrecision, Dispatch, EngineError, EngineManifest, Features,
-    NormalSource, NormalsUse, Pass, PassKey, Preset, Quality, Reason, Settings, Stage,
+    Api, DepthPrecision, EngineError, EngineManifest, Features, NormalSource, PassKey, Preset,
+    Reason, Stage,
 };
-use serde::Serialize;
 use sha2::{Digest, Sha256};
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -75,14 +73,11 @@ pub fn regular_file(path: &Path) -> std::io::Result<()> {
     ))
 }
 
-/// The manifest's `format` value; a directory whose manifest has it is a bundle.
-pub const FORMAT: &str = "assao-bundle";
-/// Bumped when the manifest's structure changes.
-pub const FORMAT_VERSION: u32 = 2;
-/// The manifest file name inside a bundle.
-pub const MANIFEST: &str = "manifest.ron";
-/// The folder holding the module files.
-pub const MODULES_DIR: &str = "modules";
+pub use assao_manifest::{
+    Access, Area, Bind, ConstantsLayout, EngineEntry, FieldEntry, FramePlan, Manifest, ModuleEntry,
+    PermutationEntry, PresetEntry, RenderTargetEntry, StagePlan, StepEntry, TargetEntry, Work,
+    FORMAT, FORMAT_VERSION, MANIFEST, MODULES_DIR,
+};
 
 /// What a bundle is built from: presets and templates.
 pub struct BundleInputs {
@@ -451,147 +446,25 @@ fn hex(bytes: &[u8]) -> String {
     bytes.iter().map(|b| format!("{b:02x}")).collect()
 }
 
-/// The bundle manifest.
-#[derive(Clone, Debug, Serialize)]
-pub struct Manifest {
-    pub format: &'static str,
-    pub format_version: u32,
-    pub generator: String,
-    /// SHA-256 of the templates and presets (see the module docs).
-    pub inputs_hash: String,
-    /// What the engine manifest selected and left out, and why; absent without one.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub engine: Option<EngineEntry>,
-    /// Layout of the one uniform buffer every module binds at `@group(0) @binding(0)`.
-    pub constants: ConstantsLayout,
-    /// Every buffer, texture and sampler the effect uses: owner, size relative to the
-    /// viewport, layers, MIP levels and format.
-    pub objects: &'static [ObjectInfo],
-    pub presets: Vec<PresetEntry>,
-    pub modules: Vec<ModuleEntry>,
-}
-
-/// The bundle manifest's record of an engine manifest.
-#[derive(Clone, Debug, Serialize)]
-pub struct EngineEntry {
-    /// The engine manifest's file name.
-    pub manifest: String,
-    /// The target APIs as listed.
-    pub apis: Vec<Api>,
-    pub normals: NormalsUse,
-    pub depth: DepthInput,
-    pub capabilities: Capabilities,
-    /// The axis values emitted.
-    pub normal_sources: Vec<NormalSource>,
-    pub depth_precisions: Vec<DepthPrecision>,
-    pub targets: Vec<Target>,
-    /// Reachable permutations: presets × normal sources × depth precisions.
-    pub permutations: usize,
-    /// Every axis value, target or API not served, with why.
-    pub left_out: Vec<Reason>,
-    /// What the manifest says that selects nothing (validated and recorded only), with why.
-    pub recorded: Vec<Reason>,
-}
-
-#[derive(Clone, Debug, Serialize)]
-pub struct ConstantsLayout {
-    pub size: u32,
-    pub fields: Vec<FieldEntry>,
-    pub slice_struct_size: u32,
-    pub slice_fields: Vec<FieldEntry>,
-}
-
-#[derive(Clone, Debug, Serialize)]
-pub struct FieldEntry {
-    pub name: &'static str,
-    pub offset: u32,
-    pub wgsl_type: String,
-    pub doc: &'static str,
-}
-
 fn field_entries(fields: &[Field]) -> Vec<FieldEntry> {
     fields
         .iter()
         .zip(constants::offsets(fields))
         .map(|(f, offset)| FieldEntry {
-            name: f.name,
+            name: f.name.to_owned(),
             offset,
             wgsl_type: f.ty.wgsl(),
-            doc: f.doc,
+            doc: f.doc.to_owned(),
         })
         .collect()
 }
 
-#[derive(Clone, Debug, Serialize)]
-pub struct PresetEntry {
-    pub name: String,
-    pub file: String,
-    pub quality: Quality,
-    pub features: Features,
-    pub radius_multiplier: f32,
-    pub near_limit_multiplier: f32,
-    pub settings: Settings,
-    pub permutations: Vec<PermutationEntry>,
-}
-
-#[derive(Clone, Debug, Serialize)]
-pub struct PermutationEntry {
-    pub slug: String,
-    pub normals: NormalSource,
-    pub depth: DepthPrecision,
-    pub slices: u32,
-    /// For each stage the bundle has: the passes in pipeline order, each with the slug of the
-    /// module that implements it.
-    pub stages: Vec<StagePasses>,
-}
-
-#[derive(Clone, Debug, Serialize)]
-pub struct StagePasses {
-    pub stage: Stage,
-    pub passes: Vec<(Pass, String)>,
-}
-
-#[derive(Clone, Debug, Serialize)]
-pub struct ModuleEntry {
-    pub slug: String,
-    pub stage: Stage,
-    pub pass: Pass,
-    pub template: String,
-    pub quality: Option<Quality>,
-    pub features: Features,
-    pub normals: Option<NormalSource>,
-    pub depth: Option<DepthPrecision>,
-    /// Compute: workgroup size, extent and layers; fragment: the extent and layers a draw covers.
-    pub dispatch: Dispatch,
-    /// `ceil(Hw/8) x ceil(Hh/8) x slices` (compute) or the draw (fragment).
-    pub dispatch_formula: String,
-    pub bindings: Vec<BindingReflection>,
-    /// Fragment stage: colour attachments by location (empty for compute).
-    pub render_targets: Vec<RenderTarget>,
-    /// What the pass reads and writes, as views of [`Manifest::objects`].
-    pub reads: Vec<Access>,
-    pub writes: Vec<Access>,
-    pub targets: Vec<TargetEntry>,
-    /// SHA-256 over the module's files (see the module docs).
-    pub hash: String,
-}
-
-/// One resource a pass reads or writes: its binding role and the object it is a view of.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct Access {
-    pub resource: Resource,
-    pub object: &'static str,
-    pub part: &'static str,
-}
-
-impl Access {
-    fn new(resource: Resource) -> Access {
-        let (object, part) = resource.object();
-        Access {
-            resource,
-            object,
-            part,
-        }
+fn access(resource: Resource) -> Access {
+    let (object, part) = resource.object();
+    Access {
+        resource,
+        object: object.to_owned(),
+        part: part.to_owned(),
     }
 }
 
@@ -601,16 +474,16 @@ fn accesses(m: &CompiledModule) -> (Vec<Access>, Vec<Access>) {
     let mut writes = Vec::new();
     for b in &m.layout.bindings {
         match b.kind {
-            BindingKind::StorageTexture { .. } => writes.push(Access::new(b.resource)),
+            BindingKind::StorageTexture { .. } => writes.push(access(b.resource)),
             BindingKind::LoadCounter { read_write: true } => {
-                reads.push(Access::new(b.resource));
-                writes.push(Access::new(b.resource));
+                reads.push(access(b.resource));
+                writes.push(access(b.resource));
             }
-            _ => reads.push(Access::new(b.resource)),
+            _ => reads.push(access(b.resource)),
         }
     }
     for t in &m.layout.render_targets {
-        let a = Access::new(t.resource);
+        let a = access(t.resource);
         if !writes.contains(&a) {
             writes.push(a);
         }
@@ -618,16 +491,19 @@ fn accesses(m: &CompiledModule) -> (Vec<Access>, Vec<Access>) {
     (reads, writes)
 }
 
-#[derive(Clone, Debug, Serialize)]
-pub struct TargetEntry {
-    pub target: Target,
-    /// Path inside the bundle, or `None` when skipped.
-    pub file: Option<String>,
-    /// The entry points as this back end named them (empty when skipped).
-    pub entry_points: Vec<EntryPoint>,
-    pub sha256: Option<String>,
-    /// Why the target was not emitted.
-    pub skipped: Option<String>,
+fn object_entry(o: &ObjectInfo) -> assao_manifest::ObjectEntry {
+    assao_manifest::ObjectEntry {
+        name: o.name.to_owned(),
+        owner: o.owner,
+        kind: o.kind,
+        size: o.size,
+        layers: o.layers,
+        mips: o.mips,
+        format: o.format,
+        init: o.init,
+        format_notes: o.format_notes.to_owned(),
+        notes: o.notes.to_owned(),
+    }
 }
 
 /// A built bundle, in memory.
@@ -682,7 +558,18 @@ fn module_entry(m: &CompiledModule) -> ModuleEntry {
             Stage::Fragment => dispatch.draw_formula(),
         },
         bindings: m.layout.bindings.clone(),
-        render_targets: m.layout.render_targets.clone(),
+        render_targets: m
+            .layout
+            .render_targets
+            .iter()
+            .map(|t| RenderTargetEntry {
+                location: t.location,
+                name: t.name.to_owned(),
+                resource: t.resource,
+                format: t.format,
+                layer: t.layer,
+            })
+            .collect(),
         reads,
         writes,
         targets,
@@ -783,17 +670,11 @@ impl Bundle {
                             slug: perm.slug(),
                             normals,
                             depth,
+                            depth_format: crate::schedule::depth_format(depth),
                             slices: perm.slice_count(),
                             stages: stages
                                 .iter()
-                                .map(|&stage| StagePasses {
-                                    stage,
-                                    passes: perm
-                                        .pass_keys(stage)
-                                        .iter()
-                                        .map(|k| (k.pass, k.slug()))
-                                        .collect(),
-                                })
+                                .map(|&stage| crate::schedule::stage_plan(&perm, stage))
                                 .collect(),
                         }
                     })
@@ -801,7 +682,7 @@ impl Bundle {
             })
             .collect();
         let manifest = Manifest {
-            format: FORMAT,
+            format: FORMAT.to_owned(),
             format_version: FORMAT_VERSION,
             generator: generator(),
             inputs_hash: inputs.inputs_hash(),
@@ -812,13 +693,11 @@ impl Bundle {
                 slice_struct_size: constants::struct_size_align(constants::SLICE_FIELDS).0,
                 slice_fields: field_entries(constants::SLICE_FIELDS),
             },
-            objects: OBJECTS,
+            objects: OBJECTS.iter().map(object_entry).collect(),
             presets,
             modules,
         };
-        let text = ron::ser::to_string_pretty(&manifest, ron::ser::PrettyConfig::new())
-            .map_err(|e| Error::Internal(format!("manifest serialisation: {e}")))?;
-        files.insert(MANIFEST.to_owned(), format!("{text}\n").into_bytes());
+        files.insert(MANIFEST.to_owned(), manifest.to_text().into_bytes());
         files.insert(
             crate::document::REFLECTION.to_owned(),
             crate::document::reflection_markdown(&manifest).into_bytes(),

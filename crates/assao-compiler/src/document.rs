@@ -5,6 +5,7 @@
 use crate::bundle::{Manifest, ModuleEntry, TargetEntry};
 use crate::targets::ShaderStage;
 use assao_model::bindings::{BindingKind, TargetLayer};
+use assao_model::objects::{Init, Mips, ObjectKind, ObjectSize, Owner};
 use assao_model::Stage;
 use std::fmt::Write as _;
 
@@ -123,25 +124,63 @@ fn objects_section(o: &mut String, m: &Manifest) {
     header(
         o,
         &[
-            "object", "owner", "kind", "size", "layers", "MIPs", "format", "notes",
+            "object", "owner", "kind", "size", "layers", "MIPs", "format", "initial", "notes",
         ],
     );
-    for x in m.objects {
+    for x in &m.objects {
         row(
             o,
             &[
                 format!("`{}`", x.name),
-                x.owner.into(),
-                x.kind.into(),
-                x.size.into(),
+                match x.owner {
+                    Owner::Caller => "caller",
+                    Owner::Effect => "effect",
+                }
+                .into(),
+                match x.kind {
+                    ObjectKind::Texture2D => "texture 2D",
+                    ObjectKind::Texture2DArray => "texture 2D array",
+                    ObjectKind::UniformBuffer => "uniform buffer",
+                    ObjectKind::StorageBuffer => "storage buffer",
+                    ObjectKind::LinearClampSampler => "sampler",
+                }
+                .into(),
+                object_size(x.size),
                 x.layers.to_string(),
-                x.mips.into(),
-                x.format.into(),
-                x.notes.into(),
+                match x.mips {
+                    Mips::Levels(n) => n.to_string(),
+                    Mips::UpTo(n) => format!("min({n}, levels until 1 x 1)"),
+                },
+                x.format_notes.clone(),
+                match x.init {
+                    Init::Undefined => "-",
+                    Init::Ones => "1 (clear once)",
+                    Init::Zero => "0",
+                }
+                .into(),
+                x.notes.clone(),
             ],
         );
     }
     let _ = writeln!(o);
+}
+
+fn object_size(size: ObjectSize) -> String {
+    match size {
+        ObjectSize::Viewport => "W x H".into(),
+        ObjectSize::Half => "Hw x Hh".into(),
+        ObjectSize::Quarter => "Qw x Qh".into(),
+        ObjectSize::Texels([w, h]) => format!("{w} x {h}"),
+        ObjectSize::Bytes(n) => format!("{n} bytes"),
+        ObjectSize::Blocks { count, size } => format!(
+            "{count} blocks of {size} bytes, each at a multiple of the API's uniform offset alignment"
+        ),
+        ObjectSize::ConstantsLayout => "the `constants` layout's size (see the uniform layout)".into(),
+        ObjectSize::AtLeastViewport => {
+            "W x H or larger (level 0 is read, clamped to the viewport)".into()
+        }
+        ObjectSize::None => "-".into(),
+    }
 }
 
 fn constants_section(o: &mut String, m: &Manifest) {
@@ -166,7 +205,7 @@ fn constants_section(o: &mut String, m: &Manifest) {
                     f.offset.to_string(),
                     format!("`{}`", f.name),
                     format!("`{}`", f.wgsl_type),
-                    f.doc.into(),
+                    f.doc.clone(),
                 ],
             );
         }

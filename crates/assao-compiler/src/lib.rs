@@ -25,6 +25,7 @@ pub mod cost;
 pub mod document;
 mod error;
 pub mod reflect;
+mod schedule;
 pub mod targets;
 
 pub use assao_templates::Context;

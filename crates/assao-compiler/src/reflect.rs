@@ -2,42 +2,12 @@
 //! binding table and checked against naga's view of the compiled module.
 
 use crate::Error;
-use assao_model::bindings::{self, Binding, BindingKind, RenderTarget, Resource, StorageFormat};
+use assao_model::bindings::{self, Binding, BindingKind, RenderTarget, StorageFormat};
 use assao_model::{constants, PassKey, Stage, COMPUTE_ENTRY, FRAGMENT_ENTRY, VERTEX_ENTRY};
 use serde::Serialize;
 use std::collections::BTreeMap;
 
-/// Register class of a binding, which decides its slot numbering in GLSL, HLSL and MSL.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
-pub enum BindingClass {
-    Uniform,
-    SampledTexture,
-    StorageTexture,
-    Sampler,
-    StorageBuffer,
-}
-
-/// One binding with its place in every target.
-#[derive(Clone, Debug, Serialize)]
-pub struct BindingReflection {
-    pub group: u32,
-    pub binding: u32,
-    pub name: &'static str,
-    pub resource: Resource,
-    pub kind: BindingKind,
-    pub wgsl_type: String,
-    /// Decides the slot numbering in GLSL, HLSL and MSL.
-    pub class: BindingClass,
-    /// GLSL `layout(binding = N)`: texture units, image units, UBO and SSBO points are numbered
-    /// separately; samplers have none (naga combines them with the textures they sample).
-    pub glsl_binding: Option<u8>,
-    /// HLSL register as naga writes it, e.g. `t1` (`, spaceN` only for group N > 0); samplers
-    /// go through naga's sampler heap (compute modules only).
-    pub hlsl_register: String,
-    /// MSL argument slot within its table ([`msl_table`]): `[[buffer(n)]]`, `[[texture(n)]]`
-    /// or `[[sampler(n)]]`.
-    pub msl_slot: u8,
-}
+pub use assao_manifest::{BindingClass, BindingReflection};
 
 /// The binding layout of one module.
 #[derive(Clone, Debug, Serialize)]
@@ -112,7 +82,7 @@ impl Layout {
                 BindingReflection {
                     group: b.group,
                     binding: b.binding,
-                    name: b.name,
+                    name: b.name.to_owned(),
                     resource: b.resource,
                     kind: b.kind,
                     wgsl_type: bindings::wgsl_type(b),

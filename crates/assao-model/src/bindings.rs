@@ -2,18 +2,19 @@
 //! The templates render their declarations from [`wgsl_bindings`]; the runtime builds bind group
 //! layouts from [`bindings`]; a compiler test checks both against naga's reflection.
 
+pub use crate::objects::{ObjectInfo, OBJECTS};
 use crate::{constants, Features, NormalSource, Pass, PassKey, Stage};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Texture dimensionality.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum TextureDim {
     D2,
     D2Array,
 }
 
 /// Storage texel formats the passes write. All but `R16Float` are core WebGPU storage formats.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum StorageFormat {
     R16Float,
     R32Float,
@@ -33,7 +34,7 @@ impl StorageFormat {
 }
 
 /// What kind of binding this is.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum BindingKind {
     /// `var<uniform>` of `Constants`.
     Uniform { size: u32 },
@@ -54,7 +55,7 @@ pub enum BindingKind {
 }
 
 /// The resource a binding takes: a role the runtime maps to a texture view, buffer or sampler.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Resource {
     /// The uniform buffer, see [`crate::constants`].
     Constants,
@@ -106,7 +107,7 @@ pub enum Resource {
 pub const DRAW_PARAMS_SIZE: u32 = 16;
 
 /// Which layer of its texture a render target is.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum TargetLayer {
     /// A 2D texture.
     None,
@@ -528,188 +529,4 @@ pub fn wgsl_bindings(key: &PassKey) -> String {
         ));
     }
     out
-}
-
-/// One GPU object the effect reads or writes: the caller's inputs and the intermediates an
-/// engine must create to run a bundle (the runtime creates exactly these).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
-pub struct ObjectInfo {
-    /// Stable name, used in reflection documents.
-    pub name: &'static str,
-    /// Who provides it: `caller` or `effect`.
-    pub owner: &'static str,
-    /// `texture 2D`, `texture 2D array`, `uniform buffer`, `storage buffer` or `sampler`.
-    pub kind: &'static str,
-    /// Size relative to the viewport W×H (Hw = ⌈W/2⌉, Qw = ⌈Hw/2⌉), or bytes.
-    pub size: &'static str,
-    pub layers: u32,
-    pub mips: &'static str,
-    pub format: &'static str,
-    /// When it exists and what it holds.
-    pub notes: &'static str,
-}
-
-/// Every object of the effect, in creation order.
-pub const OBJECTS: &[ObjectInfo] = &[
-    ObjectInfo {
-        name: "constants",
-        owner: "effect",
-        kind: "uniform buffer",
-        size: "the `constants` layout's size (see the uniform layout)",
-        layers: 1,
-        mips: "-",
-        format: "std140-compatible struct `Constants`",
-        notes: "written once per frame before the first pass",
-    },
-    ObjectInfo {
-        name: "draw_params",
-        owner: "effect",
-        kind: "uniform buffer",
-        size: "4 blocks of 16 bytes, each at a multiple of the API's uniform offset alignment",
-        layers: 1,
-        mips: "-",
-        format: "`DrawParams { slice: i32, pad: 3 x u32 }`, block s holds slice s",
-        notes: "fragment path only: bound per draw of a per-slice pass",
-    },
-    ObjectInfo {
-        name: "source_depth",
-        owner: "caller",
-        kind: "texture 2D",
-        size: "W x H or larger (level 0 is read, clamped to the viewport)",
-        layers: 1,
-        mips: "1 (level 0)",
-        format: "Depth32Float, Depth24Plus or R32Float (read as float depth)",
-        notes: "the frame's depth buffer",
-    },
-    ObjectInfo {
-        name: "normals",
-        owner: "caller",
-        kind: "texture 2D",
-        size: "W x H or larger",
-        layers: 1,
-        mips: "1",
-        format: "any float-readable colour format",
-        notes: "supplied normals only; decoded with normals_unpack and normals_world_to_view",
-    },
-    ObjectInfo {
-        name: "reconstructed_normals",
-        owner: "effect",
-        kind: "texture 2D",
-        size: "W x H",
-        layers: 1,
-        mips: "1",
-        format: "rgba8unorm (n * 0.5 + 0.5)",
-        notes: "reconstructed normals only; written by prepare-depths (compute) or prepare-normals (fragment)",
-    },
-    ObjectInfo {
-        name: "slice_normals",
-        owner: "effect",
-        kind: "texture 2D array",
-        size: "Hw x Hh",
-        layers: 4,
-        mips: "1",
-        format: "rgba16float (the decoded view-space normal, xyz)",
-        notes: "compute path with supplied normals and normal edges only: written by prepare-depths (layer = slice, the normal of the pixel the slice texel holds), read by adaptive-base and generate",
-    },
-    ObjectInfo {
-        name: "depths",
-        owner: "effect",
-        kind: "texture 2D array",
-        size: "Hw x Hh",
-        layers: 4,
-        mips: "min(4, levels until 1x1) (see depth_mip_max_level)",
-        format: "r16float (f16 permutations) or r32float (f32)",
-        notes: "deinterleaved view depths, layer = slice; MIP levels by depth-mip (DepthMips feature: one dispatch for levels 1..3 in compute, one draw per level in fragment)",
-    },
-    ObjectInfo {
-        name: "depths_spare",
-        owner: "effect",
-        kind: "texture 2D array",
-        size: "1 x 1",
-        layers: 4,
-        mips: "1",
-        format: "as depths",
-        notes: "compute DepthMips only, when depths has fewer than 4 levels (half size below 8 texels): bound for the missing levels of depth-mip, never written (depth_mip_max_level)",
-    },
-    ObjectInfo {
-        name: "ao_ping, ao_pong, ao_final",
-        owner: "effect",
-        kind: "texture 2D array",
-        size: "Hw x Hh",
-        layers: 4,
-        mips: "1",
-        format: "rgba8unorm (R = AO, G = packed edges)",
-        notes: "generate writes ping (or final with no blur); blurs alternate ping/pong, the last writes final; clear all three to 1 once (texels outside the scissor are read)",
-    },
-    ObjectInfo {
-        name: "importance, importance_pong",
-        owner: "effect",
-        kind: "texture 2D",
-        size: "Qw x Qh",
-        layers: 1,
-        mips: "1",
-        format: "rgba8unorm (R = importance)",
-        notes: "adaptive only: importance-generate writes importance, post A importance_pong, post B importance",
-    },
-    ObjectInfo {
-        name: "load_counter",
-        owner: "effect",
-        kind: "storage buffer",
-        size: "4 bytes",
-        layers: 1,
-        mips: "-",
-        format: "u32 (atomic in importance-post-a/b)",
-        notes: "adaptive only: zeroed by post A, accumulated by post B, read by generate",
-    },
-    ObjectInfo {
-        name: "output",
-        owner: "effect",
-        kind: "texture 2D",
-        size: "W x H",
-        layers: 1,
-        mips: "1",
-        format: "rgba8unorm (R = G = B = AO, A = 1)",
-        notes: "the effect's result; clear to 1 once (pixels outside the scissor)",
-    },
-    ObjectInfo {
-        name: "linear_clamp",
-        owner: "effect",
-        kind: "sampler",
-        size: "-",
-        layers: 1,
-        mips: "-",
-        format: "linear min/mag, nearest MIP, clamp-to-edge",
-        notes: "compute path only (the fragment path filters by hand)",
-    },
-];
-
-impl Resource {
-    /// The object of [`OBJECTS`] this binding role is a view of, and which part.
-    pub const fn object(self) -> (&'static str, &'static str) {
-        match self {
-            Resource::Constants => ("constants", "whole buffer"),
-            Resource::SourceDepth => ("source_depth", "level 0"),
-            Resource::Normals => (
-                "normals or reconstructed_normals",
-                "the caller's, or the effect's when reconstructed",
-            ),
-            Resource::ReconstructedNormals => ("reconstructed_normals", "whole texture"),
-            Resource::SliceNormals => ("slice_normals", "all layers"),
-            Resource::Depths => ("depths", "all levels, all layers"),
-            Resource::DepthsLevel0 => ("depths", "level 0, all layers"),
-            Resource::DepthMipSource => ("depths", "level k - 1, all layers"),
-            Resource::DepthMipTarget => ("depths", "level k, all layers"),
-            Resource::DepthMipTarget2 => ("depths or depths_spare", "level k + 1, all layers"),
-            Resource::DepthMipTarget3 => ("depths or depths_spare", "level k + 2, all layers"),
-            Resource::AoIn => ("ao_ping, ao_pong, ao_final", "the blur's input array"),
-            Resource::AoOut => ("ao_ping, ao_pong, ao_final", "the pass's output array"),
-            Resource::FinalAo => ("ao_final", "all layers"),
-            Resource::ImportanceIn => ("importance, importance_pong", "the pass's input"),
-            Resource::ImportanceOut => ("importance, importance_pong", "the pass's output"),
-            Resource::LoadCounter => ("load_counter", "4 bytes"),
-            Resource::Output => ("output", "whole texture"),
-            Resource::LinearClampSampler => ("linear_clamp", "-"),
-            Resource::DrawParams => ("draw_params", "the draw's slice block (16 bytes)"),
-        }
-    }
 }

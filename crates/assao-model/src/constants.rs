@@ -2,10 +2,10 @@
 //! the WGSL struct is generated and byte offsets are computed. A test checks the offsets against
 //! naga's layouter, so the runtime's packing and the shaders cannot disagree.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// WGSL type of one uniform field.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum FieldType {
     F32,
     Vec2F32,

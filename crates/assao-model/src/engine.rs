@@ -174,7 +174,7 @@ pub struct Capabilities {
 }
 
 /// Something left out (or only recorded), and why.
-#[derive(Clone, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Reason {
     pub what: String,
     pub why: String,

@@ -24,8 +24,10 @@ mod features;
 pub mod kernel;
 mod key;
 pub mod locate;
+pub mod objects;
 mod pass;
 mod preset;
+mod schedule;
 pub mod settings;
 pub mod uniforms;
 
@@ -40,4 +42,5 @@ pub use pass::{
     Dispatch, Extent, Layers, Pass, Reads, COMPUTE_ENTRY, FRAGMENT_ENTRY, QUAD, VERTEX_ENTRY,
 };
 pub use preset::{Preset, PresetError, PresetFieldError, BUILTIN_SOURCES};
+pub use schedule::{AoArray, FrameStep, ImportanceMap};
 pub use settings::{SettingError, SettingSpec, Settings};

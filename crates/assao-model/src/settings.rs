@@ -47,7 +47,8 @@ pub enum SetError {
 macro_rules! define_settings {
     ($($name:ident : $ty:ty = $default:expr, [$min:expr, $max:expr], $doc:literal;)+) => {
         /// ASSAO settings. Parameters that do not change code: they go to the uniform buffer.
-        #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+        #[derive(Clone, Copy, Debug, PartialEq, Serialize, serde::Deserialize)]
+        #[serde(deny_unknown_fields)]
         pub struct Settings {
             $(#[doc = $doc] pub $name: $ty,)+
         }

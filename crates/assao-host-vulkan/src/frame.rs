@@ -1,0 +1,624 @@
+//! One frame: the objects the frame's steps bind, created as the manifest describes them,
+//! the caller's inputs uploaded, the initial contents written, every step dispatched with the
+//! views its binds name, and the `output` object read back.
+
+use crate::device::{Buffer, Image};
+use crate::{Error, Host};
+use ash::vk;
+use assao_manifest::{
+    Area, Bind, BindingKind, DepthPrecision, FormatRule, Init, NormalSource, ObjectEntry,
+    ObjectKind, ObjectSize, Stage, StorageFormat, TextureDim, Work,
+};
+use std::collections::BTreeMap;
+
+/// One frame's inputs.
+pub struct FrameInput<'a> {
+    /// A preset of the bundle, by name.
+    pub preset: &'a str,
+    /// Supplied normals, W×H RGBA8 (decoded by the constants' unpack terms); `None`:
+    /// reconstructed from depth.
+    pub normals: Option<&'a [[u8; 4]]>,
+    pub depth_precision: DepthPrecision,
+    pub viewport: [u32; 2],
+    /// Device depth, W×H, row-major, top row first.
+    pub depth: &'a [f32],
+    /// The uniform buffer's bytes, laid out as the manifest's `constants` say.
+    pub constants: &'a [u8],
+    /// The `blur_pass_count` setting: selects the frame schedule.
+    pub blur_pass_count: u32,
+}
+
+fn vk_format(f: StorageFormat) -> vk::Format {
+    match f {
+        StorageFormat::R16Float => vk::Format::R16_SFLOAT,
+        StorageFormat::R32Float => vk::Format::R32_SFLOAT,
+        StorageFormat::Rgba8Unorm => vk::Format::R8G8B8A8_UNORM,
+        StorageFormat::Rgba16Float => vk::Format::R16G16B16A16_SFLOAT,
+    }
+}
+
+/// A texture object as created for this frame.
+struct Texture {
+    image: Image,
+    size: [u32; 2],
+    levels: u32,
+    layers: u32,
+    format: vk::Format,
+}
+
+enum Object {
+    Texture(Texture),
+    Buffer(Buffer),
+    Sampler,
+}
+
+fn bytes_of<T: Copy>(v: &[T]) -> &[u8] {
+    // SAFETY: plain-old-data slices (f32, [u8; 4]) viewed as bytes.
+    unsafe { std::slice::from_raw_parts(v.as_ptr().cast::<u8>(), std::mem::size_of_val(v)) }
+}
+
+impl Host {
+    /// Runs one frame of `input.preset` and returns the AO (the `output` object's R channel),
+    /// W×H bytes, row-major.
+    pub fn run_frame(&mut self, input: &FrameInput) -> Result<Vec<u8>, Error> {
+        let normals = if input.normals.is_some() {
+            NormalSource::Supplied
+        } else {
+            NormalSource::Reconstructed
+        };
+        let preset = self
+            .manifest
+            .preset(input.preset)
+            .ok_or_else(|| Error::Missing(format!("preset `{}`", input.preset)))?;
+        let perm = preset
+            .permutations
+            .iter()
+            .find(|p| p.normals == normals && p.depth == input.depth_precision)
+            .ok_or_else(|| {
+                Error::Missing(format!(
+                    "permutation of `{}` with {normals} normals and {} depth",
+                    input.preset, input.depth_precision
+                ))
+            })?;
+        let depth_format = perm.depth_format;
+        let frame = perm
+            .stage(Stage::Compute)
+            .and_then(|s| s.frame(input.blur_pass_count))
+            .ok_or_else(|| {
+                Error::Missing(format!(
+                    "compute frame of `{}` for {} blur passes",
+                    perm.slug, input.blur_pass_count
+                ))
+            })?
+            .clone();
+        let [w, h] = input.viewport;
+        let texels = (w * h) as usize;
+        if input.depth.len() != texels || input.normals.is_some_and(|n| n.len() != texels) {
+            return Err(Error::Missing(format!("inputs of {w}x{h} texels")));
+        }
+        if input.constants.len() != self.manifest.constants.size as usize {
+            return Err(Error::Missing(format!(
+                "constants of {} bytes (got {})",
+                self.manifest.constants.size,
+                input.constants.len()
+            )));
+        }
+
+        // Which objects the frame binds, and as what (the image usages follow).
+        let mut usage: BTreeMap<String, vk::ImageUsageFlags> = BTreeMap::new();
+        for step in &frame.steps {
+            let module = self
+                .manifest
+                .module(&step.module)
+                .ok_or_else(|| Error::Missing(format!("module `{}`", step.module)))?;
+            for b in &step.binds {
+                let kind = module
+                    .bindings
+                    .iter()
+                    .find(|x| x.binding == b.at)
+                    .ok_or_else(|| {
+                        Error::Missing(format!("binding {} in module `{}`", b.at, module.slug))
+                    })?
+                    .kind;
+                let u = match kind {
+                    BindingKind::Texture { .. } => vk::ImageUsageFlags::SAMPLED,
+                    BindingKind::StorageTexture { .. } => vk::ImageUsageFlags::STORAGE,
+                    _ => vk::ImageUsageFlags::empty(),
+                };
+                for name in std::iter::once(&b.object).chain(&b.fallback) {
+                    *usage.entry(name.clone()).or_default() |= u;
+                }
+            }
+        }
+        usage.entry("output".into()).or_default();
+
+        let mut objects: BTreeMap<String, Object> = BTreeMap::new();
+        let result = self.record_frame(input, &frame.steps, &usage, depth_format, &mut objects);
+        for (_, o) in std::mem::take(&mut objects) {
+            match o {
+                Object::Texture(t) => self.device.destroy_image(t.image),
+                Object::Buffer(b) => self.device.destroy_buffer(b),
+                Object::Sampler => {}
+            }
+        }
+        result
+    }
+
+    fn object_entry(&self, name: &str) -> Result<&ObjectEntry, Error> {
+        self.manifest
+            .object(name)
+            .ok_or_else(|| Error::Missing(format!("object `{name}`")))
+    }
+
+    fn create_object(
+        &self,
+        o: &ObjectEntry,
+        usage: vk::ImageUsageFlags,
+        viewport: [u32; 2],
+        depth_format: StorageFormat,
+    ) -> Result<Object, Error> {
+        let transfer = vk::ImageUsageFlags::TRANSFER_DST | vk::ImageUsageFlags::TRANSFER_SRC;
+        Ok(match o.kind {
+            ObjectKind::Texture2D | ObjectKind::Texture2DArray => {
+                let size = o
+                    .size
+                    .texels(viewport)
+                    .ok_or_else(|| Error::Missing(format!("texture size of `{}`", o.name)))?;
+                let levels = o.mips.count(size);
+                let format = match o.format {
+                    FormatRule::Fixed(f) => vk_format(f),
+                    FormatRule::DepthPrecision => vk_format(depth_format),
+                    // The host's own choice for what the caller supplies.
+                    FormatRule::Caller if o.name == "source_depth" => vk::Format::R32_SFLOAT,
+                    FormatRule::Caller => vk::Format::R8G8B8A8_UNORM,
+                    FormatRule::None => {
+                        return Err(Error::Missing(format!("format of `{}`", o.name)))
+                    }
+                };
+                let image = self
+                    .device
+                    .image(format, size, o.layers, levels, usage | transfer)?;
+                Object::Texture(Texture {
+                    image,
+                    size,
+                    levels,
+                    layers: o.layers,
+                    format,
+                })
+            }
+            ObjectKind::UniformBuffer | ObjectKind::StorageBuffer => {
+                let size = match o.size {
+                    ObjectSize::ConstantsLayout => self.manifest.constants.size,
+                    ObjectSize::Bytes(n) => n,
+                    ObjectSize::Blocks { count, size } => {
+                        let align = self.device.limits.min_uniform_buffer_offset_alignment as u32;
+                        count * size.next_multiple_of(align.max(1))
+                    }
+                    _ => return Err(Error::Missing(format!("buffer size of `{}`", o.name))),
+                };
+                let kind = if o.kind == ObjectKind::UniformBuffer {
+                    vk::BufferUsageFlags::UNIFORM_BUFFER
+                } else {
+                    vk::BufferUsageFlags::STORAGE_BUFFER
+                };
+                Object::Buffer(
+                    self.device
+                        .buffer(size as u64, kind | vk::BufferUsageFlags::TRANSFER_DST)?,
+                )
+            }
+            ObjectKind::LinearClampSampler => Object::Sampler,
+        })
+    }
+
+    fn record_frame(
+        &mut self,
+        input: &FrameInput,
+        steps: &[assao_manifest::StepEntry],
+        usage: &BTreeMap<String, vk::ImageUsageFlags>,
+        depth_format: StorageFormat,
+        objects: &mut BTreeMap<String, Object>,
+    ) -> Result<Vec<u8>, Error> {
+        for (name, &u) in usage {
+            let entry = self.object_entry(name)?.clone();
+            let object = self.create_object(&entry, u, input.viewport, depth_format)?;
+            objects.insert(name.clone(), object);
+        }
+        // Staging: the caller's inputs, and the readback of the output.
+        let [w, h] = input.viewport;
+        let mut staging = Vec::new();
+        let mut upload = |name: &str, bytes: &[u8]| -> Result<(), Error> {
+            if objects.contains_key(name) {
+                let b = self
+                    .device
+                    .buffer(bytes.len() as u64, vk::BufferUsageFlags::TRANSFER_SRC)?;
+                self.device.write(&b, 0, bytes)?;
+                staging.push((name.to_owned(), b));
+            }
+            Ok(())
+        };
+        upload("source_depth", bytes_of(input.depth))?;
+        if let Some(n) = input.normals {
+            upload("normals", bytes_of(n))?;
+        }
+        let readback = self
+            .device
+            .buffer(w as u64 * h as u64 * 4, vk::BufferUsageFlags::TRANSFER_DST)?;
+        if let Some(Object::Buffer(b)) = objects.get("constants") {
+            self.device.write(b, 0, input.constants)?;
+        }
+
+        // Pipelines first (they borrow `self` mutably), then the frame's views and sets.
+        for step in steps {
+            self.pipeline(&step.module)?;
+        }
+        let field = |name: &str| -> Option<[u32; 2]> {
+            let f = self.manifest.constants.field(name)?;
+            let at = f.offset as usize;
+            let word = |i: usize| {
+                let b = input.constants.get(at + 4 * i..at + 4 * i + 4)?;
+                Some(u32::from_le_bytes(b.try_into().ok()?))
+            };
+            (f.wgsl_type == "vec2<u32>").then_some([word(0)?, word(1)?])
+        };
+        let level_size = |name: &str, level: u32| -> Option<[u32; 2]> {
+            match objects.get(name)? {
+                Object::Texture(t) => {
+                    Some([(t.size[0] >> level).max(1), (t.size[1] >> level).max(1)])
+                }
+                _ => None,
+            }
+        };
+        let depth_levels = match objects.get("depths") {
+            Some(Object::Texture(t)) => t.levels,
+            _ => 0,
+        };
+
+        let d = &self.device.device;
+        let pool_sizes = [
+            vk::DescriptorType::UNIFORM_BUFFER,
+            vk::DescriptorType::SAMPLED_IMAGE,
+            vk::DescriptorType::STORAGE_IMAGE,
+            vk::DescriptorType::SAMPLER,
+            vk::DescriptorType::STORAGE_BUFFER,
+        ]
+        .map(|ty| vk::DescriptorPoolSize {
+            ty,
+            descriptor_count: 16 * steps.len() as u32,
+        });
+        // SAFETY: the pool and views live until the submission below completed.
+        let pool = unsafe {
+            d.create_descriptor_pool(
+                &vk::DescriptorPoolCreateInfo::default()
+                    .max_sets(steps.len() as u32)
+                    .pool_sizes(&pool_sizes),
+                None,
+            )?
+        };
+        let mut views: Vec<vk::ImageView> = Vec::new();
+        let mut recorded: Vec<(
+            vk::Pipeline,
+            vk::PipelineLayout,
+            vk::DescriptorSet,
+            [u32; 3],
+        )> = Vec::new();
+        let outcome = (|| -> Result<(), Error> {
+            for step in steps {
+                if step.needs_levels.is_some_and(|n| depth_levels < n) {
+                    continue;
+                }
+                let module = self.manifest.module(&step.module).expect("checked above");
+                let pipeline = &self.pipelines[&step.module];
+                let Work::Dispatch {
+                    extent,
+                    per_group,
+                    z,
+                } = &step.work
+                else {
+                    return Err(Error::Missing(format!(
+                        "dispatch in compute step `{}`",
+                        step.module
+                    )));
+                };
+                let r = area(extent, &field, &level_size)?;
+                let groups = [
+                    (r[2] - r[0]).div_ceil(per_group[0]),
+                    (r[3] - r[1]).div_ceil(per_group[1]),
+                    *z,
+                ];
+                // SAFETY: allocation from the pool sized for every step.
+                let set = unsafe {
+                    d.allocate_descriptor_sets(
+                        &vk::DescriptorSetAllocateInfo::default()
+                            .descriptor_pool(pool)
+                            .set_layouts(&[pipeline.set_layout]),
+                    )?[0]
+                };
+                let mut images = Vec::new();
+                let mut buffers = Vec::new();
+                let mut kinds = Vec::new();
+                for b in &step.binds {
+                    let binding = module
+                        .bindings
+                        .iter()
+                        .find(|x| x.binding == b.at)
+                        .expect("checked above");
+                    kinds.push((b.at, binding.kind));
+                    match binding.kind {
+                        BindingKind::Texture { dim, .. }
+                        | BindingKind::StorageTexture { dim, .. } => {
+                            let view = self.view(objects, b, dim)?;
+                            views.push(view);
+                            images.push((
+                                b.at,
+                                vk::DescriptorImageInfo::default()
+                                    .image_view(view)
+                                    .image_layout(vk::ImageLayout::GENERAL),
+                            ));
+                        }
+                        BindingKind::Sampler => images.push((
+                            b.at,
+                            vk::DescriptorImageInfo::default().sampler(self.sampler),
+                        )),
+                        BindingKind::Uniform { .. } | BindingKind::LoadCounter { .. } => {
+                            let Some(Object::Buffer(buf)) = objects.get(&b.object) else {
+                                return Err(Error::Missing(format!("buffer `{}`", b.object)));
+                            };
+                            buffers.push((
+                                b.at,
+                                vk::DescriptorBufferInfo::default()
+                                    .buffer(buf.buffer)
+                                    .offset(0)
+                                    .range(vk::WHOLE_SIZE),
+                            ));
+                        }
+                    }
+                }
+                let writes: Vec<vk::WriteDescriptorSet> = kinds
+                    .iter()
+                    .map(|&(at, kind)| {
+                        let write = vk::WriteDescriptorSet::default()
+                            .dst_set(set)
+                            .dst_binding(at)
+                            .descriptor_type(crate::descriptor_type(kind));
+                        match images.iter().find(|(a, _)| *a == at) {
+                            Some((_, info)) => write.image_info(std::slice::from_ref(info)),
+                            None => write.buffer_info(std::slice::from_ref(
+                                &buffers.iter().find(|(a, _)| *a == at).expect("a buffer").1,
+                            )),
+                        }
+                    })
+                    .collect();
+                // SAFETY: every write names a binding of the set's layout with its type.
+                unsafe { d.update_descriptor_sets(&writes, &[]) };
+                recorded.push((pipeline.pipeline, pipeline.layout, set, groups));
+            }
+            Ok(())
+        })();
+
+        let submitted = outcome.and_then(|()| {
+            self.device.submit(|cmd| {
+                // SAFETY: recording into a command buffer in the recording state; every
+                // object outlives the submission.
+                unsafe {
+                    self.record_prologue(cmd, objects, &staging);
+                    for &(pipeline, layout, set, groups) in &recorded {
+                        d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, pipeline);
+                        d.cmd_bind_descriptor_sets(
+                            cmd,
+                            vk::PipelineBindPoint::COMPUTE,
+                            layout,
+                            0,
+                            &[set],
+                            &[],
+                        );
+                        if groups.iter().all(|&g| g > 0) {
+                            d.cmd_dispatch(cmd, groups[0], groups[1], groups[2]);
+                        }
+                        barrier(d, cmd);
+                    }
+                    if let Some(Object::Texture(out)) = objects.get("output") {
+                        d.cmd_copy_image_to_buffer(
+                            cmd,
+                            out.image.image,
+                            vk::ImageLayout::GENERAL,
+                            readback.buffer,
+                            &[copy_region(out.size)],
+                        );
+                    }
+                }
+            })
+        });
+        // SAFETY: the submission completed (or was never made).
+        unsafe {
+            for v in views {
+                d.destroy_image_view(v, None);
+            }
+            d.destroy_descriptor_pool(pool, None);
+        }
+        for (_, b) in staging {
+            self.device.destroy_buffer(b);
+        }
+        let out = submitted.and_then(|()| self.device.read(&readback));
+        self.device.destroy_buffer(readback);
+        Ok(out?.chunks_exact(4).map(|p| p[0]).collect())
+    }
+
+    /// The view a bind names, of the binding's dimensionality.
+    fn view(
+        &self,
+        objects: &BTreeMap<String, Object>,
+        b: &Bind,
+        dim: TextureDim,
+    ) -> Result<vk::ImageView, Error> {
+        let texture = |name: &str| match objects.get(name) {
+            Some(Object::Texture(t)) => Ok(t),
+            _ => Err(Error::Missing(format!("texture `{name}`"))),
+        };
+        let mut t = texture(&b.object)?;
+        let mut level = b.level;
+        if let (Some(l), Some(fallback)) = (b.level, &b.fallback) {
+            if l >= t.levels {
+                t = texture(fallback)?;
+                level = Some(0);
+            }
+        }
+        let (base, count) = match level {
+            Some(l) if l < t.levels => (l, 1),
+            Some(l) => {
+                return Err(Error::Missing(format!(
+                    "level {l} of `{}` ({} levels)",
+                    b.object, t.levels
+                )))
+            }
+            None => (0, t.levels),
+        };
+        let (view_type, layers) = match (dim, b.layer) {
+            (_, Some(l)) => (vk::ImageViewType::TYPE_2D, (l, 1)),
+            (TextureDim::D2, None) => (vk::ImageViewType::TYPE_2D, (0, 1)),
+            (TextureDim::D2Array, None) => (vk::ImageViewType::TYPE_2D_ARRAY, (0, t.layers)),
+        };
+        // SAFETY: a view of an existing image within its levels and layers.
+        Ok(unsafe {
+            self.device.device.create_image_view(
+                &vk::ImageViewCreateInfo::default()
+                    .image(t.image.image)
+                    .view_type(view_type)
+                    .format(t.format)
+                    .subresource_range(vk::ImageSubresourceRange {
+                        aspect_mask: vk::ImageAspectFlags::COLOR,
+                        base_mip_level: base,
+                        level_count: count,
+                        base_array_layer: layers.0,
+                        layer_count: layers.1,
+                    }),
+                None,
+            )?
+        })
+    }
+
+    /// Every image to `GENERAL`, the caller's inputs uploaded, the initial contents the
+    /// manifest asks for written.
+    unsafe fn record_prologue(
+        &self,
+        cmd: vk::CommandBuffer,
+        objects: &BTreeMap<String, Object>,
+        staging: &[(String, Buffer)],
+    ) {
+        let d = &self.device.device;
+        let to_general: Vec<vk::ImageMemoryBarrier> = objects
+            .values()
+            .filter_map(|o| match o {
+                Object::Texture(t) => Some(
+                    vk::ImageMemoryBarrier::default()
+                        .dst_access_mask(
+                            vk::AccessFlags::MEMORY_WRITE | vk::AccessFlags::MEMORY_READ,
+                        )
+                        .old_layout(vk::ImageLayout::UNDEFINED)
+                        .new_layout(vk::ImageLayout::GENERAL)
+                        .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+                        .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+                        .image(t.image.image)
+                        .subresource_range(whole(t)),
+                ),
+                _ => None,
+            })
+            .collect();
+        d.cmd_pipeline_barrier(
+            cmd,
+            vk::PipelineStageFlags::TOP_OF_PIPE,
+            vk::PipelineStageFlags::TRANSFER,
+            vk::DependencyFlags::empty(),
+            &[],
+            &[],
+            &to_general,
+        );
+        for (name, b) in staging {
+            if let Some(Object::Texture(t)) = objects.get(name) {
+                d.cmd_copy_buffer_to_image(
+                    cmd,
+                    b.buffer,
+                    t.image.image,
+                    vk::ImageLayout::GENERAL,
+                    &[copy_region(t.size)],
+                );
+            }
+        }
+        for (name, o) in objects {
+            let init = self
+                .manifest
+                .object(name)
+                .map_or(Init::Undefined, |e| e.init);
+            match (o, init) {
+                (Object::Texture(t), Init::Ones) => d.cmd_clear_color_image(
+                    cmd,
+                    t.image.image,
+                    vk::ImageLayout::GENERAL,
+                    &vk::ClearColorValue { float32: [1.0; 4] },
+                    &[whole(t)],
+                ),
+                (Object::Texture(t), Init::Zero) => d.cmd_clear_color_image(
+                    cmd,
+                    t.image.image,
+                    vk::ImageLayout::GENERAL,
+                    &vk::ClearColorValue::default(),
+                    &[whole(t)],
+                ),
+                (Object::Buffer(b), Init::Zero) => {
+                    d.cmd_fill_buffer(cmd, b.buffer, 0, vk::WHOLE_SIZE, 0)
+                }
+                _ => {}
+            }
+        }
+        barrier(d, cmd);
+    }
+}
+
+/// A full memory barrier: every earlier write is visible to every later access.
+unsafe fn barrier(d: &ash::Device, cmd: vk::CommandBuffer) {
+    d.cmd_pipeline_barrier(
+        cmd,
+        vk::PipelineStageFlags::ALL_COMMANDS,
+        vk::PipelineStageFlags::ALL_COMMANDS,
+        vk::DependencyFlags::empty(),
+        &[vk::MemoryBarrier::default()
+            .src_access_mask(vk::AccessFlags::MEMORY_WRITE)
+            .dst_access_mask(vk::AccessFlags::MEMORY_READ | vk::AccessFlags::MEMORY_WRITE)],
+        &[],
+        &[],
+    );
+}
+
+fn whole(t: &Texture) -> vk::ImageSubresourceRange {
+    vk::ImageSubresourceRange {
+        aspect_mask: vk::ImageAspectFlags::COLOR,
+        base_mip_level: 0,
+        level_count: t.levels,
+        base_array_layer: 0,
+        layer_count: t.layers,
+    }
+}
+
+fn copy_region(size: [u32; 2]) -> vk::BufferImageCopy {
+    vk::BufferImageCopy::default()
+        .image_subresource(vk::ImageSubresourceLayers {
+            aspect_mask: vk::ImageAspectFlags::COLOR,
+            mip_level: 0,
+            base_array_layer: 0,
+            layer_count: 1,
+        })
+        .image_extent(vk::Extent3D {
+            width: size[0],
+            height: size[1],
+            depth: 1,
+        })
+}
+
+fn area(
+    a: &Area,
+    field: &impl Fn(&str) -> Option<[u32; 2]>,
+    level_size: &impl Fn(&str, u32) -> Option<[u32; 2]>,
+) -> Result<[u32; 4], Error> {
+    a.rect(field, level_size)
+        .filter(|r| r[0] <= r[2] && r[1] <= r[3])
+        .ok_or_else(|| Error::Missing(format!("the area {a:?} in the constants or objects")))
+}

@@ -1,0 +1,199 @@
+//! The bundle manifest: `manifest.ron` as one owned type, [`Manifest`], that the compiler
+//! writes ([`Manifest::to_text`]) and every reader parses ([`Manifest::parse`],
+//! [`Manifest::read_dir`]): the runtime-free hosts, `assao diff`, engine integrations. It
+//! depends on `assao-model` for the vocabulary (passes, binding kinds, formats, settings) and
+//! on nothing that touches a GPU or a shader compiler.
+//!
+//! ```no_run
+//! let manifest = assao_manifest::Manifest::read_dir("bundle".as_ref())?;
+//! let high = manifest.presets.iter().find(|p| p.name == "high").unwrap();
+//! let perm = &high.permutations[0];
+//! let compute = perm.stages.iter().find(|s| s.stage == assao_manifest::Stage::Compute).unwrap();
+//! for step in &compute.frame(high.settings.blur_pass_count).unwrap().steps {
+//!     let module = manifest.module(&step.module).unwrap();
+//!     println!("{} with {} bindings: {:?}", module.slug, step.binds.len(), step.work);
+//! }
+//! # Ok::<(), assao_manifest::ManifestError>(())
+//! ```
+//!
+//! Invariants:
+//! - What [`Manifest::to_text`] writes, [`Manifest::parse`] reads back to an equal value.
+//! - A manifest of another format, or of a format version this crate was not built for, is
+//!   refused before anything else is read, with the version found and the one understood.
+//! - Every error names the file, line, column and (where there is one) the field.
+
+mod target;
+mod types;
+
+pub use assao_model::bindings::{BindingKind, Resource, StorageFormat, TargetLayer, TextureDim};
+pub use assao_model::objects::{FormatRule, Init, Mips, ObjectKind, ObjectSize, Owner};
+pub use assao_model::{
+    Api, Capabilities, DepthInput, DepthPrecision, Dispatch, Extent, Features, Layers,
+    NormalSource, NormalsUse, Pass, Quality, Reason, Settings, Stage,
+};
+pub use target::{EntryPoint, GlName, ShaderStage, Target};
+pub use types::*;
+
+use assao_model::locate::{without_bom, SpanIndex};
+use std::path::Path;
+
+/// The manifest's `format` value; a directory whose manifest has it is a bundle.
+pub const FORMAT: &str = "assao-bundle";
+/// The manifest structure this crate reads and writes; bumped when it changes.
+pub const FORMAT_VERSION: u32 = 3;
+/// The manifest file name inside a bundle.
+pub const MANIFEST: &str = "manifest.ron";
+/// The folder holding the module files.
+pub const MODULES_DIR: &str = "modules";
+
+/// A manifest that could not be read, with where.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("{file}:{line}:{column}: {}{message}", field.as_ref().map(|f| format!("field `{f}`: ")).unwrap_or_default())]
+pub struct ManifestError {
+    pub file: String,
+    pub line: usize,
+    pub column: usize,
+    pub field: Option<String>,
+    pub message: String,
+}
+
+/// The two fields read before the rest, so that a manifest of another version is refused
+/// with its version rather than with the first field this crate does not know.
+#[derive(serde::Deserialize)]
+struct Header {
+    #[serde(default)]
+    format: Option<String>,
+    #[serde(default)]
+    format_version: Option<u32>,
+}
+
+impl Manifest {
+    /// Parses a manifest's text; `file` names it in errors.
+    pub fn parse(file: &str, text: &str) -> Result<Manifest, ManifestError> {
+        let text = without_bom(text);
+        let index = SpanIndex::scan(text);
+        let at = |field: &str, message: String| {
+            let (line, column) = index.position_of(field);
+            ManifestError {
+                file: file.to_owned(),
+                line,
+                column,
+                field: Some(field.to_owned()),
+                message,
+            }
+        };
+        let located = |e: &ron::error::SpannedError| {
+            let l = index.ron_error(e);
+            ManifestError {
+                file: file.to_owned(),
+                line: l.at.0,
+                column: l.at.1,
+                field: l.field,
+                message: l.message,
+            }
+        };
+        let header: Header = ron::Options::default()
+            .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
+            .from_str(text)
+            .map_err(|e| located(&e))?;
+        match header.format.as_deref() {
+            Some(FORMAT) => {}
+            Some(other) => {
+                return Err(at(
+                    "format",
+                    format!("`{other}` is not an ASSAO bundle manifest (format `{FORMAT}`)"),
+                ))
+            }
+            None => {
+                return Err(at(
+                    "format",
+                    format!("missing: not an ASSAO bundle manifest (format `{FORMAT}`)"),
+                ))
+            }
+        }
+        match header.format_version {
+            Some(FORMAT_VERSION) => {}
+            Some(v) => {
+                let advice = if v > FORMAT_VERSION {
+                    "a newer toolkit wrote it: read it with that version"
+                } else {
+                    "an older toolkit wrote it: rebuild the bundle with `assao build`"
+                };
+                return Err(at(
+                    "format_version",
+                    format!("version {v}, but this reader understands version {FORMAT_VERSION} only ({advice})"),
+                ));
+            }
+            None => return Err(at("format_version", "missing".into())),
+        }
+        ron::from_str(text).map_err(|e| located(&e))
+    }
+
+    /// Reads `dir/manifest.ron`.
+    pub fn read_dir(dir: &Path) -> Result<Manifest, ManifestError> {
+        let path = dir.join(MANIFEST);
+        let name = path.display().to_string();
+        let text = std::fs::read_to_string(&path).map_err(|e| ManifestError {
+            file: name.clone(),
+            line: 0,
+            column: 0,
+            field: None,
+            message: format!("cannot read: {e}"),
+        })?;
+        Manifest::parse(&name, &text)
+    }
+
+    /// The canonical text: pretty RON, steps and bindings one a line, ending in a newline.
+    pub fn to_text(&self) -> String {
+        let config = ron::ser::PrettyConfig::new().depth_limit(DEPTH_LIMIT);
+        let text = ron::ser::to_string_pretty(self, config)
+            .expect("a manifest has no maps with non-string keys and no non-finite floats");
+        format!("{text}\n")
+    }
+
+    /// The module whose slug is `slug`.
+    pub fn module(&self, slug: &str) -> Option<&ModuleEntry> {
+        self.modules.iter().find(|m| m.slug == slug)
+    }
+
+    /// The object named `name`.
+    pub fn object(&self, name: &str) -> Option<&ObjectEntry> {
+        self.objects.iter().find(|o| o.name == name)
+    }
+
+    /// The preset named `name`.
+    pub fn preset(&self, name: &str) -> Option<&PresetEntry> {
+        self.presets.iter().find(|p| p.name == name)
+    }
+}
+
+/// Nesting below which [`Manifest::to_text`] writes a value on one line: the depth of a frame
+/// step (manifest, presets, preset, permutations, permutation, stages, stage, frames, frame,
+/// steps), so each step is one line.
+const DEPTH_LIMIT: usize = 10;
+
+impl PermutationEntry {
+    /// This permutation's plan in `stage`.
+    pub fn stage(&self, stage: Stage) -> Option<&StagePlan> {
+        self.stages.iter().find(|s| s.stage == stage)
+    }
+}
+
+impl Area {
+    /// The rectangle `[min x, min y, max x, max y]` this area covers, given a way to read a
+    /// `vec2<u32>` constants field and the size of an object's MIP level.
+    pub fn rect(
+        &self,
+        field: impl Fn(&str) -> Option<[u32; 2]>,
+        level_size: impl Fn(&str, u32) -> Option<[u32; 2]>,
+    ) -> Option<[u32; 4]> {
+        match self {
+            Area::Size(f) => field(f).map(|[w, h]| [0, 0, w, h]),
+            Area::Rect(min, max) => {
+                let (a, b) = (field(min)?, field(max)?);
+                Some([a[0], a[1], b[0], b[1]])
+            }
+            Area::Level(object, level) => level_size(object, *level).map(|[w, h]| [0, 0, w, h]),
+        }
+    }
+}
