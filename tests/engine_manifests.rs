@@ -25,9 +25,9 @@ fn engine(bundle: &Bundle) -> &EngineEntry {
 
 /// Files of a bundle holding every valid key of both stages on every target of its stage: one
 /// per key and target, less the GLSL ES files skipped (r16float storage for ES 3.10, the load
-/// counter for ES 3.00), plus the manifest and its reflection document.
+/// counter for ES 3.00), plus the manifest (RON and JSON) and its reflection document.
 fn full_matrix_files(keys: &[PassKey]) -> usize {
-    2 + keys
+    3 + keys
         .iter()
         .map(|k| {
             let layout = Layout::new(k);
@@ -59,7 +59,7 @@ const EXAMPLES: &[Expected] = &[
         file: "deferred.ron",
         permutations: 4, // High, Highest × supplied × f16, f32
         modules: 14,
-        files: 58,
+        files: 59,
         targets: &[
             Target::Wgsl,
             Target::Spirv,
@@ -80,7 +80,7 @@ const EXAMPLES: &[Expected] = &[
         // 6 compute modules (Metal, Vulkan; blur-smart-pair is compute-only) + 6 fragment
         // modules (D3D11: prepare-normals is its own pass there).
         modules: 12,
-        files: 38,
+        files: 39,
         targets: &[
             Target::Wgsl,
             Target::Spirv,
@@ -101,7 +101,7 @@ const EXAMPLES: &[Expected] = &[
         permutations: 1, // Low × reconstructed × f32
         // 4 compute modules (WebGPU) + 5 fragment modules (WebGL2).
         modules: 9,
-        files: 21,
+        files: 22,
         targets: &[
             Target::Wgsl,
             Target::GlslEs300Vertex,
@@ -154,11 +154,7 @@ fn example_manifests_need_far_fewer_permutations_than_the_full_matrix() {
         assert_eq!(e.targets, ex.targets, "{}", ex.file);
 
         // Only the selected targets' files, and every module entry lists only those.
-        for path in bundle
-            .files
-            .keys()
-            .filter(|p| *p != "manifest.ron" && *p != "REFLECTION.md")
-        {
+        for path in bundle.files.keys().filter(|p| p.starts_with("modules/")) {
             assert!(
                 ex.targets
                     .iter()

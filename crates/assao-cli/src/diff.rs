@@ -17,7 +17,7 @@
 //!   order. Nothing depends on hashing or on the file system's listing order.
 //! - Files are named by the manifests (the module list and each target's file); a bundle that
 //!   is not one, or a file the manifest names that cannot be read, is an error naming the path.
-//!   `REFLECTION.md` restates `manifest.ron` and is not compared.
+//!   `REFLECTION.md` and `manifest.json` restate `manifest.ron` and are not compared.
 
 use crate::images;
 use crate::render::parse_size;

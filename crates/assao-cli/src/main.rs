@@ -15,6 +15,7 @@ mod build;
 mod diff;
 mod engine;
 mod images;
+mod inputs;
 mod memory;
 mod output;
 mod projection;
@@ -73,6 +74,10 @@ enum Command {
     /// Compare two bundles: a unified diff per changed module file, then the AO of every preset
     /// both hold on every built-in scene. Exit 0 if identical, 1 if anything differs, 2 on errors.
     Diff(diff::DiffArgs),
+    /// One frame of a scene as plain files for a foreign host (depth, normals, every preset's
+    /// uniform buffer, the CPU oracle's AO): what the web page and ports without this toolkit
+    /// read.
+    Inputs(inputs::InputsArgs),
 }
 
 fn main() {
@@ -98,5 +103,6 @@ fn dispatch(cli: Cli) -> Result<()> {
         Command::Bench(args) => bench::bench(args),
         Command::BenchCompare(args) => bench::compare(args),
         Command::Diff(args) => diff::diff(args),
+        Command::Inputs(args) => inputs::inputs(args),
     }
 }

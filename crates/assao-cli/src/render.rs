@@ -33,7 +33,7 @@ pub struct SceneArgs {
 }
 
 impl SceneArgs {
-    fn convention(&self) -> DepthConvention {
+    pub fn convention(&self) -> DepthConvention {
         DepthConvention {
             handedness: if self.rh {
                 Handedness::Right

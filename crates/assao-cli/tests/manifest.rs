@@ -21,12 +21,12 @@ fn a_manifest_build_prints_and_records_what_it_left_out() {
     assert!(out.status.success(), "{printed}");
     for want in [
         "engine manifest manifests/webgl2.ron: 1 presets x 1 normal sources (reconstructed) x 1 depth precisions (f32) = 1 permutations",
-        "9 modules (of 1475 valid keys, compute and fragment), 3 targets (wgsl, glsl-es-300-vertex, glsl-es-300-fragment) of 12, 21 files",
+        "9 modules (of 1475 valid keys, compute and fragment), 3 targets (wgsl, glsl-es-300-vertex, glsl-es-300-fragment) of 12, 22 files",
         "left out:",
         "target hlsl-sm50: serves D3D11, which the manifest does not list",
         "depth precision f16: `capabilities.r16float_storage` is false",
         "recorded, selecting nothing:",
-        "(1 presets, 9 modules, 21 files)",
+        "(1 presets, 9 modules, 22 files)",
     ] {
         assert!(printed.contains(want), "missing `{want}` in\n{printed}");
     }
@@ -62,7 +62,7 @@ fn a_manifest_build_prints_and_records_what_it_left_out() {
         out_str,
     ]);
     assert!(check.status.success(), "{}", text(&check));
-    assert!(text(&check).contains("is up to date (9 modules, 21 files)"));
+    assert!(text(&check).contains("is up to date (9 modules, 22 files)"));
     assert_eq!(assao(&["build", "--check", out_str]).status.code(), Some(1));
 }
 

@@ -5,6 +5,7 @@
 //!
 //! Layout of a bundle directory:
 //! - `manifest.ron`: see [`Manifest`];
+//! - `manifest.json`: the same manifest as JSON, for web pages;
 //! - `REFLECTION.md`: the manifest as a human-readable document (objects, uniform layout, pass
 //!   order, and per module its bindings in every target, render targets, reads and writes);
 //! - `modules/<slug>.<ext>`: one file per module and target ([`Target::extension`]).
@@ -76,7 +77,7 @@ pub fn regular_file(path: &Path) -> std::io::Result<()> {
 pub use assao_manifest::{
     Access, Area, Bind, ConstantsLayout, EngineEntry, FieldEntry, FramePlan, Manifest, ModuleEntry,
     PermutationEntry, PresetEntry, RenderTargetEntry, StagePlan, StepEntry, TargetEntry, Work,
-    FORMAT, FORMAT_VERSION, MANIFEST, MODULES_DIR,
+    FORMAT, FORMAT_VERSION, MANIFEST, MANIFEST_JSON, MODULES_DIR,
 };
 
 /// What a bundle is built from: presets and templates.
@@ -698,6 +699,7 @@ impl Bundle {
             modules,
         };
         files.insert(MANIFEST.to_owned(), manifest.to_text().into_bytes());
+        files.insert(MANIFEST_JSON.to_owned(), manifest.to_json().into_bytes());
         files.insert(
             crate::document::REFLECTION.to_owned(),
             crate::document::reflection_markdown(&manifest).into_bytes(),

@@ -43,6 +43,9 @@ pub const FORMAT: &str = "assao-bundle";
 pub const FORMAT_VERSION: u32 = 3;
 /// The manifest file name inside a bundle.
 pub const MANIFEST: &str = "manifest.ron";
+/// The same manifest as JSON ([`Manifest::to_json`]), for hosts without a RON parser (a web
+/// page); `manifest.ron` stays the source readers of this crate parse.
+pub const MANIFEST_JSON: &str = "manifest.json";
 /// The folder holding the module files.
 pub const MODULES_DIR: &str = "modules";
 
@@ -147,6 +150,14 @@ impl Manifest {
     pub fn to_text(&self) -> String {
         let config = ron::ser::PrettyConfig::new().depth_limit(DEPTH_LIMIT);
         let text = ron::ser::to_string_pretty(self, config)
+            .expect("a manifest has no maps with non-string keys and no non-finite floats");
+        format!("{text}\n")
+    }
+
+    /// The same value as JSON (serde's default representation: an enum variant with data as
+    /// `{"Variant": ...}`, `None` as `null`), on one line ending in a newline.
+    pub fn to_json(&self) -> String {
+        let text = serde_json::to_string(self)
             .expect("a manifest has no maps with non-string keys and no non-finite floats");
         format!("{text}\n")
     }
