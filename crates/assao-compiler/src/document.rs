@@ -156,6 +156,7 @@ fn objects_section(o: &mut String, m: &Manifest) {
                     Init::Undefined => "-",
                     Init::Ones => "1 (clear once)",
                     Init::Zero => "0",
+                    Init::BlockIndex => "block b holds b",
                 }
                 .into(),
                 x.notes.clone(),

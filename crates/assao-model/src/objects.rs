@@ -110,6 +110,9 @@ pub enum Init {
     Ones,
     /// All bytes zero.
     Zero,
+    /// A [`ObjectSize::Blocks`] buffer whose block `b` starts with the `i32` `b` (the rest
+    /// zero), written once.
+    BlockIndex,
 }
 
 /// One GPU object the effect reads or writes: the caller's inputs and the intermediates an
@@ -178,7 +181,7 @@ pub const OBJECTS: &[ObjectInfo] = &[
             size: crate::bindings::DRAW_PARAMS_SIZE,
         }),
         ONE,
-        (FormatRule::None, Init::Undefined),
+        (FormatRule::None, Init::BlockIndex),
         "`DrawParams { slice: i32, pad: 3 x u32 }`, block s holds slice s",
         "fragment path only: bound per draw of a per-slice pass, written once",
     ),
