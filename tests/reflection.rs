@@ -679,6 +679,30 @@ fn check_hlsl(r: &mut Report, m: &ModuleEntry, t: &TargetEntry, src: &str) {
             if !top.contains(&want.as_str()) {
                 r.fail(format!("{which}: no line `{want}`"));
             }
+            // The structured record an engine binds by: the heap and the index buffer as
+            // declared, and this binding's entry.
+            match &b.hlsl_sampler_heap {
+                None => r.fail(format!("{which}: no hlsl_sampler_heap")),
+                Some(h) => {
+                    for want in [
+                        format!(
+                            "SamplerState {}[{}]: register({});",
+                            h.heap, h.size, h.heap_register
+                        ),
+                        format!(
+                            "StructuredBuffer<uint> {} : register({});",
+                            h.index_buffer, h.index_register
+                        ),
+                    ] {
+                        if !top.contains(&want.as_str()) {
+                            r.fail(format!("{which}: no line `{want}`"));
+                        }
+                    }
+                    if heap != format!("{}[{}[{}]]", h.heap, h.index_buffer, h.index) {
+                        r.fail(format!("{which}: hlsl_sampler_heap {h:?} is not `{heap}`"));
+                    }
+                }
+            }
             continue;
         }
         let reg = b

@@ -7,7 +7,11 @@ use assao_model::{constants, PassKey, Stage, COMPUTE_ENTRY, FRAGMENT_ENTRY, VERT
 use serde::Serialize;
 use std::collections::BTreeMap;
 
-pub use assao_manifest::{BindingClass, BindingReflection};
+pub use assao_manifest::{BindingClass, BindingReflection, SamplerHeap};
+
+/// The length of naga's HLSL sampler heap (`SamplerState nagaSamplerHeap[2048]`), fixed by its
+/// HLSL writer; `tests/reflection.rs` checks it against every emitted file.
+pub const NAGA_SAMPLER_HEAP_SIZE: u32 = 2048;
 
 /// The binding layout of one module.
 #[derive(Clone, Debug, Serialize)]
@@ -78,6 +82,20 @@ impl Layout {
                         b.group, b.binding
                     ),
                 };
+                let hlsl_sampler_heap = (c == BindingClass::Sampler).then(|| {
+                    // naga's defaults: the heap at `s0, space0` (comparison samplers at
+                    // `s0, space1`), a group's index buffer at `t<group>, space255`.
+                    let heap =
+                        naga::back::hlsl::SamplerHeapBindTargets::default().standard_samplers;
+                    SamplerHeap {
+                        heap: "nagaSamplerHeap".into(),
+                        size: NAGA_SAMPLER_HEAP_SIZE,
+                        heap_register: format!("s{}, space{}", heap.register, heap.space),
+                        index_buffer: format!("nagaGroup{}SamplerIndexArray", b.group),
+                        index_register: format!("t{}, space{}", b.group, u8::MAX),
+                        index: b.binding,
+                    }
+                });
                 let msl_slot = next(&mut msl_next, msl_table(c));
                 BindingReflection {
                     group: b.group,
@@ -89,6 +107,7 @@ impl Layout {
                     class: c,
                     glsl_binding,
                     hlsl_register,
+                    hlsl_sampler_heap,
                     msl_slot,
                 }
             })

@@ -83,7 +83,7 @@ impl Device {
             }
             let app = vk::ApplicationInfo::default()
                 .application_name(c"assao-host-vulkan")
-                .api_version(vk::API_VERSION_1_1);
+                .api_version(vk::API_VERSION_1_3);
             let layer_names = [VALIDATION.as_ptr()];
             let extensions = [ash::ext::debug_utils::NAME.as_ptr()];
             let mut info = vk::InstanceCreateInfo::default().application_info(&app);
@@ -143,9 +143,27 @@ impl Device {
             let queues = [vk::DeviceQueueCreateInfo::default()
                 .queue_family_index(family)
                 .queue_priorities(&priorities)];
+            // naga's HLSL indexes its sampler heap with a value read from a buffer; the
+            // fragment path draws with dynamic rendering (Vulkan 1.3).
+            let supported = instance.get_physical_device_features(physical);
+            let mut supported13 = vk::PhysicalDeviceVulkan13Features::default();
+            let mut query = vk::PhysicalDeviceFeatures2::default().push_next(&mut supported13);
+            instance.get_physical_device_features2(physical, &mut query);
+            let dynamic_rendering = supported13.dynamic_rendering == vk::TRUE;
+            // The fragment path's adaptive passes add to the load counter from fragments.
+            let features = vk::PhysicalDeviceFeatures::default()
+                .shader_sampled_image_array_dynamic_indexing(
+                    supported.shader_sampled_image_array_dynamic_indexing == vk::TRUE,
+                )
+                .fragment_stores_and_atomics(supported.fragment_stores_and_atomics == vk::TRUE);
+            let mut features13 =
+                vk::PhysicalDeviceVulkan13Features::default().dynamic_rendering(dynamic_rendering);
             let device = instance.create_device(
                 physical,
-                &vk::DeviceCreateInfo::default().queue_create_infos(&queues),
+                &vk::DeviceCreateInfo::default()
+                    .queue_create_infos(&queues)
+                    .enabled_features(&features)
+                    .push_next(&mut features13),
                 None,
             )?;
             let queue = device.get_device_queue(family, 0);

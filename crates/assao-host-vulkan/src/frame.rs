@@ -7,7 +7,7 @@ use crate::{Error, Host};
 use ash::vk;
 use assao_manifest::{
     Area, Bind, BindingKind, DepthPrecision, FormatRule, Init, NormalSource, ObjectEntry,
-    ObjectKind, ObjectSize, Stage, StorageFormat, TextureDim, Work,
+    ObjectKind, ObjectSize, StorageFormat, TextureDim, Work,
 };
 use std::collections::BTreeMap;
 
@@ -28,12 +28,24 @@ pub struct FrameInput<'a> {
     pub blur_pass_count: u32,
 }
 
-fn vk_format(f: StorageFormat) -> vk::Format {
+pub(crate) fn vk_format(f: StorageFormat) -> vk::Format {
     match f {
         StorageFormat::R16Float => vk::Format::R16_SFLOAT,
         StorageFormat::R32Float => vk::Format::R32_SFLOAT,
         StorageFormat::Rgba8Unorm => vk::Format::R8G8B8A8_UNORM,
         StorageFormat::Rgba16Float => vk::Format::R16G16B16A16_SFLOAT,
+    }
+}
+
+/// The AO bytes and the textures read back, by name.
+pub type FrameOutput = (Vec<u8>, BTreeMap<String, Vec<u8>>);
+
+/// Bytes of one texel.
+fn texel_bytes(f: vk::Format) -> u64 {
+    match f {
+        vk::Format::R16_SFLOAT => 2,
+        vk::Format::R16G16B16A16_SFLOAT => 8,
+        _ => 4,
     }
 }
 
@@ -61,6 +73,16 @@ impl Host {
     /// Runs one frame of `input.preset` and returns the AO (the `output` object's R channel),
     /// W×H bytes, row-major.
     pub fn run_frame(&mut self, input: &FrameInput) -> Result<Vec<u8>, Error> {
+        Ok(self.run_frame_reading(input, &[])?.0)
+    }
+
+    /// [`Host::run_frame`], also reading back level 0 of the textures named in `reads` (every
+    /// layer, tightly packed, layer after layer) as they are at the end of the frame.
+    pub fn run_frame_reading(
+        &mut self,
+        input: &FrameInput,
+        reads: &[&str],
+    ) -> Result<FrameOutput, Error> {
         let normals = if input.normals.is_some() {
             NormalSource::Supplied
         } else {
@@ -81,12 +103,13 @@ impl Host {
                 ))
             })?;
         let depth_format = perm.depth_format;
+        let stage = self.shaders.stage();
         let frame = perm
-            .stage(Stage::Compute)
+            .stage(stage)
             .and_then(|s| s.frame(input.blur_pass_count))
             .ok_or_else(|| {
                 Error::Missing(format!(
-                    "compute frame of `{}` for {} blur passes",
+                    "{stage} frame of `{}` for {} blur passes",
                     perm.slug, input.blur_pass_count
                 ))
             })?
@@ -129,11 +152,22 @@ impl Host {
                     *usage.entry(name.clone()).or_default() |= u;
                 }
             }
+            for t in &step.targets {
+                *usage.entry(t.object.clone()).or_default() |=
+                    vk::ImageUsageFlags::COLOR_ATTACHMENT;
+            }
         }
         usage.entry("output".into()).or_default();
 
         let mut objects: BTreeMap<String, Object> = BTreeMap::new();
-        let result = self.record_frame(input, &frame.steps, &usage, depth_format, &mut objects);
+        let result = self.record_frame(
+            input,
+            &frame.steps,
+            &usage,
+            depth_format,
+            &mut objects,
+            reads,
+        );
         for (_, o) in std::mem::take(&mut objects) {
             match o {
                 Object::Texture(t) => self.device.destroy_image(t.image),
@@ -190,10 +224,7 @@ impl Host {
                 let size = match o.size {
                     ObjectSize::ConstantsLayout => self.manifest.constants.size,
                     ObjectSize::Bytes(n) => n,
-                    ObjectSize::Blocks { count, size } => {
-                        let align = self.device.limits.min_uniform_buffer_offset_alignment as u32;
-                        count * size.next_multiple_of(align.max(1))
-                    }
+                    ObjectSize::Blocks { count, size } => count * self.block_stride(size),
                     _ => return Err(Error::Missing(format!("buffer size of `{}`", o.name))),
                 };
                 let kind = if o.kind == ObjectKind::UniformBuffer {
@@ -201,13 +232,29 @@ impl Host {
                 } else {
                     vk::BufferUsageFlags::STORAGE_BUFFER
                 };
-                Object::Buffer(
-                    self.device
-                        .buffer(size as u64, kind | vk::BufferUsageFlags::TRANSFER_DST)?,
-                )
+                let buffer = self
+                    .device
+                    .buffer(size as u64, kind | vk::BufferUsageFlags::TRANSFER_DST)?;
+                if let (Init::BlockIndex, ObjectSize::Blocks { count, size }) = (o.init, o.size) {
+                    let stride = self.block_stride(size);
+                    for b in 0..count {
+                        self.device.write(
+                            &buffer,
+                            (b * stride) as u64,
+                            &(b as i32).to_le_bytes(),
+                        )?;
+                    }
+                }
+                Object::Buffer(buffer)
             }
             ObjectKind::LinearClampSampler => Object::Sampler,
         })
+    }
+
+    /// A uniform block's stride: its size rounded up to the offset alignment.
+    fn block_stride(&self, size: u32) -> u32 {
+        let align = self.device.limits.min_uniform_buffer_offset_alignment as u32;
+        size.next_multiple_of(align.max(1))
     }
 
     fn record_frame(
@@ -217,7 +264,8 @@ impl Host {
         usage: &BTreeMap<String, vk::ImageUsageFlags>,
         depth_format: StorageFormat,
         objects: &mut BTreeMap<String, Object>,
-    ) -> Result<Vec<u8>, Error> {
+        reads: &[&str],
+    ) -> Result<FrameOutput, Error> {
         for (name, &u) in usage {
             let entry = self.object_entry(name)?.clone();
             let object = self.create_object(&entry, u, input.viewport, depth_format)?;
@@ -245,6 +293,19 @@ impl Host {
             .buffer(w as u64 * h as u64 * 4, vk::BufferUsageFlags::TRANSFER_DST)?;
         if let Some(Object::Buffer(b)) = objects.get("constants") {
             self.device.write(b, 0, input.constants)?;
+        }
+        let mut extra: Vec<(String, Buffer)> = Vec::new();
+        for &name in reads {
+            let Some(Object::Texture(t)) = objects.get(name) else {
+                return Err(Error::Missing(format!("texture `{name}` in this frame")));
+            };
+            let bytes =
+                t.size[0] as u64 * t.size[1] as u64 * t.layers as u64 * texel_bytes(t.format);
+            extra.push((
+                name.to_owned(),
+                self.device
+                    .buffer(bytes, vk::BufferUsageFlags::TRANSFER_DST)?,
+            ));
         }
 
         // Pipelines first (they borrow `self` mutably), then the frame's views and sets.
@@ -283,7 +344,13 @@ impl Host {
         ]
         .map(|ty| vk::DescriptorPoolSize {
             ty,
-            descriptor_count: 16 * steps.len() as u32,
+            // The HLSL sampler heap takes its whole length in every set that has it.
+            descriptor_count: steps.len() as u32
+                * if ty == vk::DescriptorType::SAMPLER {
+                    4096
+                } else {
+                    16
+                },
         });
         // SAFETY: the pool and views live until the submission below completed.
         let pool = unsafe {
@@ -295,12 +362,7 @@ impl Host {
             )?
         };
         let mut views: Vec<vk::ImageView> = Vec::new();
-        let mut recorded: Vec<(
-            vk::Pipeline,
-            vk::PipelineLayout,
-            vk::DescriptorSet,
-            [u32; 3],
-        )> = Vec::new();
+        let mut recorded: Vec<Recorded> = Vec::new();
         let outcome = (|| -> Result<(), Error> {
             for step in steps {
                 if step.needs_levels.is_some_and(|n| depth_levels < n) {
@@ -308,23 +370,38 @@ impl Host {
                 }
                 let module = self.manifest.module(&step.module).expect("checked above");
                 let pipeline = &self.pipelines[&step.module];
-                let Work::Dispatch {
-                    extent,
-                    per_group,
-                    z,
-                } = &step.work
-                else {
-                    return Err(Error::Missing(format!(
-                        "dispatch in compute step `{}`",
-                        step.module
-                    )));
+                let work = match &step.work {
+                    Work::Dispatch {
+                        extent,
+                        per_group,
+                        z,
+                    } => {
+                        let r = area(extent, &field, &level_size)?;
+                        Work2::Dispatch([
+                            (r[2] - r[0]).div_ceil(per_group[0]),
+                            (r[3] - r[1]).div_ceil(per_group[1]),
+                            *z,
+                        ])
+                    }
+                    Work::Draw { size, scissor } => {
+                        let r = area(size, &field, &level_size)?;
+                        let s = match scissor {
+                            Some(s) => area(s, &field, &level_size)?,
+                            None => r,
+                        };
+                        let mut targets = Vec::new();
+                        for t in &step.targets {
+                            let view = self.view(objects, t, TextureDim::D2)?;
+                            views.push(view);
+                            targets.push(view);
+                        }
+                        Work2::Draw {
+                            size: [r[2] - r[0], r[3] - r[1]],
+                            scissor: s,
+                            targets,
+                        }
+                    }
                 };
-                let r = area(extent, &field, &level_size)?;
-                let groups = [
-                    (r[2] - r[0]).div_ceil(per_group[0]),
-                    (r[3] - r[1]).div_ceil(per_group[1]),
-                    *z,
-                ];
                 // SAFETY: allocation from the pool sized for every step.
                 let set = unsafe {
                     d.allocate_descriptor_sets(
@@ -363,34 +440,80 @@ impl Host {
                             let Some(Object::Buffer(buf)) = objects.get(&b.object) else {
                                 return Err(Error::Missing(format!("buffer `{}`", b.object)));
                             };
+                            // A block of a blocks buffer (`draw_params`), or the whole buffer.
+                            let (offset, range) = match (b.block, binding.kind) {
+                                (Some(block), BindingKind::Uniform { size }) => {
+                                    ((block * self.block_stride(size)) as u64, size as u64)
+                                }
+                                _ => (0, vk::WHOLE_SIZE),
+                            };
                             buffers.push((
                                 b.at,
                                 vk::DescriptorBufferInfo::default()
                                     .buffer(buf.buffer)
-                                    .offset(0)
-                                    .range(vk::WHOLE_SIZE),
+                                    .offset(offset)
+                                    .range(range),
                             ));
                         }
                     }
                 }
-                let writes: Vec<vk::WriteDescriptorSet> = kinds
-                    .iter()
-                    .map(|&(at, kind)| {
-                        let write = vk::WriteDescriptorSet::default()
-                            .dst_set(set)
-                            .dst_binding(at)
-                            .descriptor_type(crate::descriptor_type(kind));
-                        match images.iter().find(|(a, _)| *a == at) {
-                            Some((_, info)) => write.image_info(std::slice::from_ref(info)),
-                            None => write.buffer_info(std::slice::from_ref(
-                                &buffers.iter().find(|(a, _)| *a == at).expect("a buffer").1,
-                            )),
-                        }
+                // The HLSL sampler heap: the linear-clamp sampler in every slot.
+                let heap_images: Vec<vk::DescriptorImageInfo> = pipeline
+                    .heap
+                    .as_ref()
+                    .map(|h| {
+                        (0..h.size)
+                            .map(|_| vk::DescriptorImageInfo::default().sampler(self.sampler))
+                            .collect()
                     })
-                    .collect();
+                    .unwrap_or_default();
+                let heap_index = pipeline.heap.as_ref().map(|h| {
+                    [vk::DescriptorBufferInfo::default()
+                        .buffer(h.index.buffer)
+                        .offset(0)
+                        .range(vk::WHOLE_SIZE)]
+                });
+                let mut writes: Vec<vk::WriteDescriptorSet> = Vec::new();
+                for &(at, kind) in &kinds {
+                    let Some(&slot) = pipeline.slots.get(&at) else {
+                        // A sampler the HLSL reaches through the heap.
+                        continue;
+                    };
+                    let write = vk::WriteDescriptorSet::default()
+                        .dst_set(set)
+                        .dst_binding(slot)
+                        .descriptor_type(crate::descriptor_type(kind));
+                    writes.push(match images.iter().find(|(a, _)| *a == at) {
+                        Some((_, info)) => write.image_info(std::slice::from_ref(info)),
+                        None => write.buffer_info(std::slice::from_ref(
+                            &buffers.iter().find(|(a, _)| *a == at).expect("a buffer").1,
+                        )),
+                    });
+                }
+                if let (Some(h), Some(index)) = (&pipeline.heap, &heap_index) {
+                    writes.push(
+                        vk::WriteDescriptorSet::default()
+                            .dst_set(set)
+                            .dst_binding(h.binding)
+                            .descriptor_type(vk::DescriptorType::SAMPLER)
+                            .image_info(&heap_images),
+                    );
+                    writes.push(
+                        vk::WriteDescriptorSet::default()
+                            .dst_set(set)
+                            .dst_binding(h.index_binding)
+                            .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+                            .buffer_info(index),
+                    );
+                }
                 // SAFETY: every write names a binding of the set's layout with its type.
                 unsafe { d.update_descriptor_sets(&writes, &[]) };
-                recorded.push((pipeline.pipeline, pipeline.layout, set, groups));
+                recorded.push(Recorded {
+                    pipeline: pipeline.pipeline,
+                    layout: pipeline.layout,
+                    set,
+                    work,
+                });
             }
             Ok(())
         })();
@@ -401,18 +524,24 @@ impl Host {
                 // object outlives the submission.
                 unsafe {
                     self.record_prologue(cmd, objects, &staging);
-                    for &(pipeline, layout, set, groups) in &recorded {
-                        d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, pipeline);
-                        d.cmd_bind_descriptor_sets(
-                            cmd,
-                            vk::PipelineBindPoint::COMPUTE,
-                            layout,
-                            0,
-                            &[set],
-                            &[],
-                        );
-                        if groups.iter().all(|&g| g > 0) {
-                            d.cmd_dispatch(cmd, groups[0], groups[1], groups[2]);
+                    for r in &recorded {
+                        let point = match r.work {
+                            Work2::Dispatch(_) => vk::PipelineBindPoint::COMPUTE,
+                            Work2::Draw { .. } => vk::PipelineBindPoint::GRAPHICS,
+                        };
+                        d.cmd_bind_pipeline(cmd, point, r.pipeline);
+                        d.cmd_bind_descriptor_sets(cmd, point, r.layout, 0, &[r.set], &[]);
+                        match &r.work {
+                            Work2::Dispatch(groups) => {
+                                if groups.iter().all(|&g| g > 0) {
+                                    d.cmd_dispatch(cmd, groups[0], groups[1], groups[2]);
+                                }
+                            }
+                            Work2::Draw {
+                                size,
+                                scissor,
+                                targets,
+                            } => draw(d, cmd, *size, *scissor, targets),
                         }
                         barrier(d, cmd);
                     }
@@ -424,6 +553,19 @@ impl Host {
                             readback.buffer,
                             &[copy_region(out.size)],
                         );
+                    }
+                    for (name, b) in &extra {
+                        if let Some(Object::Texture(t)) = objects.get(name) {
+                            let mut region = copy_region(t.size);
+                            region.image_subresource.layer_count = t.layers;
+                            d.cmd_copy_image_to_buffer(
+                                cmd,
+                                t.image.image,
+                                vk::ImageLayout::GENERAL,
+                                b.buffer,
+                                &[region],
+                            );
+                        }
                     }
                 }
             })
@@ -440,7 +582,13 @@ impl Host {
         }
         let out = submitted.and_then(|()| self.device.read(&readback));
         self.device.destroy_buffer(readback);
-        Ok(out?.chunks_exact(4).map(|p| p[0]).collect())
+        let mut read = BTreeMap::new();
+        for (name, b) in extra {
+            let bytes = self.device.read(&b);
+            self.device.destroy_buffer(b);
+            read.insert(name, bytes?);
+        }
+        Ok((out?.chunks_exact(4).map(|p| p[0]).collect(), read))
     }
 
     /// The view a bind names, of the binding's dimensionality.
@@ -571,6 +719,90 @@ impl Host {
         }
         barrier(d, cmd);
     }
+}
+
+/// One recorded step.
+struct Recorded {
+    pipeline: vk::Pipeline,
+    layout: vk::PipelineLayout,
+    set: vk::DescriptorSet,
+    work: Work2,
+}
+
+/// A step's work with its sizes resolved.
+enum Work2 {
+    Dispatch([u32; 3]),
+    Draw {
+        size: [u32; 2],
+        scissor: [u32; 4],
+        targets: Vec<vk::ImageView>,
+    },
+}
+
+/// One full-screen triangle into `targets` (loaded and stored: outside the scissor they keep
+/// what they hold), viewport the whole target, under `scissor`.
+unsafe fn draw(
+    d: &ash::Device,
+    cmd: vk::CommandBuffer,
+    size: [u32; 2],
+    scissor: [u32; 4],
+    targets: &[vk::ImageView],
+) {
+    if size[0] == 0 || size[1] == 0 || scissor[2] <= scissor[0] || scissor[3] <= scissor[1] {
+        return;
+    }
+    let attachments: Vec<vk::RenderingAttachmentInfo> = targets
+        .iter()
+        .map(|&view| {
+            vk::RenderingAttachmentInfo::default()
+                .image_view(view)
+                .image_layout(vk::ImageLayout::GENERAL)
+                .load_op(vk::AttachmentLoadOp::LOAD)
+                .store_op(vk::AttachmentStoreOp::STORE)
+        })
+        .collect();
+    let extent = vk::Extent2D {
+        width: size[0],
+        height: size[1],
+    };
+    d.cmd_begin_rendering(
+        cmd,
+        &vk::RenderingInfo::default()
+            .render_area(vk::Rect2D {
+                offset: vk::Offset2D::default(),
+                extent,
+            })
+            .layer_count(1)
+            .color_attachments(&attachments),
+    );
+    d.cmd_set_viewport(
+        cmd,
+        0,
+        &[vk::Viewport {
+            x: 0.0,
+            y: 0.0,
+            width: size[0] as f32,
+            height: size[1] as f32,
+            min_depth: 0.0,
+            max_depth: 1.0,
+        }],
+    );
+    d.cmd_set_scissor(
+        cmd,
+        0,
+        &[vk::Rect2D {
+            offset: vk::Offset2D {
+                x: scissor[0] as i32,
+                y: scissor[1] as i32,
+            },
+            extent: vk::Extent2D {
+                width: scissor[2] - scissor[0],
+                height: scissor[3] - scissor[1],
+            },
+        }],
+    );
+    d.cmd_draw(cmd, 3, 1, 0, 0);
+    d.cmd_end_rendering(cmd);
 }
 
 /// A full memory barrier: every earlier write is visible to every later access.

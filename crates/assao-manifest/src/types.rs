@@ -280,9 +280,30 @@ pub struct BindingReflection {
     /// HLSL register as naga writes it, e.g. `t1` (`, spaceN` only for group N > 0); samplers
     /// go through naga's sampler heap (compute modules only).
     pub hlsl_register: String,
+    /// A sampler of a compute module: how naga's HLSL reaches it (SM 5.1+).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hlsl_sampler_heap: Option<SamplerHeap>,
     /// MSL argument slot within its table (buffer, texture or sampler): `[[buffer(n)]]`,
     /// `[[texture(n)]]` or `[[sampler(n)]]`.
     pub msl_slot: u8,
+}
+
+/// How naga's HLSL binds a sampler: every sampler lives in one heap, an array of
+/// `SamplerState`, and a per-group index buffer says which heap slot each sampler binding
+/// takes. An engine fills the heap and writes, at entry `index` of the index buffer, the slot
+/// where it put this binding's sampler.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SamplerHeap {
+    /// `SamplerState <heap>[<size>]: register(<heap_register>);`
+    pub heap: String,
+    pub size: u32,
+    pub heap_register: String,
+    /// `StructuredBuffer<uint> <index_buffer> : register(<index_register>);`
+    pub index_buffer: String,
+    pub index_register: String,
+    /// The entry of the index buffer this binding reads.
+    pub index: u32,
 }
 
 /// One colour output of a fragment-stage module.

@@ -169,14 +169,17 @@ pub const FIELDS: &[Field] = &[
     ),
     f("normals_unpack_add", F32, "(-1 for reconstructed normals)"),
     f(
-        "normals_world_to_view",
-        Mat3x3F32,
-        "applied to supplied normals (column vectors); identity otherwise",
-    ),
-    f(
         "slices",
         SliceArray,
         "per-slice constants, indexed by slice 0..3",
+    ),
+    // Last: HLSL packs a `float3x3` into 44 bytes (its last row leaves a register's fourth
+    // component free) where glslang's HLSL front end, like std140, takes 48, so a field after it
+    // would sit at different offsets for the two compilers.
+    f(
+        "normals_world_to_view",
+        Mat3x3F32,
+        "applied to supplied normals (column vectors); identity otherwise",
     ),
 ];
 
