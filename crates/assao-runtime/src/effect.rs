@@ -9,8 +9,8 @@ use assao_model::bindings::{Resource, TargetLayer, DRAW_PARAMS_SIZE};
 use assao_model::constants::constants_size;
 use assao_model::uniforms::{self, ClipDepth, FrameInputs, Projection};
 use assao_model::{
-    DepthPrecision, Extent, Features, Layers, NormalSource, Pass, PassKey, Permutation, Preset,
-    Settings, Stage,
+    AoArray, DepthPrecision, Extent, Features, ImportanceMap, Layers, NormalSource, Pass, PassKey,
+    Permutation, Preset, Settings, Stage,
 };
 use std::num::NonZeroU64;
 
@@ -590,79 +590,33 @@ impl Effect {
                 ],
             }
         };
-        // (pass, io) in order.
-        let mut order: Vec<(Pass, Io)> = vec![(Pass::PrepareDepths, Io::default())];
-        if self.desc.stage == Stage::Fragment && perm.normals() == NormalSource::Reconstructed {
-            order.push((Pass::PrepareNormals, Io::default()));
-        }
-        let f = perm.features();
-        if f.contains(Features::DEPTH_MIPS) {
-            // Compute: one dispatch writes every level from level 1 on; fragment: one draw
-            // per level.
-            let levels = uniforms::depth_mip_levels(r.shape.viewport);
-            let last = match self.desc.stage {
-                Stage::Compute => levels.min(2),
-                Stage::Fragment => levels,
-            };
-            for mip in 1..last {
-                order.push((
-                    Pass::DepthMip,
-                    Io {
-                        mip,
-                        ..Io::default()
-                    },
-                ));
-            }
-        }
-        if f.contains(Features::ADAPTIVE) {
-            order.push((
-                Pass::AdaptiveBase,
-                Io {
-                    ao_out: FINAL,
-                    ..Io::default()
-                },
-            ));
-            order.push((Pass::ImportanceGenerate, Io::importance(1, 0)));
-            order.push((Pass::ImportancePostA, Io::importance(0, 1)));
-            order.push((Pass::ImportancePostB, Io::importance(1, 0)));
-        }
-        let blurs = perm.blur_steps(self.desc.stage, key.blur_passes);
-        let mut current = if blurs.is_empty() { FINAL } else { PING };
-        order.push((
-            Pass::Generate,
-            Io {
-                ao_out: current,
-                ..Io::default()
-            },
-        ));
-        for (i, blur) in blurs.iter().enumerate() {
-            let out = if i + 1 == blurs.len() {
-                FINAL
-            } else if current == PING {
-                PONG
-            } else {
-                PING
-            };
-            order.push((
-                *blur,
-                Io {
-                    ao_in: current,
-                    ao_out: out,
-                    ..Io::default()
-                },
-            ));
-            current = out;
-        }
-        // The apply reads the final AO array: the last blur's, or with the blur fused into it
-        // (`Permutation::fuses_last_blur`) generate's.
-        order.push((
-            perm.apply_step(self.desc.stage, key.blur_passes),
-            Io::default(),
-        ));
-
+        // The frame's dispatches or draws in order, as the model schedules them (the same
+        // schedule a bundle's manifest records for foreign hosts).
+        let ao = |a: AoArray| match a {
+            AoArray::Ping => PING,
+            AoArray::Pong => PONG,
+            AoArray::Final => FINAL,
+        };
+        let imp = |m: ImportanceMap| match m {
+            ImportanceMap::Map => 0,
+            ImportanceMap::Pong => 1,
+        };
+        let order = perm.frame_steps(
+            self.desc.stage,
+            key.blur_passes,
+            uniforms::depth_mip_levels(r.shape.viewport),
+        );
         let stage = self.desc.stage;
         let mut steps = Vec::new();
-        for (pass, io) in order {
+        for frame_step in order {
+            let pass = frame_step.pass;
+            let io = Io {
+                ao_in: ao(frame_step.ao_in),
+                ao_out: ao(frame_step.ao_out),
+                imp_in: imp(frame_step.importance_in),
+                imp_out: imp(frame_step.importance_out),
+                mip: frame_step.mip,
+            };
             let pass_key = perm.pass_key(pass, stage).expect("the permutation runs it");
             let pipeline = self.pipelines.get(&pass_key);
             let dispatch = pass_key.dispatch();
@@ -680,12 +634,9 @@ impl Effect {
                 _ => [Written::Ping, Written::Pong, Written::Final][io.ao_out],
             };
             let label = label(pass);
-            // Compute: one step; fragment: one draw per slice for the per-slice passes.
-            let slices: Vec<Option<u32>> = match (stage, dispatch.layers) {
-                (Stage::Fragment, Layers::Slices) => perm.slices().map(Some).collect(),
-                _ => vec![None],
-            };
-            for slice in slices {
+            // Fragment per-slice passes are one step per slice (`FrameStep::slice`).
+            {
+                let slice = frame_step.slice;
                 let entries: Vec<wgpu::BindGroupEntry> = pipeline
                     .bindings
                     .iter()
@@ -915,23 +866,13 @@ pub struct Intermediates<'a> {
 }
 
 /// Which AO arrays, importance maps and MIP level a step binds.
-#[derive(Clone, Copy, Default)]
+#[derive(Clone, Copy)]
 struct Io {
     ao_in: usize,
     ao_out: usize,
     imp_in: usize,
     imp_out: usize,
     mip: u32,
-}
-
-impl Io {
-    fn importance(imp_in: usize, imp_out: usize) -> Io {
-        Io {
-            imp_in,
-            imp_out,
-            ..Io::default()
-        }
-    }
 }
 
 fn label(pass: Pass) -> &'static str {
