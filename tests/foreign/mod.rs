@@ -19,9 +19,7 @@ use assao_model::bindings::slice_normals_in;
 use assao_model::uniforms::{pack_constants, FrameInputs, Projection};
 use assao_model::{DepthPrecision, Features, NormalSource, Preset, Stage};
 use assao_reference::oracle;
-use assao_reference::scene::{
-    encode_normal_unorm8, DepthConvention, FarPlane, Handedness, Scene, ZRange,
-};
+use assao_reference::scene::{DepthConvention, FarPlane, Handedness, Scene, ZRange};
 use std::path::Path;
 use std::sync::OnceLock;
 
@@ -119,20 +117,13 @@ impl Case {
         let render = Scene::builtin_named(SCENE)
             .unwrap()
             .render(self.size, self.conv);
-        let rh = self.conv.handedness == Handedness::Right;
-        let native = if rh {
-            &render.normals_view_native
-        } else {
-            &render.normals_view
-        };
-        let bytes: Vec<[u8; 3]> = native.iter().map(|n| encode_normal_unorm8(*n)).collect();
-        let encoded: Vec<[f32; 3]> = bytes.iter().map(|b| b.map(|v| v as f32 / 255.0)).collect();
-        let rgba: Vec<[u8; 4]> = bytes.iter().map(|b| [b[0], b[1], b[2], 255]).collect();
-        let matrix = if rh {
-            [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, -1.0]]
-        } else {
-            [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
-        };
+        let engine = render.engine_normals();
+        let (encoded, matrix) = (&engine.encoded, engine.world_to_view);
+        let rgba: Vec<[u8; 4]> = engine
+            .bytes
+            .iter()
+            .map(|b| [b[0], b[1], b[2], 255])
+            .collect();
         let normals = if self.supplied {
             NormalSource::Supplied
         } else {

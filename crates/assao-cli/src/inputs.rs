@@ -20,7 +20,7 @@ use assao_model::bindings::slice_normals_in;
 use assao_model::uniforms::{pack_constants, FrameInputs, Projection};
 use assao_model::{DepthPrecision, NormalSource, Stage};
 use assao_reference::oracle;
-use assao_reference::scene::{encode_normal_unorm8, Handedness};
+use assao_reference::scene::Handedness;
 use assao_runtime::Preset;
 use serde::Serialize;
 use std::path::PathBuf;
@@ -81,18 +81,8 @@ pub fn inputs(args: InputsArgs) -> Result<()> {
     let conv = args.scene_args.convention();
     let render = scene.render(size, conv);
     let rh = conv.handedness == Handedness::Right;
-    let native = if rh {
-        &render.normals_view_native
-    } else {
-        &render.normals_view
-    };
-    let bytes: Vec<[u8; 3]> = native.iter().map(|n| encode_normal_unorm8(*n)).collect();
-    let encoded: Vec<[f32; 3]> = bytes.iter().map(|b| b.map(|v| v as f32 / 255.0)).collect();
-    let matrix = if rh {
-        [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, -1.0]]
-    } else {
-        [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
-    };
+    let normals = render.engine_normals();
+    let (bytes, encoded, matrix) = (&normals.bytes, &normals.encoded, normals.world_to_view);
     let projection = render.projection.to_cols_array_2d();
     let dir = &args.out;
     std::fs::create_dir_all(dir.join("constants"))

@@ -93,32 +93,18 @@ impl Host {
             NormalSource::Reconstructed
         };
         let stage = self.api.stage();
-        let preset = self
+        let (perm, frame) = self
             .manifest
-            .preset(input.preset)
-            .ok_or_else(|| Error::Missing(format!("preset `{}`", input.preset)))?;
-        let perm = preset
-            .permutations
-            .iter()
-            .find(|p| p.normals == normals && p.depth == DepthPrecision::F32)
-            .ok_or_else(|| {
-                Error::Missing(format!(
-                    "permutation of `{}` with {normals} normals and f32 depth",
-                    input.preset
-                ))
-            })?;
+            .frame(
+                input.preset,
+                normals,
+                DepthPrecision::F32,
+                stage,
+                input.blur_pass_count,
+            )
+            .map_err(Error::Missing)?;
         let depth_format = perm.depth_format;
-        let steps = perm
-            .stage(stage)
-            .and_then(|s| s.frame(input.blur_pass_count))
-            .ok_or_else(|| {
-                Error::Missing(format!(
-                    "{stage} frame of `{}` for {} blur passes",
-                    perm.slug, input.blur_pass_count
-                ))
-            })?
-            .steps
-            .clone();
+        let steps = frame.steps.clone();
         let [w, h] = input.viewport;
         let texels = (w * h) as usize;
         if input.depth.len() != texels || input.normals.is_some_and(|n| n.len() != texels) {
@@ -192,15 +178,7 @@ impl Host {
             objects.vertex_array = Some(self.gl.create_vertex_array().map_err(Error::Gl)?);
         }
 
-        let field = |name: &str| -> Option<[u32; 2]> {
-            let f = self.manifest.constants.field(name)?;
-            let at = f.offset as usize;
-            let word = |i: usize| {
-                let b = input.constants.get(at + 4 * i..at + 4 * i + 4)?;
-                Some(u32::from_le_bytes(b.try_into().ok()?))
-            };
-            (f.wgsl_type == "vec2<u32>").then_some([word(0)?, word(1)?])
-        };
+        let field = |name: &str| self.manifest.constants.read_uvec2(input.constants, name);
         let level_size = |name: &str, level: u32| -> Option<[u32; 2]> {
             match objects.map.get(name)? {
                 Object::Texture(t) => {

@@ -216,16 +216,9 @@ impl Host {
             .ok_or_else(|| Error::Missing(format!("module `{slug}`")))?;
         let mut sources = Vec::new();
         for &target in self.api.targets() {
-            let entry = module.target(target).ok_or_else(|| {
-                Error::Missing(format!("{} target in module `{slug}`", target.name()))
-            })?;
-            let file = entry.file.as_ref().ok_or_else(|| Error::Bundle {
+            let (file, _) = module.file(target).map_err(|message| Error::Bundle {
                 path: slug.to_owned(),
-                message: format!(
-                    "no {} file: {}",
-                    target.name(),
-                    entry.skipped.as_deref().unwrap_or("skipped")
-                ),
+                message,
             })?;
             let path = self.dir.join(file);
             let text = std::fs::read_to_string(&path).map_err(|e| Error::Bundle {
@@ -237,7 +230,7 @@ impl Host {
                 Target::GlslEs300Fragment => glow::FRAGMENT_SHADER,
                 _ => glow::COMPUTE_SHADER,
             };
-            sources.push((file.clone(), stage, text));
+            sources.push((file.to_owned(), stage, text));
         }
         let gl = &self.gl;
         // SAFETY: shader and program objects of the current context, checked after each step.

@@ -88,32 +88,19 @@ impl Host {
         } else {
             NormalSource::Reconstructed
         };
-        let preset = self
-            .manifest
-            .preset(input.preset)
-            .ok_or_else(|| Error::Missing(format!("preset `{}`", input.preset)))?;
-        let perm = preset
-            .permutations
-            .iter()
-            .find(|p| p.normals == normals && p.depth == input.depth_precision)
-            .ok_or_else(|| {
-                Error::Missing(format!(
-                    "permutation of `{}` with {normals} normals and {} depth",
-                    input.preset, input.depth_precision
-                ))
-            })?;
-        let depth_format = perm.depth_format;
         let stage = self.shaders.stage();
-        let frame = perm
-            .stage(stage)
-            .and_then(|s| s.frame(input.blur_pass_count))
-            .ok_or_else(|| {
-                Error::Missing(format!(
-                    "{stage} frame of `{}` for {} blur passes",
-                    perm.slug, input.blur_pass_count
-                ))
-            })?
-            .clone();
+        let (perm, frame) = self
+            .manifest
+            .frame(
+                input.preset,
+                normals,
+                input.depth_precision,
+                stage,
+                input.blur_pass_count,
+            )
+            .map_err(Error::Missing)?;
+        let depth_format = perm.depth_format;
+        let frame = frame.clone();
         let [w, h] = input.viewport;
         let texels = (w * h) as usize;
         if input.depth.len() != texels || input.normals.is_some_and(|n| n.len() != texels) {
@@ -312,15 +299,7 @@ impl Host {
         for step in steps {
             self.pipeline(&step.module)?;
         }
-        let field = |name: &str| -> Option<[u32; 2]> {
-            let f = self.manifest.constants.field(name)?;
-            let at = f.offset as usize;
-            let word = |i: usize| {
-                let b = input.constants.get(at + 4 * i..at + 4 * i + 4)?;
-                Some(u32::from_le_bytes(b.try_into().ok()?))
-            };
-            (f.wgsl_type == "vec2<u32>").then_some([word(0)?, word(1)?])
-        };
+        let field = |name: &str| self.manifest.constants.read_uvec2(input.constants, name);
         let level_size = |name: &str, level: u32| -> Option<[u32; 2]> {
             match objects.get(name)? {
                 Object::Texture(t) => {

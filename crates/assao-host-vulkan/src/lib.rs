@@ -207,24 +207,19 @@ impl Host {
             .manifest
             .module(slug)
             .ok_or_else(|| Error::Missing(format!("module `{slug}`")))?;
-        let target = self.shaders.target();
-        let entry = module.target(target).ok_or_else(|| {
-            Error::Missing(format!("{} target in module `{slug}`", target.name()))
-        })?;
-        let file = entry.file.as_ref().ok_or_else(|| Error::Bundle {
-            path: slug.to_owned(),
-            message: format!(
-                "no {} file: {}",
-                target.name(),
-                entry.skipped.as_deref().unwrap_or("skipped")
-            ),
-        })?;
+        let (file, entry_points) =
+            module
+                .file(self.shaders.target())
+                .map_err(|message| Error::Bundle {
+                    path: slug.to_owned(),
+                    message,
+                })?;
         let path = self.dir.join(file);
         let mut slots = BTreeMap::new();
         let mut heap = None;
         // Each entry point with its stage and code.
         let mut stages: Vec<(vk::ShaderStageFlags, Vec<u32>, std::ffi::CString)> = Vec::new();
-        for ep in &entry.entry_points {
+        for ep in entry_points {
             let (flag, glslang) = match ep.stage {
                 ShaderStage::Compute => (vk::ShaderStageFlags::COMPUTE, "comp"),
                 ShaderStage::Vertex => (vk::ShaderStageFlags::VERTEX, "vert"),
@@ -246,7 +241,7 @@ impl Host {
                 Shaders::Hlsl(_) => hlsl::compile(&path, &ep.name, glslang)?,
             };
             let name = std::ffi::CString::new(ep.name.clone()).map_err(|_| Error::Bundle {
-                path: file.clone(),
+                path: file.to_owned(),
                 message: "entry point name with a NUL byte".into(),
             })?;
             stages.push((flag, words, name));
@@ -273,7 +268,7 @@ impl Host {
                     Some((_, index, 0)) => index,
                     _ => {
                         return Err(Error::Bundle {
-                            path: file.clone(),
+                            path: file.to_owned(),
                             message: format!(
                                 "binding `{}`: register `{}` is not one of space 0",
                                 b.name, b.hlsl_register
@@ -302,7 +297,7 @@ impl Host {
                 if size < first.size {
                     hlsl::shorten_array(&mut stages[0].1, &first.heap, size).map_err(
                         |message| Error::Bundle {
-                            path: file.clone(),
+                            path: file.to_owned(),
                             message,
                         },
                     )?;
@@ -311,7 +306,7 @@ impl Host {
                 for (name, binding) in [(&first.heap, free), (&first.index_buffer, free + 1)] {
                     if hlsl::rebind(words, name, (0, binding)) != 2 {
                         return Err(Error::Bundle {
-                            path: file.clone(),
+                            path: file.to_owned(),
                             message: format!("glslang's SPIR-V has no variable `{name}` to bind"),
                         });
                     }

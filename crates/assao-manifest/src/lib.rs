@@ -176,6 +176,70 @@ impl Manifest {
     pub fn preset(&self, name: &str) -> Option<&PresetEntry> {
         self.presets.iter().find(|p| p.name == name)
     }
+
+    /// The permutation and frame a host runs: `preset` with `normals` and `depth`, in `stage`,
+    /// for a `blur_pass_count` setting; the error says which of them the bundle lacks.
+    pub fn frame(
+        &self,
+        preset: &str,
+        normals: NormalSource,
+        depth: DepthPrecision,
+        stage: Stage,
+        blur_pass_count: u32,
+    ) -> Result<(&PermutationEntry, &FramePlan), String> {
+        let p = self
+            .preset(preset)
+            .ok_or_else(|| format!("preset `{preset}`"))?;
+        let perm = p
+            .permutations
+            .iter()
+            .find(|p| p.normals == normals && p.depth == depth)
+            .ok_or_else(|| {
+                format!("permutation of `{preset}` with {normals} normals and {depth} depth")
+            })?;
+        let frame = perm
+            .stage(stage)
+            .and_then(|s| s.frame(blur_pass_count))
+            .ok_or_else(|| {
+                format!(
+                    "{stage} frame of `{}` for {blur_pass_count} blur passes",
+                    perm.slug
+                )
+            })?;
+        Ok((perm, frame))
+    }
+}
+
+impl ConstantsLayout {
+    /// The `vec2<u32>` field `name` of a uniform buffer's `bytes` laid out as this says.
+    pub fn read_uvec2(&self, bytes: &[u8], name: &str) -> Option<[u32; 2]> {
+        let f = self.field(name)?;
+        let at = f.offset as usize;
+        let word = |i: usize| {
+            let b = bytes.get(at + 4 * i..at + 4 * i + 4)?;
+            Some(u32::from_le_bytes(b.try_into().ok()?))
+        };
+        (f.wgsl_type == "vec2<u32>").then_some([word(0)?, word(1)?])
+    }
+}
+
+impl ModuleEntry {
+    /// The path inside the bundle of this module's `target` file, and its entry points; the
+    /// error says why there is none (no such target, or the reason it was skipped).
+    pub fn file(&self, target: Target) -> Result<(&str, &[EntryPoint]), String> {
+        let entry = self
+            .target(target)
+            .ok_or_else(|| format!("no {} target in module `{}`", target.name(), self.slug))?;
+        match &entry.file {
+            Some(file) => Ok((file, &entry.entry_points)),
+            None => Err(format!(
+                "module `{}` has no {} file: {}",
+                self.slug,
+                target.name(),
+                entry.skipped.as_deref().unwrap_or("skipped")
+            )),
+        }
+    }
 }
 
 /// Nesting below which [`Manifest::to_text`] writes a value on one line: the depth of a frame

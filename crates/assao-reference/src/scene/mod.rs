@@ -55,7 +55,7 @@ mod render;
 pub use convention::{DepthConvention, FarPlane, Handedness, ZRange};
 pub use file::{InvalidScene, SceneError, BUILTIN_SOURCES};
 pub use geometry::{Hit, Tracer, RAY_EPSILON};
-pub use render::{encode_normal_unorm8, Render};
+pub use render::{encode_normal_unorm8, EngineNormals, Render};
 
 use serde::{Deserialize, Serialize};
 

@@ -10,6 +10,17 @@ pub fn encode_normal_unorm8(n: [f32; 3]) -> [u8; 3] {
     n.map(|c| ((c * 0.5 + 0.5).clamp(0.0, 1.0) * 255.0).round() as u8)
 }
 
+/// Supplied normals as an engine holds them: 8-bit (`n × 0.5 + 0.5`) in the convention's own
+/// view space, the same bytes decoded as the effect reads them (`byte / 255`, before its
+/// `× 2 − 1`), and the world-to-view matrix (three columns) that turns them into ASSAO's view
+/// space: a z flip when right-handed, else the identity.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EngineNormals {
+    pub bytes: Vec<[u8; 3]>,
+    pub encoded: Vec<[f32; 3]>,
+    pub world_to_view: [[f32; 3]; 3],
+}
+
 /// A scene rendered in one depth convention. Every buffer is row-major, top row first,
 /// W × H entries.
 #[derive(Clone, Debug, PartialEq)]
@@ -36,6 +47,24 @@ pub struct Render {
 }
 
 impl Render {
+    /// The normals as an engine would supply them ([`EngineNormals`]).
+    pub fn engine_normals(&self) -> EngineNormals {
+        let rh = self.convention.handedness == Handedness::Right;
+        let native = if rh {
+            &self.normals_view_native
+        } else {
+            &self.normals_view
+        };
+        let bytes: Vec<[u8; 3]> = native.iter().map(|n| encode_normal_unorm8(*n)).collect();
+        let encoded = bytes.iter().map(|b| b.map(|v| v as f32 / 255.0)).collect();
+        let z = if rh { -1.0 } else { 1.0 };
+        EngineNormals {
+            bytes,
+            encoded,
+            world_to_view: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, z]],
+        }
+    }
+
     /// Index of pixel (x, y) in the buffers.
     pub fn index(&self, x: u32, y: u32) -> usize {
         y as usize * self.size[0] as usize + x as usize
