@@ -1,7 +1,8 @@
 //! The web page (`web/index.html`, `web/assao.js`) in a real browser: headless Chromium runs
 //! the default bundle's compute path through its own WebGPU (Dawn/Tint on SwiftShader) and
 //! the fragment path through WebGL2 (ANGLE on SwiftShader), from the bundle directory alone,
-//! on one frame written by `assao inputs` (clutter, 96×64), and each AO is compared here with
+//! on frames written by `assao inputs` (clutter at 96×64, left-handed standard depth; room_corner
+//! at 80×48, right-handed reversed infinite depth), and each AO is compared here with
 //! the CPU oracle's file of the same stage (compute for WebGPU, fragment for WebGL2).
 //!
 //! Chromium must be installed (Debian package `chromium`); without it the tests fail, they
@@ -42,6 +43,8 @@ use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 const PRESETS: [&str; 5] = ["lowest", "low", "medium", "high", "highest"];
+/// The second frame's scene (right-handed, reversed, infinite depth).
+const SECOND_SCENE: &str = "room_corner";
 const NORMALS: [&str; 2] = ["supplied", "reconstructed"];
 /// Within 1/255 on this share of the pixels, never beyond `MAX_DIFF` (see the module docs).
 const WITHIN_1: f64 = 0.999;
@@ -74,6 +77,19 @@ impl Fixture {
             "96x64",
             "--out",
             dir.join("inputs").to_str().unwrap(),
+        ]));
+        // A second scene in an engine's other depth convention.
+        ok(&assao(&[
+            "inputs",
+            "--scene",
+            SECOND_SCENE,
+            "--size",
+            "80x48",
+            "--rh",
+            "--reversed-z",
+            "--infinite",
+            "--out",
+            dir.join("inputs-rh").to_str().unwrap(),
         ]));
         copy_dir(&repo().join("web"), &dir.join("web"));
         let server = Server::start(dir.to_owned());
@@ -330,10 +346,22 @@ fn base64(text: &str) -> Vec<u8> {
         .collect()
 }
 
-/// The page's URL for `presets` × `normals` on `path`, reading the bundle in `bundle`.
+/// The page's URL for `presets` × `normals` on `path`, reading the bundle in `bundle` and the
+/// frame in `inputs/`.
 fn page_url(f: &Fixture, bundle: &str, presets: &[&str], normals: &[&str], path: &str) -> String {
+    page_url_of(f, bundle, "inputs", presets, normals, path)
+}
+
+fn page_url_of(
+    f: &Fixture,
+    bundle: &str,
+    inputs: &str,
+    presets: &[&str],
+    normals: &[&str],
+    path: &str,
+) -> String {
     f.server.url(&format!(
-        "web/index.html?bundle=../{bundle}&inputs=../inputs&preset={}&normals={}&path={path}&hold=/hold",
+        "web/index.html?bundle=../{bundle}&inputs=../{inputs}&preset={}&normals={}&path={path}&hold=/hold",
         presets.join(","),
         normals.join(",")
     ))
@@ -410,15 +438,38 @@ fn has_es300(manifest: &Manifest, preset: &str, normals: &str) -> bool {
 #[test]
 fn the_bundle_runs_in_chromium_through_webgpu_and_webgl2_and_matches_the_oracle() {
     let f = Fixture::new();
+    let (failures, webgl2_runs) = check_page(&f, "inputs", &PRESETS);
+    assert_eq!(
+        webgl2_runs, 8,
+        "the four non-adaptive presets x two normal sources run on WebGL2"
+    );
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+#[test]
+fn a_second_scene_in_right_handed_reversed_infinite_depth_matches_the_oracle_too() {
+    let f = Fixture::new();
+    let (failures, webgl2_runs) = check_page(&f, "inputs-rh", &["lowest", "medium", "highest"]);
+    assert_eq!(
+        webgl2_runs, 4,
+        "lowest and medium x two normal sources run on WebGL2"
+    );
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// Runs `presets` × both normal sources on both paths on the frame in `inputs/`; the failures
+/// and how many WebGL2 runs were compared.
+fn check_page(f: &Fixture, inputs: &str, presets: &[&str]) -> (Vec<String>, usize) {
     let dir = f.root.path();
     let manifest = Manifest::read_dir(&dir.join("bundle")).unwrap();
-    let results = run_page(&page_url(&f, "bundle", &PRESETS, &NORMALS, "both"));
+    let results = run_page(&page_url_of(f, "bundle", inputs, presets, &NORMALS, "both"));
     let runs = results["runs"]
         .as_array()
         .unwrap_or_else(|| panic!("no runs in {results}"));
-    assert_eq!(runs.len(), PRESETS.len() * NORMALS.len(), "{results}");
+    assert_eq!(runs.len(), presets.len() * NORMALS.len(), "{results}");
     let frame: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(dir.join("inputs/frame.json")).unwrap()).unwrap();
+        serde_json::from_slice(&std::fs::read(dir.join(inputs).join("frame.json")).unwrap())
+            .unwrap();
     let mut failures = Vec::new();
     let mut webgl2_runs = 0;
     for run in runs {
@@ -438,7 +489,7 @@ fn the_bundle_runs_in_chromium_through_webgpu_and_webgl2_and_matches_the_oracle(
             .map(|p| &p[normals])
             .unwrap();
         let oracle = |stage: &str| {
-            std::fs::read(dir.join("inputs").join(files[stage].as_str().unwrap())).unwrap()
+            std::fs::read(dir.join(inputs).join(files[stage].as_str().unwrap())).unwrap()
         };
 
         let gpu = &run["webgpu"];
@@ -476,11 +527,7 @@ fn the_bundle_runs_in_chromium_through_webgpu_and_webgl2_and_matches_the_oracle(
             }
         }
     }
-    assert_eq!(
-        webgl2_runs, 8,
-        "the four non-adaptive presets x two normal sources run on WebGL2"
-    );
-    assert!(failures.is_empty(), "{}", failures.join("\n"));
+    (failures, webgl2_runs)
 }
 
 /// Appends a line that is not WGSL (or GLSL) to one module file of a copy of the bundle.
