@@ -77,6 +77,13 @@ fn bytes_of(v: &[f32]) -> Vec<u8> {
 
 pub fn inputs(args: InputsArgs) -> Result<()> {
     let size = parse_size("--size", &args.size)?;
+    crate::memory::check(
+        "--size",
+        size,
+        crate::memory::INPUTS_BYTES_PER_PX,
+        0,
+        crate::memory::available(),
+    )?;
     let scene = load_scene(&args.scene)?;
     let conv = args.scene_args.convention();
     let render = scene.render(size, conv);

@@ -10,6 +10,10 @@ use anyhow::{bail, Result};
 /// release builds at 8192x8192 (96 and 135 bytes a pixel, `/usr/bin/time -f %M`).
 /// The CPU oracle: the scene's buffers (48 bytes a pixel) and the oracle's planes.
 pub const CPU_ORACLE_BYTES_PER_PX: u64 = 112;
+/// `assao inputs`: the CPU oracle's figure plus the encoded normals it keeps beside them (12
+/// bytes of decoded floats, 3 of bytes, 4 of the RGBA file contents, rounded up to 32; derived,
+/// not measured).
+pub const INPUTS_BYTES_PER_PX: u64 = CPU_ORACLE_BYTES_PER_PX + 32;
 /// The GPU path on an adapter whose memory is host memory (lavapipe): the scene, the uploads,
 /// every intermediate texture and the read-back.
 pub const CPU_ADAPTER_BYTES_PER_PX: u64 = 168;
