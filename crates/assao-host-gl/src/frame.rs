@@ -105,18 +105,14 @@ impl Host {
             .map_err(Error::Missing)?;
         let depth_format = perm.depth_format;
         let steps = frame.steps.clone();
-        let [w, h] = input.viewport;
-        let texels = (w * h) as usize;
-        if input.depth.len() != texels || input.normals.is_some_and(|n| n.len() != texels) {
-            return Err(Error::Missing(format!("inputs of {w}x{h} texels")));
-        }
-        if input.constants.len() != self.manifest.constants.size as usize {
-            return Err(Error::Missing(format!(
-                "constants of {} bytes (got {})",
-                self.manifest.constants.size,
-                input.constants.len()
-            )));
-        }
+        self.manifest
+            .check_inputs(
+                input.viewport,
+                input.depth.len(),
+                input.normals.map(<[_]>::len),
+                input.constants.len(),
+            )
+            .map_err(Error::Missing)?;
         // Programs first: a module whose files this API cannot compile fails before any
         // object is made.
         let mut programs = Vec::new();

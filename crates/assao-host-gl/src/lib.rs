@@ -8,19 +8,24 @@
 //!
 //! ```no_run
 //! use assao_host_gl::{Api, FrameInput, Host};
+//! // A bundle from `assao build --out bundle`, a frame from
+//! // `assao inputs --scene clutter --size 96x64 --out frame`.
 //! let mut host = Host::new("bundle".as_ref(), Api::Gles30)?;
-//! let depth = vec![0.5f32; 64 * 48];
-//! let constants: Vec<u8> = todo!("the uniform buffer's bytes (the manifest's layout)");
+//! let depth: Vec<f32> = std::fs::read("frame/depth.f32")?
+//!     .chunks_exact(4)
+//!     .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+//!     .collect();
+//! let constants = std::fs::read("frame/constants/medium.reconstructed.bin")?;
 //! let ao = host.run_frame(&FrameInput {
 //!     preset: "medium",
 //!     normals: None,
-//!     viewport: [64, 48],
+//!     viewport: [96, 64],
 //!     depth: &depth,
 //!     constants: &constants,
 //!     blur_pass_count: 2,
 //! })?;
-//! assert_eq!(ao.len(), 64 * 48);
-//! # Ok::<(), assao_host_gl::Error>(())
+//! assert_eq!(ao.len(), 96 * 64);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 //!
 //! How the manifest maps onto GL, where the API has no equivalent of a view: a binding of one

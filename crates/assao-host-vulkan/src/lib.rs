@@ -7,20 +7,25 @@
 //!
 //! ```no_run
 //! use assao_host_vulkan::{FrameInput, Host};
+//! // A bundle from `assao build --out bundle`, a frame from
+//! // `assao inputs --scene clutter --size 96x64 --out frame`.
 //! let mut host = Host::new("bundle".as_ref(), true)?;
-//! let depth = vec![0.5f32; 64 * 48];
-//! let constants: Vec<u8> = todo!("the uniform buffer's bytes (spec §3, the manifest's layout)");
+//! let depth: Vec<f32> = std::fs::read("frame/depth.f32")?
+//!     .chunks_exact(4)
+//!     .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+//!     .collect();
+//! let constants = std::fs::read("frame/constants/high.reconstructed.bin")?;
 //! let ao = host.run_frame(&FrameInput {
 //!     preset: "high",
 //!     normals: None,
 //!     depth_precision: assao_manifest::DepthPrecision::F32,
-//!     viewport: [64, 48],
+//!     viewport: [96, 64],
 //!     depth: &depth,
 //!     constants: &constants,
 //!     blur_pass_count: 2,
 //! })?;
-//! assert_eq!(ao.len(), 64 * 48);
-//! # Ok::<(), assao_host_vulkan::Error>(())
+//! assert_eq!(ao.len(), 96 * 64);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 //!
 //! What the host chooses itself, as any engine would: the caller inputs' formats (depth as
@@ -36,6 +41,7 @@
 mod device;
 mod frame;
 mod hlsl;
+mod objects;
 
 pub use device::take_validation_messages;
 pub use frame::{FrameInput, FrameOutput};
@@ -379,7 +385,7 @@ impl Host {
                     let formats: Vec<vk::Format> = module
                         .render_targets
                         .iter()
-                        .map(|t| frame::vk_format(t.format))
+                        .map(|t| objects::vk_format(t.format))
                         .collect();
                     self.graphics_pipeline(&infos, layout, &formats)
                 }

@@ -210,6 +210,32 @@ impl Manifest {
     }
 }
 
+impl Manifest {
+    /// Whether a frame's inputs have the sizes a host needs: depth (and supplied normals) of
+    /// `viewport` texels, a uniform buffer of the layout's size; the error says what is
+    /// expected.
+    pub fn check_inputs(
+        &self,
+        viewport: [u32; 2],
+        depth_texels: usize,
+        normals_texels: Option<usize>,
+        constants_bytes: usize,
+    ) -> Result<(), String> {
+        let [w, h] = viewport;
+        let texels = w as usize * h as usize;
+        if depth_texels != texels || normals_texels.is_some_and(|n| n != texels) {
+            return Err(format!("inputs of {w}x{h} texels"));
+        }
+        if constants_bytes != self.constants.size as usize {
+            return Err(format!(
+                "constants of {} bytes (got {constants_bytes})",
+                self.constants.size
+            ));
+        }
+        Ok(())
+    }
+}
+
 impl ConstantsLayout {
     /// The `vec2<u32>` field `name` of a uniform buffer's `bytes` laid out as this says.
     pub fn read_uvec2(&self, bytes: &[u8], name: &str) -> Option<[u32; 2]> {
