@@ -17,10 +17,15 @@
 //! bytes; with an engine manifest, then the manifest (by file name) the same way.
 
 use crate::compile::{compile, generator, CompiledModule};
+use crate::entries::{field_entries, module_entry, object_entry};
+pub use crate::files::{
+    abandon_writes, follow_links, process_runs, read_file, read_text_file, regular_file,
+};
+use crate::files::{exchange, remove_stale_siblings, swap_into_place, OLD_TAG, TMP_TAG, WRITES};
 use crate::targets::{Emitted, Target};
 use crate::{Error, TemplateSet};
-use assao_model::bindings::{BindingKind, ObjectInfo, Resource, OBJECTS};
-use assao_model::constants::{self, Field};
+use assao_model::bindings::OBJECTS;
+use assao_model::constants;
 use assao_model::{
     Api, DepthPrecision, EngineError, EngineManifest, Features, NormalSource, PassKey, Preset,
     Reason, Stage,
@@ -28,51 +33,6 @@ use assao_model::{
 use sha2::{Digest, Sha256};
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
-use std::sync::{Mutex, MutexGuard};
-
-/// A user's text file (preset, manifest, table), refusing what is not a regular file: a
-/// device such as `/dev/zero` or a FIFO would be read without end.
-/// A leading byte-order mark is dropped; text that is not UTF-8 is an error naming the line
-/// and column of the first bad byte.
-pub fn read_text_file(path: &Path) -> std::io::Result<String> {
-    let bytes = read_file(path)?;
-    let mut text = String::from_utf8(bytes).map_err(|e| {
-        let good = &e.as_bytes()[..e.utf8_error().valid_up_to()];
-        let line = good.iter().filter(|b| **b == b'\n').count() + 1;
-        let start = good.iter().rposition(|b| *b == b'\n').map_or(0, |i| i + 1);
-        // Columns count characters, as the RON errors' do.
-        let column = String::from_utf8_lossy(&good[start..]).chars().count() + 1;
-        std::io::Error::new(
-            std::io::ErrorKind::InvalidData,
-            format!(
-                "not UTF-8 text: line {line}, column {column} (byte {})",
-                good.len()
-            ),
-        )
-    })?;
-    if text.starts_with(assao_model::locate::BOM) {
-        text.drain(..assao_model::locate::BOM.len_utf8());
-    }
-    Ok(text)
-}
-
-/// [`read_text_file`] for bytes (a bundle's module files).
-pub fn read_file(path: &Path) -> std::io::Result<Vec<u8>> {
-    regular_file(path)?;
-    std::fs::read(path)
-}
-
-/// An error unless `path` is a regular file (after links): a FIFO would block its reader
-/// for ever, a device such as `/dev/zero` would be read without end.
-pub fn regular_file(path: &Path) -> std::io::Result<()> {
-    if std::fs::metadata(path)?.is_file() {
-        return Ok(());
-    }
-    Err(std::io::Error::new(
-        std::io::ErrorKind::InvalidInput,
-        "not a regular file",
-    ))
-}
 
 pub use assao_manifest::{
     Access, Area, Bind, ConstantsLayout, EngineEntry, FieldEntry, FramePlan, Manifest, ModuleEntry,
@@ -436,75 +396,15 @@ impl BundleInputs {
     }
 }
 
-fn hash_entry(h: &mut Sha256, name: &str, bytes: &[u8]) {
+pub(crate) fn hash_entry(h: &mut Sha256, name: &str, bytes: &[u8]) {
     h.update(name.as_bytes());
     h.update([0]);
     h.update((bytes.len() as u64).to_le_bytes());
     h.update(bytes);
 }
 
-fn hex(bytes: &[u8]) -> String {
+pub(crate) fn hex(bytes: &[u8]) -> String {
     bytes.iter().map(|b| format!("{b:02x}")).collect()
-}
-
-fn field_entries(fields: &[Field]) -> Vec<FieldEntry> {
-    fields
-        .iter()
-        .zip(constants::offsets(fields))
-        .map(|(f, offset)| FieldEntry {
-            name: f.name.to_owned(),
-            offset,
-            wgsl_type: f.ty.wgsl(),
-            doc: f.doc.to_owned(),
-        })
-        .collect()
-}
-
-fn access(resource: Resource) -> Access {
-    let (object, part) = resource.object();
-    Access {
-        resource,
-        object: object.to_owned(),
-        part: part.to_owned(),
-    }
-}
-
-/// Reads and writes of a module, from its bindings and render targets.
-fn accesses(m: &CompiledModule) -> (Vec<Access>, Vec<Access>) {
-    let mut reads = Vec::new();
-    let mut writes = Vec::new();
-    for b in &m.layout.bindings {
-        match b.kind {
-            BindingKind::StorageTexture { .. } => writes.push(access(b.resource)),
-            BindingKind::LoadCounter { read_write: true } => {
-                reads.push(access(b.resource));
-                writes.push(access(b.resource));
-            }
-            _ => reads.push(access(b.resource)),
-        }
-    }
-    for t in &m.layout.render_targets {
-        let a = access(t.resource);
-        if !writes.contains(&a) {
-            writes.push(a);
-        }
-    }
-    (reads, writes)
-}
-
-fn object_entry(o: &ObjectInfo) -> assao_manifest::ObjectEntry {
-    assao_manifest::ObjectEntry {
-        name: o.name.to_owned(),
-        owner: o.owner,
-        kind: o.kind,
-        size: o.size,
-        layers: o.layers,
-        mips: o.mips,
-        format: o.format,
-        init: o.init,
-        format_notes: o.format_notes.to_owned(),
-        notes: o.notes.to_owned(),
-    }
 }
 
 /// A built bundle, in memory.
@@ -512,70 +412,6 @@ pub struct Bundle {
     pub manifest: Manifest,
     /// Path inside the bundle → contents, including `manifest.ron`.
     pub files: BTreeMap<String, Vec<u8>>,
-}
-
-fn module_entry(m: &CompiledModule) -> ModuleEntry {
-    let slug = m.key.slug();
-    let mut h = Sha256::new();
-    let mut targets = Vec::new();
-    for (&target, emitted) in &m.outputs {
-        targets.push(match emitted {
-            Emitted::File {
-                bytes,
-                entry_points,
-            } => {
-                hash_entry(&mut h, target.name(), bytes);
-                TargetEntry {
-                    target,
-                    file: Some(format!("{MODULES_DIR}/{slug}.{}", target.extension())),
-                    entry_points: entry_points.clone(),
-                    sha256: Some(hex(&Sha256::digest(bytes))),
-                    skipped: None,
-                }
-            }
-            Emitted::Skipped { reason } => TargetEntry {
-                target,
-                file: None,
-                entry_points: Vec::new(),
-                sha256: None,
-                skipped: Some(reason.clone()),
-            },
-        });
-    }
-    let dispatch = m.key.dispatch();
-    let (reads, writes) = accesses(m);
-    ModuleEntry {
-        slug,
-        stage: m.key.stage,
-        pass: m.key.pass,
-        template: format!("templates/{}", m.key.pass.template()),
-        quality: m.key.quality,
-        features: m.key.features,
-        normals: m.key.normals,
-        depth: m.key.depth,
-        dispatch,
-        dispatch_formula: match m.key.stage {
-            Stage::Compute => dispatch.formula(),
-            Stage::Fragment => dispatch.draw_formula(),
-        },
-        bindings: m.layout.bindings.clone(),
-        render_targets: m
-            .layout
-            .render_targets
-            .iter()
-            .map(|t| RenderTargetEntry {
-                location: t.location,
-                name: t.name.to_owned(),
-                resource: t.resource,
-                format: t.format,
-                layer: t.layer,
-            })
-            .collect(),
-        reads,
-        writes,
-        targets,
-        hash: hex(&h.finalize()),
-    }
 }
 
 /// Compiles `keys` on all cores, calling `progress` after each; results in `keys` order.
@@ -827,143 +663,6 @@ impl Bundle {
     }
 }
 
-/// Puts the finished `tmp` in place as `dir`. Where `dir` exists (`old` is given), the two are
-/// exchanged in one step where the OS and file system can (`exchange`; `tmp` then holds the
-/// previous bundle, for the caller to remove), so that `dir` names a complete bundle at every
-/// moment, even if the process is killed. Otherwise the previous bundle is renamed to `old`
-/// first and removed after; if the final rename fails it is put back rather than leave
-/// nothing under `dir`. `exchange` is [`exchange`] and `rename` `std::fs::rename`
-/// (parameters so that a test can make them fail).
-fn swap_into_place(
-    tmp: &Path,
-    dir: &Path,
-    old: Option<&Path>,
-    exchange: impl Fn(&Path, &Path) -> std::io::Result<()>,
-    rename: impl Fn(&Path, &Path) -> std::io::Result<()>,
-) -> Result<(), Error> {
-    let Some(old) = old else {
-        return rename(tmp, dir).map_err(|e| Error::io(dir, e));
-    };
-    // Any failure (not supported here, or a real error) falls back to the two renames, which
-    // report a real error themselves.
-    if exchange(tmp, dir).is_ok() {
-        return Ok(());
-    }
-    rename(dir, old).map_err(|e| Error::io(dir, e))?;
-    if let Err(e) = rename(tmp, dir) {
-        let _ = rename(old, dir);
-        return Err(Error::io(dir, e));
-    }
-    std::fs::remove_dir_all(old).map_err(|e| Error::io(old, e))
-}
-
-/// Where a write to `path` goes: `path`, or the end of the chain of symbolic links there
-/// (which need not exist yet), so that a link is written through and stays. Bundles and the
-/// CLI's file outputs both write through it.
-pub fn follow_links(path: &Path) -> std::io::Result<PathBuf> {
-    let mut target = path.to_owned();
-    // As far as the OS follows a chain (40 links on Linux).
-    for _ in 0..40 {
-        match std::fs::symlink_metadata(&target) {
-            Ok(meta) if meta.file_type().is_symlink() => {
-                let link = std::fs::read_link(&target)?;
-                target = target.parent().unwrap_or(Path::new("")).join(link);
-            }
-            _ => return Ok(target),
-        }
-    }
-    Err(std::io::Error::other("too many levels of symbolic links"))
-}
-
-/// Exchanges two directories in one step: Linux's `renameat2` with `RENAME_EXCHANGE`.
-#[cfg(all(target_os = "linux", target_env = "gnu"))]
-fn exchange(a: &Path, b: &Path) -> std::io::Result<()> {
-    use nix::fcntl::{renameat2, RenameFlags, AT_FDCWD};
-    renameat2(AT_FDCWD, a, AT_FDCWD, b, RenameFlags::RENAME_EXCHANGE).map_err(Into::into)
-}
-
-/// Where the OS has no exchange of two paths: always an error, so the renames are used.
-#[cfg(not(all(target_os = "linux", target_env = "gnu")))]
-fn exchange(_: &Path, _: &Path) -> std::io::Result<()> {
-    Err(std::io::ErrorKind::Unsupported.into())
-}
-
-/// The temporary directories of the bundle writes in progress. A write holds the lock from
-/// choosing its temporary to the end of its swap, so [`abandon_writes`] never finds a bundle
-/// half swapped.
-static WRITES: Writes = Writes(Mutex::new(Vec::new()));
-
-struct Writes(Mutex<Vec<PathBuf>>);
-
-impl Writes {
-    fn lock(&self) -> MutexGuard<'_, Vec<PathBuf>> {
-        self.0.lock().unwrap_or_else(|e| e.into_inner())
-    }
-
-    /// Waits for a write in progress to finish, removes what is left of the temporaries and
-    /// keeps the lock, so that no write starts after it.
-    fn abandon(&self) {
-        let mut writes = self.lock();
-        for tmp in writes.drain(..) {
-            let _ = std::fs::remove_dir_all(tmp);
-        }
-        std::mem::forget(writes);
-    }
-}
-
-/// For a Ctrl-C or SIGTERM handler that exits next: waits for a bundle write in progress to
-/// finish (a bundle's files are in memory by then, so that takes milliseconds), removes its
-/// temporary directory and blocks any later write, so that the process leaves neither a
-/// half-written bundle nor a temporary behind.
-pub fn abandon_writes() {
-    WRITES.abandon();
-}
-
-/// The tags of [`Bundle::write`]'s sibling directories, `.NAME.TAG-PID`: the bundle being
-/// written, and the previous bundle while it is swapped out.
-const TMP_TAG: &str = "assao-tmp";
-const OLD_TAG: &str = "assao-old";
-
-/// Removes the sibling directories a killed write of bundle `name` left in `parent`: those
-/// whose process no longer runs. (Where that cannot be told, on systems without `/proc`,
-/// they are kept.)
-fn remove_stale_siblings(parent: &Path, name: &str) {
-    let Ok(entries) = std::fs::read_dir(parent) else {
-        return;
-    };
-    for entry in entries.flatten() {
-        let file = entry.file_name();
-        let Some(rest) = file
-            .to_str()
-            .and_then(|f| f.strip_prefix(&format!(".{name}.")))
-        else {
-            continue;
-        };
-        let pid = [TMP_TAG, OLD_TAG].iter().find_map(|tag| {
-            rest.strip_prefix(tag)?
-                .strip_prefix('-')?
-                .parse::<u32>()
-                .ok()
-        });
-        if pid.is_some_and(|pid| !process_runs(pid)) {
-            let _ = std::fs::remove_dir_all(entry.path());
-        }
-    }
-}
-
-/// Whether process `pid` runs (true where that cannot be told): whether what it left may
-/// still be in use.
-pub fn process_runs(pid: u32) -> bool {
-    if pid == std::process::id() {
-        return true;
-    }
-    if cfg!(target_os = "linux") {
-        Path::new("/proc").join(pid.to_string()).exists()
-    } else {
-        true
-    }
-}
-
 /// Whether `dir` holds a bundle manifest (or is empty, which is safe to replace).
 fn is_bundle(dir: &Path) -> Result<bool, Error> {
     if !dir.is_dir() {
@@ -977,105 +676,4 @@ fn is_bundle(dir: &Path) -> Result<bool, Error> {
     Ok(std::fs::read_to_string(manifest)
         .map(|t| t.contains(&format!("format: \"{FORMAT}\"")))
         .unwrap_or(false))
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use std::cell::Cell;
-
-    /// A directory holding one file `name` with `text`.
-    fn dir_with(path: &Path, text: &str) {
-        std::fs::create_dir_all(path).unwrap();
-        std::fs::write(path.join("name"), text).unwrap();
-    }
-
-    fn text_of(path: &Path) -> String {
-        std::fs::read_to_string(path.join("name")).unwrap()
-    }
-
-    /// `tmp` holding a new bundle and `dir` a previous one under `root`, and the `old` path.
-    fn new_and_previous(root: &Path) -> (PathBuf, PathBuf, PathBuf) {
-        let [tmp, dir, old] = ["tmp", "bundle", "old"].map(|n| root.join(n));
-        dir_with(&tmp, "new");
-        dir_with(&dir, "previous");
-        (tmp, dir, old)
-    }
-
-    #[test]
-    fn a_failed_final_rename_puts_the_previous_bundle_back() {
-        let root = tempfile::tempdir().unwrap();
-        let (tmp, dir, old) = new_and_previous(root.path());
-        // The second rename (tmp -> dir) fails; the others are real.
-        let calls = Cell::new(0);
-        let rename = |from: &Path, to: &Path| {
-            calls.set(calls.get() + 1);
-            if calls.get() == 2 {
-                return Err(std::io::Error::other("injected failure"));
-            }
-            std::fs::rename(from, to)
-        };
-        let e = swap_into_place(&tmp, &dir, Some(&old), unsupported, rename).unwrap_err();
-        assert!(e.to_string().contains("injected failure"), "{e}");
-        assert_eq!(calls.get(), 3);
-        assert_eq!(text_of(&dir), "previous");
-        assert!(!old.exists());
-        assert_eq!(text_of(&tmp), "new", "the caller removes the temporary");
-
-        // Without a failure the new bundle replaces the previous one, which is removed.
-        swap_into_place(&tmp, &dir, Some(&old), unsupported, |f, t| {
-            std::fs::rename(f, t)
-        })
-        .unwrap();
-        assert_eq!(text_of(&dir), "new");
-        assert!(!old.exists() && !tmp.exists());
-    }
-
-    /// An exchange that is never available (the fallback path).
-    fn unsupported(_: &Path, _: &Path) -> std::io::Result<()> {
-        Err(std::io::ErrorKind::Unsupported.into())
-    }
-
-    #[cfg(all(target_os = "linux", target_env = "gnu"))]
-    #[test]
-    fn replacing_a_bundle_exchanges_the_two_directories_in_one_step() {
-        let root = tempfile::tempdir().unwrap();
-        let (tmp, dir, old) = new_and_previous(root.path());
-        // No rename is made: the exchange alone swaps them.
-        let no_rename = |_: &Path, _: &Path| -> std::io::Result<()> { panic!("renamed") };
-        swap_into_place(&tmp, &dir, Some(&old), exchange, no_rename).unwrap();
-        assert_eq!(text_of(&dir), "new");
-        assert_eq!(
-            text_of(&tmp),
-            "previous",
-            "the caller removes the previous bundle"
-        );
-        assert!(!old.exists());
-    }
-
-    #[test]
-    fn abandoning_writes_waits_for_the_write_in_progress_and_removes_its_temporary() {
-        let root = tempfile::tempdir().unwrap();
-        let tmp = root.path().join(".b.assao-tmp-1");
-        dir_with(&tmp, "half");
-        let writes = Writes(Mutex::new(Vec::new()));
-        let abandoned = std::sync::atomic::AtomicBool::new(false);
-        std::thread::scope(|scope| {
-            let mut guard = writes.lock();
-            guard.push(tmp.clone());
-            scope.spawn(|| {
-                writes.abandon();
-                abandoned.store(true, std::sync::atomic::Ordering::SeqCst);
-            });
-            // The handler waits while the write holds the lock.
-            std::thread::sleep(std::time::Duration::from_millis(50));
-            assert!(!abandoned.load(std::sync::atomic::Ordering::SeqCst));
-            assert!(tmp.exists());
-            drop(guard);
-        });
-        assert!(abandoned.load(std::sync::atomic::Ordering::SeqCst));
-        assert!(!tmp.exists());
-        // The lock stays taken: no write starts after an abandon.
-        assert!(writes.0.try_lock().is_err());
-    }
 }
