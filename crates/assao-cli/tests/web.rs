@@ -411,21 +411,20 @@ fn compare(name: &str, result: &serde_json::Value, oracle: &[u8]) -> Option<Stri
 /// Whether every fragment module of the preset's F32 frame has its GLSL ES 3.00 pair (the
 /// adaptive preset's do not: they need a storage buffer).
 fn has_es300(manifest: &Manifest, preset: &str, normals: &str) -> bool {
-    let p = manifest.preset(preset).unwrap();
     let source = if normals == "supplied" {
         NormalSource::Supplied
     } else {
         NormalSource::Reconstructed
     };
-    let perm = p
-        .permutations
-        .iter()
-        .find(|x| x.normals == source && x.depth == assao_manifest::DepthPrecision::F32)
-        .unwrap();
-    let frame = perm
-        .stage(Stage::Fragment)
-        .unwrap()
-        .frame(p.settings.blur_pass_count)
+    let blur = manifest.preset(preset).unwrap().settings.blur_pass_count;
+    let (_, frame) = manifest
+        .frame(
+            preset,
+            source,
+            assao_manifest::DepthPrecision::F32,
+            Stage::Fragment,
+            blur,
+        )
         .unwrap();
     frame.steps.iter().all(|s| {
         let m = manifest.module(&s.module).unwrap();

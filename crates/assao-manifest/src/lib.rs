@@ -208,9 +208,7 @@ impl Manifest {
             })?;
         Ok((perm, frame))
     }
-}
 
-impl Manifest {
     /// Whether a frame's inputs have the sizes a host needs: depth (and supplied normals) of
     /// `viewport` texels, a uniform buffer of the layout's size; the error says what is
     /// expected.
