@@ -271,6 +271,23 @@ impl ModuleEntry {
 /// steps), so each step is one line.
 const DEPTH_LIMIT: usize = 10;
 
+impl PresetEntry {
+    /// The preset as the model's type, for packing a frame's uniform buffer
+    /// (`assao_model::pack_constants`); the error says which field is out of range.
+    pub fn preset(&self) -> Result<assao_model::Preset, assao_model::PresetFieldError> {
+        let preset = assao_model::Preset {
+            name: self.name.clone(),
+            quality: self.quality,
+            features: self.features,
+            radius_multiplier: self.radius_multiplier,
+            near_limit_multiplier: self.near_limit_multiplier,
+            settings: self.settings,
+        };
+        preset.check()?;
+        Ok(preset)
+    }
+}
+
 impl PermutationEntry {
     /// This permutation's plan in `stage`.
     pub fn stage(&self, stage: Stage) -> Option<&StagePlan> {

@@ -7,7 +7,7 @@
 //!     presets: ["high", "highest"],                   // built-in presets
 //!     custom_presets: ["../presets/high-nomips.ron"], // files, relative to this manifest
 //!     inline_presets: {"soft": (base: "medium", settings: (radius: 2.0))},
-//!     normals: Supplied(encoding: (mul: 2.0, add: -1.0)), // or Reconstructed, or Both(..)
+//!     normals: Supplied(encoding: (mul: 2.0, add: -1.0)), // space: World; or Reconstructed, Both(..)
 //!     depth: (
 //!         format: Depth32Float,                       // Depth24Plus, R32Float
 //!         convention: (handedness: Right, z: Reversed, far: Infinite), // clip: ZeroToOne
@@ -90,7 +90,7 @@ impl Api {
 /// Which normals the engine gives the effect (spec §7).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub enum NormalsUse {
-    /// A view-space normal buffer (deferred), decoded with `encoding`.
+    /// A normal buffer (deferred, or a normal prepass), decoded with `encoding`.
     Supplied { encoding: NormalEncoding },
     /// No normal buffer: normals are reconstructed from depth (forward).
     Reconstructed,
@@ -98,12 +98,25 @@ pub enum NormalsUse {
     Both { encoding: NormalEncoding },
 }
 
-/// `n = enc * mul + add`, per channel (the runtime's `unpack_mul`, `unpack_add`).
+/// `n = enc * mul + add`, per channel (the runtime's `unpack_mul`, `unpack_add`), in `space`.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct NormalEncoding {
     pub mul: f32,
     pub add: f32,
+    /// The space the decoded normals are in (view space when absent).
+    #[serde(default)]
+    pub space: NormalSpace,
+}
+
+/// The space of a supplied normal buffer. The shaders always work in view space: a host
+/// whose engine stores world-space normals passes its view rotation as the uniform
+/// `normals_world_to_view` (identity for view-space normals); no key axis reads this.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum NormalSpace {
+    #[default]
+    View,
+    World,
 }
 
 /// The engine's depth buffer.
@@ -464,10 +477,13 @@ impl EngineManifest {
         if let NormalsUse::Supplied { encoding } | NormalsUse::Both { encoding } = self.normals {
             out.push(Reason::new(
                 format!(
-                    "normal encoding n = enc * {} + {}",
-                    encoding.mul, encoding.add
+                    "normal encoding n = enc * {} + {}, {:?} space",
+                    encoding.mul, encoding.add, encoding.space
                 ),
-                "a run-time uniform (`unpack_mul`, `unpack_add`), not a key axis",
+                match encoding.space {
+                    NormalSpace::View => "run-time uniforms (`unpack_mul`, `unpack_add`; `normals_world_to_view` is the identity), not a key axis",
+                    NormalSpace::World => "run-time uniforms (`unpack_mul`, `unpack_add`; the host passes its view rotation as `normals_world_to_view`), not a key axis",
+                },
             ));
         }
         out
