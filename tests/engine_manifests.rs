@@ -425,3 +425,49 @@ fn malformed_manifests_name_file_line_and_field() {
     );
     assert!(failures.is_empty(), "{}", failures.join("\n\n"));
 }
+
+/// Every file under `dir`, by path relative to it.
+fn files_under(dir: &Path) -> std::collections::BTreeMap<PathBuf, Vec<u8>> {
+    let mut out = std::collections::BTreeMap::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for entry in std::fs::read_dir(&d).unwrap() {
+            let path = entry.unwrap().path();
+            if path.is_dir() {
+                stack.push(path);
+            } else {
+                let bytes = std::fs::read(&path).unwrap();
+                out.insert(path.strip_prefix(dir).unwrap().to_path_buf(), bytes);
+            }
+        }
+    }
+    out
+}
+
+/// The Bevy plugin's bundle (`integrations/bevy/bundle`, which the integration workspace
+/// cannot build: it has no naga 30) is byte for byte what the compiler writes for
+/// `integrations/bevy/bevy.ron` today, with no file more or less.
+#[test]
+fn the_committed_bevy_bundle_is_current() {
+    let bundle = build(&repo().join("integrations/bevy/bevy.ron"));
+    let dir = tempfile::tempdir().unwrap();
+    let fresh = dir.path().join("bundle");
+    bundle.write(&fresh).unwrap();
+    let (fresh, committed) = (
+        files_under(&fresh),
+        files_under(&repo().join("integrations/bevy/bundle")),
+    );
+    let differ: Vec<String> = fresh
+        .keys()
+        .chain(committed.keys())
+        .filter(|p| fresh.get(*p) != committed.get(*p))
+        .map(|p| p.display().to_string())
+        .collect::<std::collections::BTreeSet<_>>()
+        .into_iter()
+        .collect();
+    assert!(
+        differ.is_empty(),
+        "integrations/bevy/bundle is stale in {differ:?}; rebuild it with `cargo run -p \
+         assao-cli -- build --manifest integrations/bevy/bevy.ron --out integrations/bevy/bundle`"
+    );
+}

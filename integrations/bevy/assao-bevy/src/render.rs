@@ -85,7 +85,7 @@ pub(crate) struct Effect {
 pub struct ExtractedAssao {
     pub(crate) assao: Assao,
     /// Set when the camera cannot run the effect (MSAA on, Bevy's SSAO on the same camera).
-    pub(crate) refused: Option<String>,
+    pub(crate) refused: Option<Refusal>,
 }
 
 /// One view's state. Made on the first frame and when the size, permutation or one of Bevy's
@@ -233,48 +233,81 @@ type ExtractQuery<'w, 's> = Query<
     's,
     (
         RenderEntity,
-        Ref<'static, Camera>,
+        &'static Camera,
         Ref<'static, Assao>,
-        Ref<'static, Msaa>,
+        &'static Msaa,
         Has<ScreenSpaceAmbientOcclusion>,
     ),
     With<Camera3d>,
 >;
 
 /// Gives each camera with [`Assao`] a render-world `ScreenSpaceAmbientOcclusion` (so Bevy's
-/// PBR shader reads its AO texture) and the settings, when they change.
-fn extract(mut commands: Commands, cameras: Extract<ExtractQuery>) {
+/// PBR shader reads its AO texture) and the settings, when they change; the view's state is
+/// made once and kept.
+fn extract(
+    mut commands: Commands,
+    cameras: Extract<ExtractQuery>,
+    views: Query<(Option<&ExtractedAssao>, Has<ViewState>)>,
+) {
     for (entity, camera, assao, msaa, bevy_ssao) in &cameras {
-        if !(camera.is_changed() || assao.is_changed() || msaa.is_changed()) {
-            continue;
-        }
+        let (current, has_state) = views.get(entity).unwrap_or((None, false));
         let mut e = commands.entity(entity);
         if !camera.is_active {
-            e.remove::<(ExtractedAssao, ScreenSpaceAmbientOcclusion)>();
+            if current.is_some() {
+                e.remove::<(ExtractedAssao, ScreenSpaceAmbientOcclusion)>();
+            }
             continue;
         }
         let refused = if *msaa != Msaa::Off {
-            Some(format!(
-                "ASSAO needs Msaa::Off on the camera (it has Msaa::{:?}), as Bevy's SSAO does",
-                *msaa
-            ))
+            Some(Refusal::Msaa(*msaa))
         } else if bevy_ssao {
-            Some(
-                "the camera has both Assao and Bevy's ScreenSpaceAmbientOcclusion; keep one".into(),
-            )
+            Some(Refusal::BevySsao)
         } else {
             None
         };
-        if refused.is_none() {
-            e.insert(ScreenSpaceAmbientOcclusion::default());
+        let unchanged = current.is_some_and(|c| c.refused == refused && !assao.is_changed());
+        if unchanged {
+            continue;
         }
-        e.insert((
-            ExtractedAssao {
-                assao: Assao::clone(&assao),
-                refused,
-            },
-            ViewState::default(),
-        ));
+        match refused {
+            None => {
+                e.insert(ScreenSpaceAmbientOcclusion::default());
+            }
+            // Bevy's own extract keeps the camera's own SSAO settings.
+            Some(Refusal::BevySsao) => {}
+            Some(Refusal::Msaa(_)) => {
+                e.remove::<ScreenSpaceAmbientOcclusion>();
+            }
+        }
+        e.insert(ExtractedAssao {
+            assao: Assao::clone(&assao),
+            refused,
+        });
+        if !has_state {
+            e.insert(ViewState::default());
+        }
+    }
+}
+
+/// Why a camera does not run the effect.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) enum Refusal {
+    Msaa(Msaa),
+    BevySsao,
+}
+
+impl std::fmt::Display for Refusal {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Refusal::Msaa(m) => write!(
+                f,
+                "ASSAO needs Msaa::Off on the camera (it has Msaa::{m:?}), as Bevy's SSAO does"
+            ),
+            Refusal::BevySsao => write!(
+                f,
+                "the camera has both Assao and Bevy's ScreenSpaceAmbientOcclusion; keep one"
+            ),
+        }
     }
 }
 
@@ -355,7 +388,7 @@ fn prepare_view(
     state: &mut ViewState,
 ) -> Result<(), String> {
     if let Some(refused) = &extracted.refused {
-        return Err(refused.clone());
+        return Err(refused.to_string());
     }
     let a = &extracted.assao;
     let (Some(viewport), Some(target)) =

@@ -249,8 +249,10 @@ impl Headless {
         self.lit.lock().unwrap().clone()
     }
 
-    /// Runs frames until the plugin has read back a frame (at most `max_frames`).
+    /// Runs frames until the scene is on screen (a lit image came back, meshes and pipelines
+    /// are ready), then until the plugin has read back a frame (at most `max_frames`).
     pub fn capture(&mut self, max_frames: u32) -> Option<Capture> {
+        self.lit_after(2)?;
         self.app
             .world_mut()
             .entity_mut(self.camera)

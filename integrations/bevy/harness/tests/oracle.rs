@@ -4,7 +4,7 @@
 //! (99.9 % of pixels within 1/255, none beyond 3/255); and the lit image is darker with the AO
 //! than without it exactly where the AO is below 1.
 
-use assao_bevy::{Assao, AssaoPlugin, Capture};
+use assao_bevy::{Assao, AssaoDebugView, AssaoPlugin, Capture};
 use assao_bevy_harness::{bundle_dir, Effect, Headless, Options};
 use assao_model::{DepthPrecision, Stage};
 use assao_reference::oracle;
@@ -131,6 +131,45 @@ fn check(scene_name: &str, preset: &str, hdr: bool) -> Result<(), String> {
             "{changed_open} of {open} unshadowed pixels changed"
         ));
     }
+
+    // The debug views: the raw AO replaces the image; the multiply darkens it further.
+    let camera = with.camera();
+    with.app
+        .world_mut()
+        .entity_mut(camera)
+        .insert(AssaoDebugView::Ao);
+    let raw = with.lit_after(3).ok_or("no image with the raw AO view")?;
+    let off = raw
+        .chunks_exact(4)
+        .zip(&capture.ao)
+        .filter(|(px, ao)| px[0].abs_diff(**ao) > 1 || px[0] != px[1] || px[1] != px[2])
+        .count();
+    if off > 0 {
+        return Err(format!(
+            "the raw AO view differs from the AO at {off} pixels"
+        ));
+    }
+    with.app
+        .world_mut()
+        .entity_mut(camera)
+        .insert(AssaoDebugView::Multiply);
+    let multiplied = with.lit_after(3).ok_or("no image with the multiply view")?;
+    let brighter = multiplied
+        .chunks_exact(4)
+        .zip(lit.chunks_exact(4))
+        .filter(|(m, l)| luma(m) > luma(l) + 3)
+        .count();
+    let darker = multiplied
+        .chunks_exact(4)
+        .zip(lit.chunks_exact(4))
+        .zip(&capture.ao)
+        .filter(|((m, l), ao)| **ao < 200 && luma(m) + 6 <= luma(l))
+        .count();
+    if brighter > 0 || (darker as f64) < 0.95 * shadowed_px as f64 {
+        return Err(format!(
+            "the multiply view: {brighter} pixels brighter, {darker} of {shadowed_px} shadowed darker"
+        ));
+    }
     Ok(())
 }
 
@@ -145,4 +184,33 @@ fn the_ao_bevy_lights_with_is_the_oracles() {
         })
         .collect();
     assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// A preset the bundle lacks, a setting out of range and MSAA each leave the camera without
+/// AO (reported through the log), while Bevy keeps rendering: no panic.
+#[test]
+fn bad_settings_leave_the_camera_without_ao() {
+    let scene = Scene::builtin_named("room_corner").unwrap();
+    let mut radius = Assao::preset("medium");
+    radius.settings = Some(assao_bevy::Settings {
+        radius: -1.0,
+        ..Default::default()
+    });
+    let cases = [
+        ("unknown preset", Assao::preset("ultra"), false),
+        ("radius -1", radius, false),
+        ("MSAA x4", Assao::preset("medium"), true),
+    ];
+    for (what, assao, msaa) in cases {
+        let mut app = app(&scene, Effect::Assao(assao), false);
+        if msaa {
+            let camera = app.camera();
+            app.app
+                .world_mut()
+                .entity_mut(camera)
+                .insert(bevy::prelude::Msaa::Sample4);
+        }
+        assert!(app.capture(30).is_none(), "{what}: the effect ran");
+        assert!(app.lit_after(1).is_some(), "{what}: Bevy stopped rendering");
+    }
 }
