@@ -34,7 +34,8 @@ pub mod uniforms;
 pub use axes::{DepthPrecision, NormalSource, Quality, Stage};
 pub use engine::{
     Api, Capabilities, ClipRange, DepthConvention, DepthFormat, DepthInput, DepthZ, EngineError,
-    EngineManifest, FarPlane, Handedness, NormalEncoding, NormalSpace, NormalsUse, PresetFile, Reason,
+    EngineManifest, FarPlane, Handedness, NormalEncoding, NormalSpace, NormalsUse, PresetFile,
+    Reason,
 };
 pub use features::Features;
 pub use key::{Key, KeyError, PassKey, Permutation};
