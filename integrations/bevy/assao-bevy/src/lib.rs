@@ -152,6 +152,7 @@ impl Plugin for AssaoPlugin {
 
     fn finish(&self, app: &mut App) {
         render::finish(app, self.bundle.clone());
+        capture::finish(app);
         debug_view::finish(app);
     }
 }

@@ -4,7 +4,6 @@
 //! `Core3d` that runs the frame's steps and copies the AO into Bevy's SSAO texture.
 
 use crate::bundle::Bundle;
-use crate::capture::{CapturePipeline, CaptureState};
 use crate::Assao;
 use assao_manifest::{
     Bind, BindingKind, DepthPrecision, FormatRule, Init, NormalSource, ObjectEntry, ObjectKind,
@@ -96,7 +95,8 @@ pub struct ViewState {
     /// The last error reported for this view, so it is logged once.
     error: Option<String>,
     constants: Vec<u8>,
-    pub(crate) capture: CaptureState,
+    /// Whether the frame's steps were recorded this frame (for captures).
+    pub(crate) ran: std::sync::atomic::AtomicBool,
 }
 
 /// What a built view state was made for.
@@ -161,7 +161,6 @@ pub(crate) fn finish(app: &mut App, bundle: Arc<Bundle>) {
     let Some(render_app) = app.get_sub_app_mut(RenderApp) else {
         return;
     };
-    crate::capture::finish(render_app.world_mut());
     let device = render_app.world().resource::<RenderDevice>();
     let sampler = device.create_sampler(&SamplerDescriptor {
         label: Some("assao_linear_clamp"),
@@ -209,7 +208,6 @@ pub(crate) fn finish(app: &mut App, bundle: Arc<Bundle>) {
             (
                 bevy_ssao_off.in_set(RenderSystems::PrepareResources),
                 prepare.in_set(RenderSystems::PrepareBindGroups),
-                crate::capture::read_back.in_set(RenderSystems::Cleanup),
             ),
         )
         .add_systems(
@@ -342,17 +340,16 @@ fn prepare(
     pipeline_cache: Res<PipelineCache>,
     device: Res<RenderDevice>,
     queue: Res<RenderQueue>,
-    capture: Res<CapturePipeline>,
     mut views: PrepareQuery,
 ) {
     for (entity, extracted, camera, view, prepass, ssao, mut state) in &mut views {
         let state = &mut *state;
+        state.ran.store(false, std::sync::atomic::Ordering::Release);
         let outcome = prepare_view(
             &mut effect,
             &pipeline_cache,
             &device,
             &queue,
-            &capture,
             extracted,
             camera,
             view,
@@ -379,7 +376,6 @@ fn prepare_view(
     pipeline_cache: &PipelineCache,
     device: &RenderDevice,
     queue: &RenderQueue,
-    capture: &CapturePipeline,
     extracted: &ExtractedAssao,
     camera: &ExtractedCamera,
     view: &ExtractedView,
@@ -485,16 +481,6 @@ fn prepare_view(
     pack_constants_into(&built.preset, &settings, &inputs, &mut state.constants)
         .map_err(|e| e.to_string())?;
     queue.write_buffer(&built.constants, 0, &state.constants);
-    state.capture.prepare(
-        device,
-        pipeline_cache,
-        capture,
-        viewport,
-        [depth_view, normal_view, &built.output],
-        &state.constants,
-        view.clip_from_view.to_cols_array_2d(),
-        inputs.normals_world_to_view,
-    );
     Ok(())
 }
 
@@ -510,8 +496,7 @@ fn inputs_of(
 }
 
 /// The per-frame inputs of the uniform buffer. Supplied normals are decoded as the bundle's
-/// engine entry says and turned into the effect's view space (x right, y up, z away from the
-/// camera): the view rotation, then a flip of z for a right-handed engine.
+/// engine entry says and turned into the effect's view space ([`normals_world_to_view`]).
 pub(crate) fn frame_inputs(
     bundle: &Bundle,
     view: &ExtractedView,
@@ -519,24 +504,31 @@ pub(crate) fn frame_inputs(
     projection: Projection,
     a: &Assao,
 ) -> FrameInputs {
-    let view_from_world = Mat3::from_mat4(view.world_from_view.to_matrix().inverse());
-    let flip = match bundle.handedness {
-        Handedness::Right => Mat3::from_diagonal(Vec3::new(1.0, 1.0, -1.0)),
-        Handedness::Left => Mat3::IDENTITY,
-    };
-    let world_to_view = match bundle.normals.space {
-        assao_model::NormalSpace::World => flip * view_from_world,
-        assao_model::NormalSpace::View => flip,
-    };
     FrameInputs {
         viewport: viewport.to_array(),
         scissor: None,
         projection,
         normals: a.normals,
         normals_unpack: [bundle.normals.mul, bundle.normals.add],
-        normals_world_to_view: world_to_view.to_cols_array_2d(),
+        normals_world_to_view: normals_world_to_view(bundle, view),
         depth: a.depth_precision,
     }
+}
+
+/// The matrix (three columns) that turns a decoded supplied normal into the effect's view
+/// space (x right, y up, z away from the camera): the view rotation for world-space normals,
+/// then a flip of z for a right-handed engine.
+pub(crate) fn normals_world_to_view(bundle: &Bundle, view: &ExtractedView) -> [[f32; 3]; 3] {
+    let view_from_world = Mat3::from_mat4(view.world_from_view.to_matrix().inverse());
+    let flip = match bundle.handedness {
+        Handedness::Right => Mat3::from_diagonal(Vec3::new(1.0, 1.0, -1.0)),
+        Handedness::Left => Mat3::IDENTITY,
+    };
+    match bundle.normals.space {
+        assao_model::NormalSpace::World => flip * view_from_world,
+        assao_model::NormalSpace::View => flip,
+    }
+    .to_cols_array_2d()
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -982,7 +974,9 @@ fn run(view: ViewQuery<&ViewState>, pipeline_cache: Res<PipelineCache>, mut ctx:
         }
     }
     span.end(ctx.command_encoder());
-    state.capture.record(ctx.command_encoder(), &pipeline_cache);
+    state
+        .ran
+        .store(true, std::sync::atomic::Ordering::Release);
 }
 
 fn error_once(message: &str) {
@@ -992,6 +986,18 @@ fn error_once(message: &str) {
     if !seen.iter().any(|s| s == message) {
         error!("{message}");
         seen.push(message.to_owned());
+    }
+}
+
+impl ViewState {
+    /// Whether this frame's steps were recorded.
+    pub(crate) fn ran(&self) -> bool {
+        self.ran.load(std::sync::atomic::Ordering::Acquire)
+    }
+
+    /// The uniform buffer of the last frame.
+    pub(crate) fn constants(&self) -> &[u8] {
+        &self.constants
     }
 }
 
