@@ -14,7 +14,22 @@
 //! [`Stats::nan_excluded`]; other values are used as they are (an infinity shows up as an
 //! infinite error, values outside [0, 1] are not clamped); nothing panics on user data.
 
+use assao_model::Settings;
 use std::fmt;
+
+/// The settings that make ASSAO's output comparable with visibility (ground-truth.md): the
+/// estimator is not remapped (effective strength 1, power 1, clamp 1) and nothing fades. The
+/// bench and the Bevy comparison measure errors under these.
+pub fn comparable(settings: &Settings) -> Settings {
+    let mut s = *settings;
+    s.shadow_multiplier = 1.0 / assao_model::kernel::SHADOW_STRENGTH_SCALE;
+    s.shadow_power = 1.0;
+    s.shadow_clamp = 1.0;
+    // Far beyond any scene: the fade never applies.
+    s.fade_out_from = 1.0e20;
+    s.fade_out_to = 1.0e20;
+    s
+}
 
 /// Inputs that cannot be compared.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]

@@ -13,18 +13,7 @@ use sha2::{Digest, Sha256};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-/// The settings that make ASSAO's output comparable with visibility (ground-truth.md): the
-/// estimator is not remapped (effective strength 1, power 1, clamp 1) and nothing fades.
-pub fn comparable(settings: &Settings) -> Settings {
-    let mut s = *settings;
-    s.shadow_multiplier = 1.0 / assao_model::kernel::SHADOW_STRENGTH_SCALE;
-    s.shadow_power = 1.0;
-    s.shadow_clamp = 1.0;
-    // Far beyond any scene: the fade never applies.
-    s.fade_out_from = 1.0e20;
-    s.fade_out_to = 1.0e20;
-    s
-}
+use assao_reference::metrics::comparable;
 
 /// The world radius the preset's shaders use (settings radius × the preset's multiplier).
 fn effective_radius(preset: &Preset, settings: &Settings) -> f64 {

@@ -70,6 +70,10 @@ pub struct Capture {
     pub ao: Vec<u8>,
     /// This plugin's uniform buffer of that frame (empty for Bevy's SSAO).
     pub constants: Vec<u8>,
+    /// How many times this plugin made the view's objects, views and bind groups so far
+    /// (once, unless its size, permutation or one of Bevy's textures changed; 0 for Bevy's
+    /// SSAO).
+    pub view_builds: u32,
     /// Bevy's `clip_from_view`, four columns.
     pub clip_from_view: [[f32; 4]; 4],
     /// What this plugin applies to decoded normals for that view (three columns).
@@ -111,6 +115,7 @@ struct Pending {
     storage: Buffer,
     readback: Buffer,
     constants: Vec<u8>,
+    view_builds: u32,
     clip_from_view: [[f32; 4]; 4],
     normals_world_to_view: [[f32; 3]; 3],
     recorded: AtomicBool,
@@ -198,7 +203,10 @@ fn remove_fulfilled(
     cameras: Query<Entity, With<AssaoCapture>>,
 ) {
     let list = captures.0.lock().unwrap_or_else(|e| e.into_inner());
-    for camera in cameras.iter().filter(|c| list.iter().any(|x| x.camera == *c)) {
+    for camera in cameras
+        .iter()
+        .filter(|c| list.iter().any(|x| x.camera == *c))
+    {
         commands.entity(camera).remove::<AssaoCapture>();
     }
 }
@@ -282,17 +290,21 @@ fn prepare(
                 },
             ],
         );
-        commands.entity(entity).remove::<Requested>().insert(Pending {
-            camera: request.camera,
-            viewport: viewport.to_array(),
-            bind_group,
-            storage,
-            readback,
-            constants: state.map(|s| s.constants().to_vec()).unwrap_or_default(),
-            clip_from_view: view.clip_from_view.to_cols_array_2d(),
-            normals_world_to_view: normals_world_to_view(&effect.bundle, view),
-            recorded: AtomicBool::new(false),
-        });
+        commands
+            .entity(entity)
+            .remove::<Requested>()
+            .insert(Pending {
+                camera: request.camera,
+                viewport: viewport.to_array(),
+                bind_group,
+                storage,
+                readback,
+                constants: state.map(|s| s.constants().to_vec()).unwrap_or_default(),
+                view_builds: state.map_or(0, |s| s.builds()),
+                clip_from_view: view.clip_from_view.to_cols_array_2d(),
+                normals_world_to_view: normals_world_to_view(&effect.bundle, view),
+                recorded: AtomicBool::new(false),
+            });
     }
 }
 
@@ -346,8 +358,7 @@ fn read_back(
         slice.map_async(MapMode::Read, move |r| {
             let _ = tx.send(r);
         });
-        if device.poll(PollType::wait_indefinitely()).is_err() || !matches!(rx.recv(), Ok(Ok(())))
-        {
+        if device.poll(PollType::wait_indefinitely()).is_err() || !matches!(rx.recv(), Ok(Ok(()))) {
             error!("assao-bevy: the capture buffer could not be mapped");
             continue;
         }
@@ -364,8 +375,11 @@ fn read_back(
             viewport: p.viewport,
             depth: px.clone().map(|v| v[0]).collect(),
             normals: px.clone().map(|v| [v[1], v[2], v[3]]).collect(),
-            ao: px.map(|v| (v[4].clamp(0.0, 1.0) * 255.0).round() as u8).collect(),
+            ao: px
+                .map(|v| (v[4].clamp(0.0, 1.0) * 255.0).round() as u8)
+                .collect(),
             constants: p.constants.clone(),
+            view_builds: p.view_builds,
             clip_from_view: p.clip_from_view,
             normals_world_to_view: p.normals_world_to_view,
         };

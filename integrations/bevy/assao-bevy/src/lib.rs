@@ -48,7 +48,10 @@
 //! test (`tests/oracle.rs`) compares the texture the PBR shader reads with the CPU oracle and
 //! would fail. Bevy's SSAO preparation still runs for the view (its intermediate textures are
 //! allocated once, and it makes four bind groups and a 4-byte buffer per frame); this
-//! plugin's own systems allocate nothing per frame after warm-up.
+//! plugin's own systems create no GPU object per frame after warm-up: a view's textures,
+//! views, bind groups and pipelines are made when its size, permutation or one of Bevy's
+//! textures changes ([`Capture::view_builds`] counts), and a steady frame only packs the
+//! uniform buffer into a kept vector and writes it.
 //!
 //! Where that input cannot be reached (another renderer, a custom material without PBR
 //! lighting), multiply the lit image by the AO as the original article does: add

@@ -97,6 +97,8 @@ pub struct ViewState {
     constants: Vec<u8>,
     /// Whether the frame's steps were recorded this frame (for captures).
     pub(crate) ran: std::sync::atomic::AtomicBool,
+    /// How many times the view's objects, views and bind groups were made.
+    pub(crate) builds: u32,
 }
 
 /// What a built view state was made for.
@@ -474,6 +476,7 @@ fn prepare_view(
             &state.constants,
         );
         state.built = Some(built?);
+        state.builds += 1;
     }
     let built = state.built.as_mut().expect("built above");
     // The frame's uniform buffer, from this frame's projection and view.
@@ -974,9 +977,7 @@ fn run(view: ViewQuery<&ViewState>, pipeline_cache: Res<PipelineCache>, mut ctx:
         }
     }
     span.end(ctx.command_encoder());
-    state
-        .ran
-        .store(true, std::sync::atomic::Ordering::Release);
+    state.ran.store(true, std::sync::atomic::Ordering::Release);
 }
 
 fn error_once(message: &str) {
@@ -998,6 +999,11 @@ impl ViewState {
     /// The uniform buffer of the last frame.
     pub(crate) fn constants(&self) -> &[u8] {
         &self.constants
+    }
+
+    /// How many times the view's objects were made.
+    pub(crate) fn builds(&self) -> u32 {
+        self.builds
     }
 }
 

@@ -58,6 +58,7 @@ fn run() -> Result<(), String> {
                 size,
                 hdr,
                 timestamps: false,
+                read_lit: true,
             },
         );
         let capture = app

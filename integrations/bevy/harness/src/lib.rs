@@ -17,9 +17,13 @@ use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
 
 /// The bundle this workspace's plugin runs: `assao build --manifest integrations/bevy/bevy.ron`,
-/// kept in the repository (the main workspace's tests check it is up to date).
+/// kept in the repository (the main workspace's tests check it is up to date). The variable
+/// `ASSAO_BEVY_BUNDLE` names another directory (a binary run away from its checkout).
 pub fn bundle_dir() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../bundle")
+    match std::env::var_os("ASSAO_BEVY_BUNDLE") {
+        Some(dir) => PathBuf::from(dir),
+        None => PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../bundle"),
+    }
 }
 
 /// The scenes the examples render (built-in scenes of the toolkit without sky or a surface
@@ -113,6 +117,7 @@ pub struct Headless {
     pub size: UVec2,
     camera: Entity,
     lit: Arc<Mutex<Option<Vec<u8>>>>,
+    reads_lit: bool,
 }
 
 /// How a headless app is made.
@@ -121,6 +126,8 @@ pub struct Options {
     pub hdr: bool,
     /// GPU timestamps for Bevy's render diagnostics (the compare example).
     pub timestamps: bool,
+    /// Read the lit image back every frame (costs a copy and a map per frame).
+    pub read_lit: bool,
 }
 
 impl Headless {
@@ -191,15 +198,6 @@ impl Headless {
             if options.hdr {
                 camera.insert(bevy::camera::Hdr);
             }
-            match effect {
-                Effect::None => {}
-                Effect::Assao(a) => {
-                    camera.insert(a);
-                }
-                Effect::Bevy(s) => {
-                    camera.insert(s);
-                }
-            }
             camera.id()
         };
         world.flush();
@@ -217,26 +215,58 @@ impl Headless {
         // Rows come back padded to wgpu's copy alignment.
         let row = size.x as usize * 4;
         let padded = row.next_multiple_of(256);
-        world.commands().spawn(Readback::texture(target)).observe(
-            move |event: On<ReadbackComplete>| {
-                let rows = event.data.chunks(padded).map(|r| &r[..row]);
-                *sink.lock().unwrap() = Some(rows.flatten().copied().collect());
-            },
-        );
+        if options.read_lit {
+            world.commands().spawn(Readback::texture(target)).observe(
+                move |event: On<ReadbackComplete>| {
+                    let rows = event.data.chunks(padded).map(|r| &r[..row]);
+                    *sink.lock().unwrap() = Some(rows.flatten().copied().collect());
+                },
+            );
+        }
         world.flush();
         app.finish();
         app.cleanup();
-        Headless {
+        let mut headless = Headless {
             app,
             size,
             camera,
             lit,
+            reads_lit: options.read_lit,
+        };
+        headless.set_effect(&effect);
+        headless
+    }
+
+    /// Replaces the camera's AO effect.
+    pub fn set_effect(&mut self, effect: &Effect) {
+        let mut camera = self.app.world_mut().entity_mut(self.camera);
+        camera.remove::<(Assao, ScreenSpaceAmbientOcclusion)>();
+        match effect {
+            Effect::None => {}
+            Effect::Assao(a) => {
+                camera.insert(a.clone());
+            }
+            Effect::Bevy(s) => {
+                camera.insert(s.clone());
+            }
         }
     }
 
     /// Runs one frame.
     pub fn frame(&mut self) {
         self.app.update();
+    }
+
+    /// Runs one frame and waits until the GPU has finished it. Without a window nothing
+    /// throttles Bevy, so a fast CPU runs ahead of the GPU by any number of frames, and
+    /// timings read back (render diagnostics) then belong to frames submitted long before.
+    pub fn frame_synced(&mut self) {
+        self.app.update();
+        let device = self
+            .app
+            .world()
+            .resource::<bevy::render::renderer::RenderDevice>();
+        let _ = device.poll(bevy::render::render_resource::PollType::wait_indefinitely());
     }
 
     /// The camera entity.
@@ -250,9 +280,16 @@ impl Headless {
     }
 
     /// Runs frames until the scene is on screen (a lit image came back, meshes and pipelines
-    /// are ready), then until the plugin has read back a frame (at most `max_frames`).
+    /// are ready; without lit readback, 10 frames), then until the plugin has read back a
+    /// frame (at most `max_frames`).
     pub fn capture(&mut self, max_frames: u32) -> Option<Capture> {
-        self.lit_after(2)?;
+        if self.reads_lit {
+            self.lit_after(2)?;
+        } else {
+            for _ in 0..10 {
+                self.frame();
+            }
+        }
         self.app
             .world_mut()
             .entity_mut(self.camera)

@@ -23,6 +23,7 @@ fn app(scene: &Scene, effect: Effect, hdr: bool) -> Headless {
             size: SIZE,
             hdr,
             timestamps: false,
+            read_lit: true,
         },
     )
 }
@@ -91,6 +92,16 @@ fn check(scene_name: &str, preset: &str, hdr: bool) -> Result<(), String> {
         return Err(format!(
             "{:.3} % within 1/255 (want 99.9 %), max {worst} (want <= 3)",
             100.0 * close
+        ));
+    }
+
+    // Steady frames make nothing: the view's objects were made once, and still are after
+    // another 30 frames.
+    let later = with.capture(30).ok_or("no second frame read back")?;
+    if (capture.view_builds, later.view_builds) != (1, 1) {
+        return Err(format!(
+            "the view's objects were made {} times, then {} times",
+            capture.view_builds, later.view_builds
         ));
     }
 
