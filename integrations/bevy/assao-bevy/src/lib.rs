@@ -69,6 +69,7 @@
 mod bundle;
 mod capture;
 mod debug_view;
+mod objects;
 mod render;
 
 pub use assao_manifest::{DepthPrecision, NormalSource, Settings};
