@@ -90,7 +90,8 @@ pub struct Assao {
     pub preset: String,
     /// Overrides the preset's settings; checked against every setting's range each frame.
     pub settings: Option<Settings>,
-    /// Bevy's normal prepass (`Supplied`, the default) or normals reconstructed from depth.
+    /// Bevy's normal prepass (`Supplied`, the default) or normals reconstructed from depth
+    /// (which needs a bundle built with `normals: Both(..)`; `bevy.ron`'s has supplied only).
     pub normals: NormalSource,
     /// Precision of the deinterleaved depths (`F16` needs r16float storage and the bundle's
     /// f16 permutations).
