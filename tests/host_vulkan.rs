@@ -14,7 +14,7 @@ mod foreign;
 use assao_compiler::Target;
 use assao_host_vulkan::{take_validation_messages, FrameInput, Host, Shaders};
 use assao_model::{DepthPrecision, Stage};
-use foreign::{assert_all, case, Case, Input, REVERSED, STANDARD};
+use foreign::{assert_all, case, Case, HostFrame, Input, REVERSED, STANDARD};
 use std::sync::{Mutex, OnceLock};
 
 /// One host per kind of shader for the whole file (lavapipe compiles each pipeline once).
@@ -42,25 +42,37 @@ fn host() -> std::sync::MutexGuard<'static, Host> {
     host_of(Shaders::Spirv)
 }
 
-fn run(i: &Input) -> Result<Vec<u8>, String> {
+fn run(i: &Input) -> Result<HostFrame, String> {
     run_with(Shaders::Spirv, i)
 }
 
-fn run_with(shaders: Shaders, i: &Input) -> Result<Vec<u8>, String> {
-    let ao = host_of(shaders)
-        .run_frame(&FrameInput {
-            preset: i.preset,
-            normals: i.normals,
-            depth_precision: i.depth_precision,
-            viewport: i.viewport,
-            depth: i.depth,
-            constants: i.constants,
-            blur_pass_count: i.blur_pass_count,
-        })
+/// The AO, and with reconstructed normals the host's own (compared as the wgpu tests do).
+fn run_with(shaders: Shaders, i: &Input) -> Result<HostFrame, String> {
+    let reads: &[&str] = if i.normals.is_none() {
+        &["reconstructed_normals"]
+    } else {
+        &[]
+    };
+    let (ao, mut read) = host_of(shaders)
+        .run_frame_reading(
+            &FrameInput {
+                preset: i.preset,
+                normals: i.normals,
+                depth_precision: i.depth_precision,
+                viewport: i.viewport,
+                depth: i.depth,
+                constants: i.constants,
+                blur_pass_count: i.blur_pass_count,
+            },
+            reads,
+        )
         .map_err(|e| e.to_string())?;
     let messages = take_validation_messages();
     if messages.is_empty() {
-        Ok(ao)
+        Ok(HostFrame {
+            ao,
+            reconstructed_normals: read.remove("reconstructed_normals"),
+        })
     } else {
         Err(format!("validation layer:\n{}", messages.join("\n")))
     }

@@ -101,13 +101,31 @@ pub struct Input<'a> {
     pub blur_pass_count: u32,
 }
 
+/// What a host returns for a case: the AO (W×H bytes) and, when it can read them back, the
+/// normals it reconstructed (W×H RGBA8, as the `reconstructed_normals` object holds them).
+pub struct HostFrame {
+    pub ao: Vec<u8>,
+    pub reconstructed_normals: Option<Vec<u8>>,
+}
+
+impl From<Vec<u8>> for HostFrame {
+    fn from(ao: Vec<u8>) -> HostFrame {
+        HostFrame {
+            ao,
+            reconstructed_normals: None,
+        }
+    }
+}
+
 impl Case {
-    /// Runs the case through `host` (which returns W×H AO bytes) for a bundle stage, and the
-    /// oracle; a failure description, if any.
-    pub fn check(
+    /// Runs the case through `host` for a bundle stage, and the oracle; a failure description,
+    /// if any. Where the host gives back the normals it reconstructed, the oracle is run again
+    /// on those for the comparison, as the wgpu GPU tests do: a real GPU's arithmetic in the
+    /// reconstruction differs from the oracle's (`tests/common`'s `oracle_on_gpu_inputs`).
+    pub fn check<R: Into<HostFrame>>(
         &self,
         stage: Stage,
-        host: impl FnOnce(&Input) -> Result<Vec<u8>, String>,
+        host: impl FnOnce(&Input) -> Result<R, String>,
     ) -> Option<String> {
         let preset = Preset::builtin_named(self.preset).unwrap();
         let mut settings = preset.settings;
@@ -130,7 +148,7 @@ impl Case {
             NormalSource::Reconstructed
         };
         let projection = render.projection.to_cols_array_2d();
-        let cpu = oracle::run(&oracle::Input {
+        let oracle_input = oracle::Input {
             f16_rounding: oracle::F16Rounding::TowardZero,
             depth: &render.device_depth,
             depth_size: self.size,
@@ -144,8 +162,8 @@ impl Case {
             settings: &settings,
             depth_precision: self.depth,
             f16_normals: slice_normals_in(stage, NormalSource::Supplied, preset.features),
-        })
-        .expect("oracle");
+        };
+        let mut cpu = oracle::run(&oracle_input).expect("oracle");
         let constants = pack_constants(
             &preset,
             &settings,
@@ -189,9 +207,28 @@ impl Case {
             constants: &constants,
             blur_pass_count: settings.blur_pass_count,
         }) {
-            Ok(ao) => ao,
+            Ok(frame) => frame.into(),
             Err(e) => return Some(format!("{name}: {e}")),
         };
+        let HostFrame {
+            ao,
+            reconstructed_normals,
+        } = ao;
+        if let (false, Some(bytes)) = (self.supplied, reconstructed_normals) {
+            let host_normals: Vec<[f32; 3]> = bytes
+                .chunks_exact(4)
+                .map(|t| [t[0], t[1], t[2]].map(|v| v as f32 / 255.0))
+                .collect();
+            cpu = oracle::run(&oracle::Input {
+                normals: Some(&host_normals),
+                normals_unpack: [2.0, -1.0],
+                normals_world_to_view: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+                // The host's reconstructed normals are read as stored, never rounded to f16.
+                f16_normals: false,
+                ..oracle_input
+            })
+            .expect("oracle");
+        }
         let sampled = stage == Stage::Compute
             && !preset.features.contains(Features::SMART_BLUR)
             && preset.name != "lowest";
