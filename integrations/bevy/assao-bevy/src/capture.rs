@@ -5,6 +5,7 @@
 //! small compute pass of this crate loads the three into a storage buffer after the main pass;
 //! the buffer is mapped once the frame was submitted.
 
+use crate::objects::entry;
 use crate::render::{normals_world_to_view, Effect, ViewState};
 use bevy::core_pipeline::prepass::ViewPrepassTextures;
 use bevy::core_pipeline::schedule::{Core3d, Core3dSystems};
@@ -12,10 +13,10 @@ use bevy::pbr::ScreenSpaceAmbientOcclusionResources;
 use bevy::prelude::*;
 use bevy::render::camera::ExtractedCamera;
 use bevy::render::render_resource::{
-    BindGroup, BindGroupEntry, BindGroupLayoutDescriptor, BindGroupLayoutEntry, BindingResource,
-    BindingType, Buffer, BufferBindingType, BufferDescriptor, BufferUsages,
-    CachedComputePipelineId, ComputePassDescriptor, ComputePipelineDescriptor, MapMode,
-    PipelineCache, PollType, ShaderStages, TextureSampleType, TextureViewDimension,
+    BindGroup, BindGroupEntry, BindGroupLayoutDescriptor, BindingResource, BindingType, Buffer,
+    BufferBindingType, BufferDescriptor, BufferUsages, CachedComputePipelineId,
+    ComputePassDescriptor, ComputePipelineDescriptor, MapMode, PipelineCache, PollType,
+    TextureSampleType, TextureViewDimension,
 };
 use bevy::render::renderer::{RenderContext, RenderDevice, ViewQuery};
 use bevy::render::sync_world::RenderEntity;
@@ -158,12 +159,6 @@ pub(crate) fn finish(app: &mut App) {
     let world = render_app.world_mut();
     let Some(shader) = world.remove_resource::<CaptureShader>() else {
         return;
-    };
-    let entry = |binding, ty| BindGroupLayoutEntry {
-        binding,
-        visibility: ShaderStages::COMPUTE,
-        ty,
-        count: None,
     };
     let texture = |sample_type| BindingType::Texture {
         sample_type,

@@ -400,6 +400,8 @@ fn prepare_view(
         normal_view.id(),
         ao_texture.default_view.id(),
     ];
+    // This frame's uniform buffer, packed once: a rebuild sizes its dispatches from it.
+    let frame = inputs_of(&bundle, view, viewport, a)?;
     if state.built.as_ref().is_none_or(|b| {
         let f = &b.made_for;
         (
@@ -428,15 +430,9 @@ fn prepare_view(
             inputs,
         };
         let preset = entry.preset().map_err(|e| e.to_string())?;
-        // Packed before the build, which sizes the dispatches from the constants.
         state.constants = vec![0; bundle.manifest.constants.size as usize];
-        pack_constants_into(
-            &preset,
-            &settings,
-            &inputs_of(&bundle, view, viewport, a)?,
-            &mut state.constants,
-        )
-        .map_err(|e| e.to_string())?;
+        pack_constants_into(&preset, &settings, &frame, &mut state.constants)
+            .map_err(|e| e.to_string())?;
         let built = build(
             effect,
             pipeline_cache,
@@ -451,12 +447,11 @@ fn prepare_view(
         );
         state.built = Some(built?);
         state.builds += 1;
+    } else if let Some(built) = &state.built {
+        pack_constants_into(&built.preset, &settings, &frame, &mut state.constants)
+            .map_err(|e| e.to_string())?;
     }
-    let built = state.built.as_mut().expect("built above");
-    // The frame's uniform buffer, from this frame's projection and view.
-    let inputs = inputs_of(&bundle, view, viewport, a)?;
-    pack_constants_into(&built.preset, &settings, &inputs, &mut state.constants)
-        .map_err(|e| e.to_string())?;
+    let built = state.built.as_ref().expect("built above");
     queue.write_buffer(&built.constants, 0, &state.constants);
     Ok(())
 }
