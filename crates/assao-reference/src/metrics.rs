@@ -90,6 +90,19 @@ pub fn valid_mask(view_depth: &[f32], size: [u32; 2], border: u32) -> Vec<bool> 
     mask
 }
 
+/// The border band of a `size` image: true where the view depth is finite (not sky) and the
+/// pixel is fewer than `border` pixels from some edge, the pixels [`valid_mask`] leaves out
+/// for their position. The two masks partition the image's non-sky pixels.
+pub fn border_mask(view_depth: &[f32], size: [u32; 2], border: u32) -> Vec<bool> {
+    let interior = valid_mask(view_depth, size, border);
+    let everything = valid_mask(view_depth, size, 0);
+    everything
+        .iter()
+        .zip(&interior)
+        .map(|(&any, &inner)| any && !inner)
+        .collect()
+}
+
 /// Statistics of `a − b` over the pixels where `mask` is true and neither value is NaN. All
 /// three slices must have the same length.
 pub fn compare(a: &[f32], b: &[f32], mask: &[bool]) -> Result<Stats, MetricsError> {

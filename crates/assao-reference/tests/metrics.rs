@@ -120,6 +120,29 @@ fn valid_mask_drops_sky_and_the_border() {
 }
 
 #[test]
+fn border_mask_is_the_non_sky_band_the_interior_leaves_out() {
+    let inf = f32::INFINITY;
+    // 5 × 4, sky at (0, 0) and (2, 1).
+    #[rustfmt::skip]
+    let depth = [
+        inf, 1.0, 1.0, 1.0, 1.0,
+        1.0, 1.0, inf, 1.0, 1.0,
+        1.0, 1.0, 1.0, 1.0, 1.0,
+        1.0, 1.0, 1.0, 1.0, 1.0,
+    ];
+    let band = border_mask(&depth, [5, 4], 1);
+    let kept: Vec<usize> = (0..20).filter(|&i| band[i]).collect();
+    // Row 0 but the sky, the first and last columns of rows 1-2, row 3.
+    assert_eq!(kept, vec![1, 2, 3, 4, 5, 9, 10, 14, 15, 16, 17, 18, 19]);
+    let interior = valid_mask(&depth, [5, 4], 1);
+    for i in 0..20 {
+        assert!(!(band[i] && interior[i]), "pixel {i} in both");
+        assert_eq!(band[i] || interior[i], depth[i].is_finite(), "pixel {i}");
+    }
+    assert!(border_mask(&depth, [5, 4], 0).iter().all(|&m| !m));
+}
+
+#[test]
 fn border_limit_is_the_first_border_that_leaves_no_pixel() {
     for size in [[1, 1], [5, 4], [4, 5], [7, 7], [8, 3], [256, 144]] {
         let depth = vec![1.0f32; (size[0] * size[1]) as usize];
