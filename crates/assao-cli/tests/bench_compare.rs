@@ -23,6 +23,32 @@ fn compare(before: &Path, after: &Path, out: &Path) -> Output {
 const HEADER: &str = "preset,normals,depth,blur_passes,blur_runs,adaptive_limit,width,height,gpu_ms_median,ratio_to_bound,passes,rmse_vs_truth,rmse_vs_converged";
 
 #[test]
+fn a_bound_the_bench_did_not_trust_is_not_shown_as_a_ratio() {
+    let tmp = tempfile::tempdir().unwrap();
+    let csv = tmp.path().join("bench.csv");
+    std::fs::write(
+        &csv,
+        "preset,normals,depth,blur_passes,blur_runs,adaptive_limit,width,height,gpu_ms_median,ratio_to_bound,bound_not_trusted,passes,rmse_vs_truth,rmse_vs_converged\n\
+         high,supplied,f32,2,2,,3840,2160,0.4500,,measured at 0.25x its bound: faster than the fetch rates measured in this run allow (a limit measured low),generate=0.3500,0.12000,0.01000\n\
+         low,supplied,f32,2,1,,3840,2160,0.4000,1.30,,generate=0.2000,0.13000,0.02000\n",
+    )
+    .unwrap();
+    let out = tmp.path().join("compare.md");
+    ok(&compare(&csv, &csv, &out));
+    let md = std::fs::read_to_string(&out).unwrap();
+    assert!(
+        md.contains("| high | supplied | f32 | 2 (2) | — | 3840x2160 | 0.4500 | 0.4500 | 1.00× | bound not trusted |"),
+        "{md}"
+    );
+    assert!(
+        md.contains(
+            "| low | supplied | f32 | 2 (1) | — | 3840x2160 | 0.4000 | 0.4000 | 1.00× | 1.30 |"
+        ),
+        "{md}"
+    );
+}
+
+#[test]
 fn matches_rows_and_reports_speed_up_and_errors() {
     let tmp = tempfile::tempdir().unwrap();
     let before = tmp.path().join("before.csv");

@@ -619,10 +619,18 @@ fn bench_writes_table_csv_and_plot_naming_the_adapter() {
             num("fetches_per_px") > 1.0 && num("bytes_per_px") > 1.0,
             "{line}"
         );
-        assert!(
-            num("bound_ms") > 0.0 && num("ratio_to_bound") > 0.0,
-            "{line}"
-        );
+        // A ratio, or the reason it is not trusted (a time below 0.9x its bound), never both.
+        let untrusted = fields[col("bound_not_trusted")];
+        assert!(num("bound_ms") > 0.0, "{line}");
+        if untrusted.is_empty() {
+            assert!(num("ratio_to_bound") >= 0.9, "{line}");
+        } else {
+            assert!(fields[col("ratio_to_bound")].is_empty(), "{line}");
+            assert!(
+                untrusted.contains("its bound") || untrusted.contains("never agreed"),
+                "{line}"
+            );
+        }
         assert!(
             fields[col("pass_bounds_ms")].contains("generate="),
             "{line}"

@@ -171,6 +171,21 @@ impl Table {
         Ok(Some(x))
     }
 
+    /// The `ratio_to_bound` cell, or "bound not trusted" where the bench said so (files from
+    /// before that column have only the ratio).
+    fn against_bound(&self, key: &[String]) -> Result<String> {
+        let untrusted = self
+            .rows
+            .get(key)
+            .and_then(|r| r.get("bound_not_trusted"))
+            .is_some_and(|v| !v.is_empty());
+        Ok(if untrusted {
+            "bound not trusted".to_owned()
+        } else {
+            fmt(self.number(key, "ratio_to_bound")?, 2)
+        })
+    }
+
     /// `pass=ms` pairs of the `passes` column.
     fn passes(&self, key: &[String]) -> Result<Vec<(String, f64)>> {
         let Some(v) = self.rows.get(key).and_then(|r| r.get("passes")) else {
@@ -254,7 +269,7 @@ fn markdown(before: &Table, after: &Table) -> Result<String> {
             fmt(b, 4),
             fmt(a, 4),
             ratio(b, a),
-            fmt(after.number(key, "ratio_to_bound")?, 2),
+            after.against_bound(key)?,
             fmt(before.number(key, "fetches_per_px")?, 1),
             fmt(after.number(key, "fetches_per_px")?, 1),
             fmt(before.number(key, "rmse_vs_truth")?, 5),

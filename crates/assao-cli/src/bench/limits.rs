@@ -4,6 +4,13 @@
 //! and memory bandwidth (a buffer copy larger than any cache). They are the denominators of
 //! the cost model's lower bound ([`super::model`]).
 //!
+//! A bound is only as good as its limits, and a cold GPU measures them low (an H100 that had
+//! idled through the CPU reference work measured a quarter of its fetch rate). So the GPU is
+//! first kept busy for the settle time, and each microbenchmark then runs in rounds (each the
+//! median of `runs` dispatches) until two consecutive rounds agree within [`AGREEMENT`]; a
+//! rate whose rounds never agreed is reported as not settled, and the report trusts no bound
+//! it enters.
+//!
 //! The shaders here are measurement tooling, not ASSAO passes, so they are written in this file
 //! rather than in `templates/` and are in no bundle.
 
@@ -56,16 +63,51 @@ impl FetchFormat {
     }
 }
 
-/// The fetch rates of one texel format (fetches per second, median of the runs).
+/// Two consecutive rounds of a microbenchmark agree when they differ by at most this share of
+/// the faster.
+pub const AGREEMENT: f64 = 0.02;
+/// Rounds after which a microbenchmark whose rounds still disagree is reported as not settled.
+pub const MAX_ROUNDS: u32 = 12;
+
+/// A rate (per second) measured in rounds until two consecutive rounds agreed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Measured {
+    /// The faster of the last two rounds.
+    pub rate: f64,
+    /// Rounds run, each the median of the limits' `runs` dispatches.
+    pub rounds: u32,
+    /// |a − b| / max(a, b) of the last two rounds.
+    pub spread: f64,
+}
+
+impl Measured {
+    /// Whether the last two rounds agreed within [`AGREEMENT`].
+    pub fn settled(&self) -> bool {
+        self.spread <= AGREEMENT
+    }
+
+    /// "482.1 G/s (3 rounds, spread 0.4 %)", with "not settled" where the rounds disagreed.
+    pub fn describe(&self, unit: &str, scale: f64) -> String {
+        format!(
+            "{:.3} {unit} ({} rounds, spread {:.1} %{})",
+            self.rate * scale,
+            self.rounds,
+            100.0 * self.spread,
+            if self.settled() { "" } else { ", not settled" }
+        )
+    }
+}
+
+/// The fetch rates of one texel format (fetches per second).
 #[derive(Clone, Copy, Debug)]
 pub struct FetchRate {
     pub format: FetchFormat,
     /// Taps rotated per pixel, as every pass's footprint: the rate the bound uses.
-    pub per_pixel: f64,
+    pub per_pixel: Measured,
     /// The same taps with one rotation per workgroup: the most cache-friendly footprint.
     /// Informative (on an H100 a layout of one rotation per workgroup lost more in locality
     /// than this gains: docs/bench/h100-3570a1c).
-    pub uniform_rotation: f64,
+    pub uniform_rotation: Measured,
 }
 
 /// What was measured.
@@ -77,14 +119,17 @@ pub struct Limits {
     pub fetch_radius: f32,
     /// Point-sampled fetch rates, one entry per format.
     pub fetch_rates: Vec<FetchRate>,
-    /// Storage-texture stores per second (median; the faster of one store per invocation and
-    /// four), one entry per format the device can store (r16float needs adapter-specific
-    /// format features), over the fetch test's texels.
-    pub store_rates: Vec<(FetchFormat, f64)>,
-    /// Bytes per second read plus written by a buffer copy of `copy_bytes` (median).
-    pub bandwidth: f64,
+    /// Storage-texture stores per second (the faster of one store per invocation and four),
+    /// one entry per format the device can store (r16float needs adapter-specific format
+    /// features), over the fetch test's texels.
+    pub store_rates: Vec<(FetchFormat, Measured)>,
+    /// Bytes per second read plus written by a buffer copy of `copy_bytes`.
+    pub bandwidth: Measured,
     pub copy_bytes: u64,
+    /// Dispatches per round.
     pub runs: u32,
+    /// Seconds the GPU was kept busy before the first round.
+    pub settle_seconds: f64,
 }
 
 impl std::fmt::Display for Limits {
@@ -100,16 +145,21 @@ impl std::fmt::Display for Limits {
                 };
                 write!(
                     f,
-                    "{}{label} {:.3} Gfetch/s, ",
+                    "{}{label} {}, ",
                     r.format.name(),
-                    rate * 1e-9
+                    rate.describe("Gfetch/s", 1e-9)
                 )?;
             }
         }
         for (format, rate) in &self.store_rates {
-            write!(f, "{} stores {:.3} G/s, ", format.name(), rate * 1e-9)?;
+            write!(
+                f,
+                "{} stores {}, ",
+                format.name(),
+                rate.describe("G/s", 1e-9)
+            )?;
         }
-        write!(f, "bandwidth {:.1} GB/s", self.bandwidth * 1e-9)
+        write!(f, "bandwidth {}", self.bandwidth.describe("GB/s", 1e-9))
     }
 }
 
@@ -118,7 +168,7 @@ impl Limits {
         self.fetch_rates
             .iter()
             .find(|r| r.format == format)
-            .map_or(f64::NAN, |r| r.per_pixel)
+            .map_or(f64::NAN, |r| r.per_pixel.rate)
     }
 
     /// Stores per second of `format`; infinite (no bound) where it was not measured, which is
@@ -127,7 +177,26 @@ impl Limits {
         self.store_rates
             .iter()
             .find(|(f, _)| *f == format)
-            .map_or(f64::INFINITY, |(_, r)| *r)
+            .map_or(f64::INFINITY, |(_, r)| r.rate)
+    }
+
+    /// The limits the bound uses whose rounds never agreed, by name ("r32float fetches").
+    pub fn unsettled(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        for r in &self.fetch_rates {
+            if !r.per_pixel.settled() {
+                out.push(format!("{} fetches", r.format.name()));
+            }
+        }
+        for (format, m) in &self.store_rates {
+            if !m.settled() {
+                out.push(format!("{} stores", format.name()));
+            }
+        }
+        if !self.bandwidth.settled() {
+            out.push("memory bandwidth".to_owned());
+        }
+        out
     }
 }
 
@@ -269,6 +338,61 @@ impl Gpu<'_> {
     }
 }
 
+impl Gpu<'_> {
+    /// `work` units (fetches, stores, bytes) per second of the dispatch, in rounds until two
+    /// consecutive rounds agree within [`AGREEMENT`] or [`MAX_ROUNDS`] have run.
+    fn measure(
+        &self,
+        work: f64,
+        pipeline: &wgpu::ComputePipeline,
+        bind_group: &wgpu::BindGroup,
+        groups: [u32; 3],
+        runs: u32,
+    ) -> Result<Measured> {
+        let mut previous = work / self.time(pipeline, bind_group, groups, runs)?;
+        let mut rounds = 1;
+        loop {
+            let rate = work / self.time(pipeline, bind_group, groups, runs)?;
+            rounds += 1;
+            let measured = Measured {
+                rate: rate.max(previous),
+                rounds,
+                spread: (rate - previous).abs() / rate.max(previous),
+            };
+            if measured.settled() || rounds >= MAX_ROUNDS {
+                return Ok(measured);
+            }
+            previous = rate;
+        }
+    }
+
+    /// Keeps the GPU busy with the dispatch for `seconds` (in submissions of a few
+    /// milliseconds, each waited for), so that the rounds start at working clocks.
+    fn settle(
+        &self,
+        pipeline: &wgpu::ComputePipeline,
+        bind_group: &wgpu::BindGroup,
+        groups: [u32; 3],
+        seconds: f64,
+    ) -> Result<()> {
+        let start = std::time::Instant::now();
+        while start.elapsed().as_secs_f64() < seconds {
+            let mut encoder = self.device.create_command_encoder(&Default::default());
+            for _ in 0..8 {
+                let mut pass = encoder.begin_compute_pass(&Default::default());
+                pass.set_pipeline(pipeline);
+                pass.set_bind_group(0, bind_group, &[]);
+                pass.dispatch_workgroups(groups[0], groups[1], groups[2]);
+            }
+            self.queue.submit([encoder.finish()]);
+            self.device
+                .poll(wgpu::PollType::wait_indefinitely())
+                .context("waiting for the GPU")?;
+        }
+        Ok(())
+    }
+}
+
 fn pipeline(device: &wgpu::Device, label: &str, wgsl: &str) -> wgpu::ComputePipeline {
     let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
         label: Some(label),
@@ -285,12 +409,14 @@ fn pipeline(device: &wgpu::Device, label: &str, wgsl: &str) -> wgpu::ComputePipe
 }
 
 /// Measures the fetch and store rates on a `fetch_size` × 4-layer array (the half-resolution
-/// slices of the largest timed viewport) and the bandwidth on a copy of up to 128 MiB.
+/// slices of the largest timed viewport) and the bandwidth on a copy of up to 128 MiB, after
+/// `settle_seconds` of the first fetch test.
 pub fn measure(
     device: &wgpu::Device,
     queue: &wgpu::Queue,
     fetch_size: [u32; 2],
     runs: u32,
+    settle_seconds: f64,
 ) -> Result<Limits> {
     let runs = runs.max(1);
     let bytes = 16 * runs as u64;
@@ -399,12 +525,18 @@ pub fn measure(
             })
         };
         let fetches = texels as f64 * TAPS as f64;
-        let per_pixel = gpu.time(&fetch, &bind_group(&fetch), groups, runs)?;
-        let uniform = gpu.time(&fetch_uniform, &bind_group(&fetch_uniform), groups, runs)?;
+        let per_pixel_group = bind_group(&fetch);
+        if fetch_rates.is_empty() {
+            gpu.settle(&fetch, &per_pixel_group, groups, settle_seconds)?;
+        }
+        let per_pixel = gpu.measure(fetches, &fetch, &per_pixel_group, groups, runs)?;
+        let uniform_group = bind_group(&fetch_uniform);
+        let uniform_rotation =
+            gpu.measure(fetches, &fetch_uniform, &uniform_group, groups, runs)?;
         fetch_rates.push(FetchRate {
             format,
-            per_pixel: fetches / per_pixel,
-            uniform_rotation: fetches / uniform,
+            per_pixel,
+            uniform_rotation,
         });
     }
 
@@ -426,7 +558,7 @@ pub fn measure(
         });
         // One store per invocation (as most passes) and four (as the depth MIP level 1 and
         // the slice-writing passes): the faster is the floor of any pass.
-        let mut fastest = 0.0f64;
+        let mut fastest: Option<Measured> = None;
         for all_layers in [false, true] {
             let store = pipeline(
                 device,
@@ -442,11 +574,21 @@ pub fn measure(
                 }],
             });
             let z = if all_layers { 1 } else { 4 };
-            let seconds = gpu.time(&store, &bind_group, [groups[0], groups[1], z], runs)?;
             // Either dispatch stores every texel once.
-            fastest = fastest.max(texels as f64 / seconds);
+            let m = gpu.measure(
+                texels as f64,
+                &store,
+                &bind_group,
+                [groups[0], groups[1], z],
+                runs,
+            )?;
+            if fastest.is_none_or(|f| m.rate > f.rate) {
+                fastest = Some(m);
+            }
         }
-        store_rates.push((format, fastest));
+        if let Some(m) = fastest {
+            store_rates.push((format, m));
+        }
     }
 
     // Bandwidth: a copy between two buffers larger than any cache.
@@ -485,14 +627,21 @@ pub fn measure(
     } else {
         (max_x, groups.div_ceil(max_x))
     };
-    let seconds = gpu.time(&copy, &bind_group, [gx as u32, gy as u32, 1], runs)?;
+    let bandwidth = gpu.measure(
+        2.0 * copy_bytes as f64,
+        &copy,
+        &bind_group,
+        [gx as u32, gy as u32, 1],
+        runs,
+    )?;
     Ok(Limits {
         fetch_size,
         fetch_radius: radius,
         fetch_rates,
         store_rates,
-        bandwidth: 2.0 * copy_bytes as f64 / seconds,
+        bandwidth,
         copy_bytes,
         runs,
+        settle_seconds,
     })
 }

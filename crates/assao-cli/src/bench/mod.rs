@@ -14,8 +14,9 @@
 //! comparable (effective strength 1, power 1, clamp 1, no fade; ground-truth.md). References
 //! are cached on disk, keyed by scene, resolution, settings and ray or tap count.
 //!
-//! Before the configurations it measures the GPU's limits (`limits`: fetch rates, bandwidth)
-//! for the cost model (`model`); wherever the timer had to create scene inputs or an effect
+//! Before the configurations it measures the GPU's limits (`limits`: fetch rates, store rates,
+//! bandwidth; after `--settle-seconds` of load, each repeated until two rounds agree) for the
+//! cost model (`model`), whose bound a time below 0.9× of it does not trust; wherever the timer had to create scene inputs or an effect
 //! (CPU work that idles the GPU), it runs `--settle-seconds` of untimed frames first.
 //!
 //! Outputs `bench.md`, `bench.csv` and `bench.svg` (GPU time against error, Pareto front
@@ -81,8 +82,9 @@ pub struct BenchArgs {
     /// clocks again (on an H100 those configurations otherwise measured 2-2.5x slow).
     #[arg(long, default_value_t = 2.0)]
     pub settle_seconds: f64,
-    /// Timed runs of each limit microbenchmark (fetch rate per format, bandwidth); the median
-    /// is kept.
+    /// Timed dispatches in each round of a limit microbenchmark (fetch rate per format, store
+    /// rate, bandwidth); a round's median is its result, and rounds repeat until two
+    /// consecutive ones agree within 2 %.
     #[arg(long, default_value_t = 20, value_parser = clap::value_parser!(u32).range(1..))]
     pub limit_runs: u32,
     /// Where the references are cached.
@@ -172,7 +174,7 @@ pub fn bench(args: BenchArgs) -> Result<()> {
     let limits = match sizes.iter().max_by_key(|s| s[0] as u64 * s[1] as u64) {
         Some(&largest) => {
             let [_, half, _] = assao_model::uniforms::sizes(largest);
-            let l = limits::measure(&device, &queue, half, args.limit_runs)
+            let l = limits::measure(&device, &queue, half, args.limit_runs, args.settle_seconds)
                 .context("measuring the fetch rates, store rates and bandwidth")?;
             eprintln!("limits: {l}");
             Some(l)

@@ -38,6 +38,17 @@ pub struct PassCost {
 }
 
 impl PassCost {
+    /// The limit that sets the bound: the largest of the three times.
+    pub fn limited_by(&self) -> &'static str {
+        if self.fetch_s >= self.store_s && self.fetch_s >= self.bytes_s {
+            "fetch rates"
+        } else if self.store_s >= self.bytes_s {
+            "store rates"
+        } else {
+            "memory bandwidth"
+        }
+    }
+
     /// Adds every field of `other` divided by `n` (1: a further step of the pass; the frame
     /// count: one frame's share of a mean).
     fn add_divided(&mut self, other: &PassCost, n: f64) {
@@ -63,6 +74,22 @@ pub struct FrameCost {
 }
 
 impl FrameCost {
+    /// The limit behind the largest share of the frame's bound (each pass's bound counted for
+    /// the limit that sets it).
+    pub fn limited_by(&self) -> &'static str {
+        let mut shares: Vec<(&'static str, f64)> = Vec::new();
+        for (_, c) in &self.passes {
+            match shares.iter_mut().find(|(l, _)| *l == c.limited_by()) {
+                Some((_, s)) => *s += c.bound_s,
+                None => shares.push((c.limited_by(), c.bound_s)),
+            }
+        }
+        shares
+            .into_iter()
+            .max_by(|a, b| a.1.total_cmp(&b.1))
+            .map_or("fetch rates", |(l, _)| l)
+    }
+
     /// The mean of frames with the same passes (one per scene), or `None` for no frame.
     pub fn mean(frames: &[FrameCost]) -> Option<FrameCost> {
         let first = frames.first()?;
@@ -239,7 +266,7 @@ impl Model {
             for t in bindings::render_targets(&step.key) {
                 bytes += texels * storage(t.format).bytes() as f64;
             }
-            let bytes_s = bytes / limits.bandwidth;
+            let bytes_s = bytes / limits.bandwidth.rate;
             let bound_s = fetch_s.max(store_s).max(bytes_s);
             let step_cost = PassCost {
                 fetches,

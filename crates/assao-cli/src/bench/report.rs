@@ -44,11 +44,85 @@ fn timing_at(r: &Row, size: [u32; 2]) -> Option<&Timing> {
     r.timings.iter().find(|t| t.size == size)
 }
 
-/// Bound in ms and measured / bound of a timing.
-fn bound(t: &Timing) -> Option<(f64, f64)> {
+/// Below this multiple of its lower bound a time beats the limits the bound was computed
+/// from, so one of them was measured low: the ratio says nothing and is not printed.
+pub const TRUSTED_RATIO: f64 = 0.9;
+
+/// A measured time set against its lower bound.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Against {
+    /// measured / bound, ≥ [`TRUSTED_RATIO`], from limits that settled.
+    Ratio(f64),
+    /// Why the ratio is not trusted (no commas, quotes or `|`: it is also a CSV field).
+    NotTrusted(String),
+}
+
+impl Against {
+    /// `measured_ms` against `bound_ms`, a bound set mostly by `limited_by`.
+    pub fn new(
+        measured_ms: f64,
+        bound_ms: f64,
+        limited_by: &str,
+        limits: Option<&Limits>,
+    ) -> Against {
+        let unsettled = limits.map(Limits::unsettled).unwrap_or_default();
+        if !unsettled.is_empty() {
+            return Against::NotTrusted(format!(
+                "the rounds of the {} limits never agreed within {:.0} %",
+                unsettled.join(" and "),
+                100.0 * super::limits::AGREEMENT
+            ));
+        }
+        let ratio = measured_ms / bound_ms;
+        if ratio >= TRUSTED_RATIO {
+            Against::Ratio(ratio)
+        } else {
+            Against::NotTrusted(format!(
+                "measured at {ratio:.2}x its bound: faster than the {limited_by} measured in this run allow (a limit measured low)"
+            ))
+        }
+    }
+
+    /// The table cell: "1.23×" or "bound not trusted".
+    fn cell(&self, digits: usize) -> String {
+        match self {
+            Against::Ratio(r) => format!("{r:.digits$}×"),
+            Against::NotTrusted(_) => "bound not trusted".to_owned(),
+        }
+    }
+
+    fn reason(&self) -> Option<&str> {
+        match self {
+            Against::Ratio(_) => None,
+            Against::NotTrusted(why) => Some(why),
+        }
+    }
+}
+
+/// Bound in ms of a timing, and its median against it.
+fn bound(t: &Timing, limits: Option<&Limits>) -> Option<(f64, Against)> {
     let m: &FrameCost = t.model.as_ref()?;
     let ms = m.bound_s * 1e3;
-    Some((ms, t.total.median_ms / ms))
+    Some((
+        ms,
+        Against::new(t.total.median_ms, ms, m.limited_by(), limits),
+    ))
+}
+
+/// Below a table: every bound it did not trust, and why.
+fn untrusted_list(out: &mut String, untrusted: &[(String, String)]) {
+    if untrusted.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        out,
+        "
+Bounds not trusted:
+"
+    );
+    for (what, why) in untrusted {
+        let _ = writeln!(out, "- {what}: {why}.");
+    }
 }
 
 /// Per timed size: what the frames with timestamps around every pass took beyond those
@@ -137,7 +211,10 @@ pub fn csv(meta: &Meta, rows: &[Row]) -> String {
         let timings: Vec<String> = if r.timings.is_empty() {
             vec![",".repeat(TIMING_HEADER.matches(',').count())]
         } else {
-            r.timings.iter().map(timing_columns).collect()
+            r.timings
+                .iter()
+                .map(|t| timing_columns(t, meta.limits.as_ref()))
+                .collect()
         };
         for t in timings {
             let _ = writeln!(out, "{config},{t},{errors}");
@@ -148,18 +225,23 @@ pub fn csv(meta: &Meta, rows: &[Row]) -> String {
 
 /// bench.csv's columns: the configuration, one timing (`timing_columns`), the errors.
 const CONFIG_HEADER: &str = "preset,normals,depth,blur_passes,blur_runs,adaptive_limit";
-const TIMING_HEADER: &str = "width,height,gpu_ms_median,gpu_ms_p10,gpu_ms_p90,gpu_ms_median_every_pass,frames,record_us_median,memory_bytes,passes,bound_ms,ratio_to_bound,fetches_per_px,bytes_per_px,pass_bounds_ms";
+const TIMING_HEADER: &str = "width,height,gpu_ms_median,gpu_ms_p10,gpu_ms_p90,gpu_ms_median_every_pass,frames,record_us_median,memory_bytes,passes,bound_ms,ratio_to_bound,bound_not_trusted,fetches_per_px,bytes_per_px,pass_bounds_ms";
 const ERROR_HEADER: &str = "rmse_vs_converged,max_vs_converged,psnr_vs_converged,rmse_vs_truth,max_vs_truth,psnr_vs_truth,bias_vs_truth";
 
-/// One timing's CSV columns, `width` to `pass_bounds_ms`.
-fn timing_columns(t: &Timing) -> String {
+/// One timing's CSV columns, `width` to `pass_bounds_ms` (`ratio_to_bound` empty and
+/// `bound_not_trusted` the reason where the bound is not trusted).
+fn timing_columns(t: &Timing, limits: Option<&Limits>) -> String {
     let passes: Vec<String> = t
         .passes
         .iter()
         .map(|(p, s)| format!("{}={:.4}", p.name(), s.median_ms))
         .collect();
     let px = t.size[0] as f64 * t.size[1] as f64;
-    let (bound_ms, ratio) = bound(t).unwrap_or((f64::NAN, f64::NAN));
+    let (bound_ms, ratio, untrusted) = match bound(t, limits) {
+        Some((ms, Against::Ratio(r))) => (ms, format!("{r:.2}"), String::new()),
+        Some((ms, Against::NotTrusted(why))) => (ms, String::new(), why),
+        None => (f64::NAN, String::new(), String::new()),
+    };
     let (fetches, bytes, pass_bounds) =
         t.model
             .as_ref()
@@ -175,7 +257,7 @@ fn timing_columns(t: &Timing) -> String {
                 )
             });
     format!(
-        "{},{},{:.4},{:.4},{:.4},{:.4},{},{:.1},{},{},{:.4},{:.2},{:.1},{:.1},{}",
+        "{},{},{:.4},{:.4},{:.4},{:.4},{},{:.1},{},{},{:.4},{},{},{:.1},{:.1},{}",
         t.size[0],
         t.size[1],
         t.total.median_ms,
@@ -188,6 +270,7 @@ fn timing_columns(t: &Timing) -> String {
         passes.join(" "),
         bound_ms,
         ratio,
+        untrusted,
         fetches,
         bytes,
         pass_bounds,
@@ -241,40 +324,41 @@ pub fn markdown(meta: &Meta, rows: &[Row]) -> String {
         let _ = writeln!(out, "## Limits of this GPU (measured in this run)\n");
         let _ = writeln!(
             out,
-            "Point-sampled fetches from a {}x{}x4 2D array, 32 per invocation at the effect's sample-disk offsets scaled to {:.0} texels and rotated per 4x4 pattern and slice (last column: rotated per workgroup instead, the most cache-friendly footprint: an upper bound for layouts that give a wave one rotation; median of {} runs); stores: into a storage texture of the same size, nothing else, the faster of one texel per invocation and four (one per layer; median of {} runs each); bandwidth from a copy of {} MiB between two storage buffers (read + write, median of {} runs).\n",
+            "Point-sampled fetches from a {}x{}x4 2D array, 32 per invocation at the effect's sample-disk offsets scaled to {:.0} texels and rotated per 4x4 pattern and slice (last column: rotated per workgroup instead, the most cache-friendly footprint: an upper bound for layouts that give a wave one rotation); stores: into a storage texture of the same size, nothing else, the faster of one texel per invocation and four (one per layer); bandwidth from a copy of {} MiB between two storage buffers (read + write). The GPU first ran the fetch test for {:.1} s; then each test ran in rounds of {} dispatches (a round's result is their median) until two consecutive rounds agreed within {:.0} % (at most {} rounds): the value is the faster of those two, with the number of rounds and the two rounds' spread. A time below {TRUSTED_RATIO}× its bound beats the limits it was computed from, so its ratio is shown as \"bound not trusted\", with the reason below the table.\n",
             l.fetch_size[0],
             l.fetch_size[1],
             l.fetch_radius,
-            l.runs,
-            l.runs,
             l.copy_bytes >> 20,
-            l.runs
+            l.settle_seconds,
+            l.runs,
+            100.0 * super::limits::AGREEMENT,
+            super::limits::MAX_ROUNDS,
         );
         let _ = writeln!(
             out,
-            "| limit | measured | with one rotation per workgroup |\n|---|---|---|"
+            "| limit | measured (rounds, spread) | with one rotation per workgroup |\n|---|---|---|"
         );
         for r in &l.fetch_rates {
             let _ = writeln!(
                 out,
-                "| {} fetches | {:.3} G/s | {:.3} G/s |",
+                "| {} fetches | {} | {} |",
                 r.format.name(),
-                r.per_pixel * 1e-9,
-                r.uniform_rotation * 1e-9
+                r.per_pixel.describe("G/s", 1e-9),
+                r.uniform_rotation.describe("G/s", 1e-9)
             );
         }
         for (format, rate) in &l.store_rates {
             let _ = writeln!(
                 out,
-                "| {} stores | {:.3} G/s | |",
+                "| {} stores | {} | |",
                 format.name(),
-                rate * 1e-9
+                rate.describe("G/s", 1e-9)
             );
         }
         let _ = writeln!(
             out,
-            "| memory bandwidth | {:.0} GB/s | |\n",
-            l.bandwidth * 1e-9
+            "| memory bandwidth | {} | |\n",
+            l.bandwidth.describe("GB/s", 1e-9)
         );
         let _ = writeln!(
             out,
@@ -304,7 +388,7 @@ pub fn markdown(meta: &Meta, rows: &[Row]) -> String {
         .map(|r| r.timings.iter().map(|t| t.size).collect())
         .unwrap_or_default();
     if !sizes.is_empty() {
-        defaults_table(&mut out, rows, &sizes);
+        defaults_table(&mut out, rows, &sizes, meta.limits.as_ref());
     }
     let _ = writeln!(out, "\n## Every configuration\n");
     let mut header = String::from("| preset | normals | depth | blur (runs) | limit |");
@@ -320,6 +404,7 @@ pub fn markdown(meta: &Meta, rows: &[Row]) -> String {
     header.push_str(" record µs | memory MiB | RMSE vs converged | RMSE vs truth | max vs truth |");
     rule.push_str("---|---|---|---|---|");
     let _ = writeln!(out, "{header}\n{rule}");
+    let mut untrusted = Vec::new();
     for r in rows {
         let c = &r.config;
         let mut line = format!(
@@ -339,9 +424,15 @@ pub fn markdown(meta: &Meta, rows: &[Row]) -> String {
             );
         }
         for t in &r.timings {
-            match bound(t) {
-                Some((ms, ratio)) => {
-                    let _ = write!(line, " {ms:.3} ({ratio:.1}×) |");
+            match bound(t, meta.limits.as_ref()) {
+                Some((ms, against)) => {
+                    let _ = write!(line, " {ms:.3} ({}) |", against.cell(1));
+                    if let Some(why) = against.reason() {
+                        untrusted.push((
+                            format!("{} {}x{}", r.config.name(), t.size[0], t.size[1]),
+                            why.to_owned(),
+                        ));
+                    }
                 }
                 None => line.push_str(" – |"),
             }
@@ -361,6 +452,7 @@ pub fn markdown(meta: &Meta, rows: &[Row]) -> String {
         );
         let _ = writeln!(out, "{line}");
     }
+    untrusted_list(&mut out, &untrusted);
     let _ = writeln!(
         out,
         "\n## Per pass at the defaults: measured and modelled\n"
@@ -396,6 +488,7 @@ pub fn markdown(meta: &Meta, rows: &[Row]) -> String {
                 out,
                 "| pass | GPU ms (median) | fetches / px | stores / px | bytes / px | fetch bound ms | store bound ms | byte bound ms | bound ms | × bound |\n|---|---|---|---|---|---|---|---|---|---|"
             );
+            let mut untrusted = Vec::new();
             for (pass, spread) in &t.passes {
                 let c = t
                     .model
@@ -404,9 +497,15 @@ pub fn markdown(meta: &Meta, rows: &[Row]) -> String {
                     .map(|(_, c)| *c);
                 match c {
                     Some(c) => {
+                        let against = Against::new(
+                            spread.median_ms,
+                            c.bound_s * 1e3,
+                            c.limited_by(),
+                            meta.limits.as_ref(),
+                        );
                         let _ = writeln!(
                             out,
-                            "| {} | {:.4} | {:.1} | {:.2} | {:.1} | {:.4} | {:.4} | {:.4} | {:.4} | {:.1} |",
+                            "| {} | {:.4} | {:.1} | {:.2} | {:.1} | {:.4} | {:.4} | {:.4} | {:.4} | {} |",
                             pass.name(),
                             spread.median_ms,
                             c.fetches / px,
@@ -416,8 +515,11 @@ pub fn markdown(meta: &Meta, rows: &[Row]) -> String {
                             c.store_s * 1e3,
                             c.bytes_s * 1e3,
                             c.bound_s * 1e3,
-                            spread.median_ms / (c.bound_s * 1e3)
+                            against.cell(1)
                         );
+                        if let Some(why) = against.reason() {
+                            untrusted.push((pass.name().to_owned(), why.to_owned()));
+                        }
                     }
                     None => {
                         let _ = writeln!(
@@ -429,6 +531,7 @@ pub fn markdown(meta: &Meta, rows: &[Row]) -> String {
                     }
                 }
             }
+            untrusted_list(&mut out, &untrusted);
             let _ = writeln!(out);
         }
     }
@@ -439,7 +542,7 @@ pub fn markdown(meta: &Meta, rows: &[Row]) -> String {
 /// of the same preset and normal source in brackets, the ratio to the bound, the smallest
 /// size's time as a share of the largest's and the recording time: the summary a
 /// performance table quotes.
-fn defaults_table(out: &mut String, rows: &[Row], sizes: &[[u32; 2]]) {
+fn defaults_table(out: &mut String, rows: &[Row], sizes: &[[u32; 2]], limits: Option<&Limits>) {
     let (first, last) = (sizes[0], sizes[sizes.len() - 1]);
     let _ = writeln!(out, "\n## At each preset's defaults\n");
     let _ = writeln!(
@@ -462,6 +565,7 @@ fn defaults_table(out: &mut String, rows: &[Row], sizes: &[[u32; 2]]) {
         "{header} {}x{} / {}x{} | record µs |\n{rule}---|---|",
         first[0], first[1], last[0], last[1]
     );
+    let mut untrusted = Vec::new();
     for r in rows
         .iter()
         .filter(at_defaults)
@@ -491,9 +595,21 @@ fn defaults_table(out: &mut String, rows: &[Row], sizes: &[[u32; 2]]) {
             }
         }
         for &size in sizes {
-            match timing_at(r, size).and_then(bound) {
-                Some((_, ratio)) => {
-                    let _ = write!(line, " {ratio:.2} |");
+            match timing_at(r, size).and_then(|t| bound(t, limits)) {
+                Some((_, against)) => {
+                    let _ = write!(line, " {} |", against.cell(2));
+                    if let Some(why) = against.reason() {
+                        untrusted.push((
+                            format!(
+                                "{} {} {}x{}",
+                                c.preset.name,
+                                normals_name(c.supplied_normals),
+                                size[0],
+                                size[1]
+                            ),
+                            why.to_owned(),
+                        ));
+                    }
                 }
                 None => line.push_str(" – |"),
             }
@@ -505,6 +621,7 @@ fn defaults_table(out: &mut String, rows: &[Row], sizes: &[[u32; 2]]) {
         let record = timing_at(r, last).map_or("–".into(), |t| format!("{:.1}", t.record_us));
         let _ = writeln!(out, "{line} {share} | {record} |");
     }
+    untrusted_list(out, &untrusted);
 }
 
 pub fn write(dir: &Path, meta: &Meta, rows: &[Row]) -> Result<()> {
@@ -526,6 +643,69 @@ mod tests {
     use super::*;
     use assao_runtime::Pass;
 
+    fn limits(spread: f64) -> Limits {
+        let m = |rate| super::super::limits::Measured {
+            rate,
+            rounds: 3,
+            spread,
+        };
+        Limits {
+            fetch_size: [8, 8],
+            fetch_radius: 2.0,
+            fetch_rates: vec![super::super::limits::FetchRate {
+                format: super::super::limits::FetchFormat::R32Float,
+                per_pixel: m(1e9),
+                uniform_rotation: m(2e9),
+            }],
+            store_rates: vec![(super::super::limits::FetchFormat::R16Float, m(1e9))],
+            bandwidth: m(1e12),
+            copy_bytes: 1 << 20,
+            runs: 5,
+            settle_seconds: 1.0,
+        }
+    }
+
+    #[test]
+    fn a_time_below_nine_tenths_of_its_bound_is_not_given_a_ratio() {
+        let settled = limits(0.01);
+        assert_eq!(
+            Against::new(1.2, 1.0, "fetch rates", Some(&settled)),
+            Against::Ratio(1.2)
+        );
+        assert_eq!(
+            Against::new(0.9, 1.0, "fetch rates", Some(&settled)),
+            Against::Ratio(0.9)
+        );
+        let fast = Against::new(0.55, 1.0, "fetch rates", Some(&settled));
+        let why = fast.reason().expect("not trusted");
+        assert!(
+            why.contains("0.55x") && why.contains("fetch rates"),
+            "{why}"
+        );
+        assert_eq!(fast.cell(2), "bound not trusted");
+        // A CSV field: no commas, quotes or bars.
+        assert!(!why.contains([',', '"', '|']), "{why}");
+        // A NaN ratio (no bound) is not a trusted one either.
+        assert!(Against::new(1.0, f64::NAN, "store rates", None)
+            .reason()
+            .is_some());
+    }
+
+    #[test]
+    fn limits_whose_rounds_never_agreed_trust_no_bound() {
+        let unsettled = limits(0.05);
+        let against = Against::new(2.0, 1.0, "fetch rates", Some(&unsettled));
+        let why = against.reason().expect("not trusted");
+        assert!(
+            why.contains("r32float fetches")
+                && why.contains("r16float stores")
+                && why.contains("memory bandwidth")
+                && why.contains("never agreed"),
+            "{why}"
+        );
+        assert!(!why.contains([',', '"', '|']), "{why}");
+    }
+
     #[test]
     fn a_timing_fills_exactly_the_timing_header_columns() {
         let timing = Timing {
@@ -542,7 +722,7 @@ mod tests {
             model: None,
         };
         assert_eq!(
-            timing_columns(&timing).matches(',').count(),
+            timing_columns(&timing, None).matches(',').count(),
             TIMING_HEADER.matches(',').count()
         );
     }
@@ -593,7 +773,7 @@ mod tests {
             })
             .collect();
         let mut out = String::new();
-        defaults_table(&mut out, &rows, &sizes);
+        defaults_table(&mut out, &rows, &sizes, None);
         let lines: Vec<&str> = out.lines().filter(|l| l.starts_with("| ")).collect();
         // The header and one line per preset and normal source.
         assert_eq!(lines.len(), 1 + 5 * 2, "{out}");
