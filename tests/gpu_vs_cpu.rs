@@ -56,12 +56,13 @@
 mod common;
 
 use assao_model::bindings::slice_normals_in;
-use assao_model::{NormalSource, Stage};
+use assao_model::{Features, NormalSource, PassKey, Stage};
 use assao_reference::oracle::{self, Intermediates};
 use assao_reference::scene::{
     encode_normal_unorm8, DepthConvention, FarPlane, Handedness, Scene, ZRange,
 };
-use assao_runtime::{Effect, EffectDesc, Frame, NormalsInput, Pass, Preset};
+use assao_runtime::shaders::embedded_wgsl;
+use assao_runtime::{Effect, EffectDesc, Frame, NormalsInput, Pass, Preset, ShaderSource};
 use common::compare::{compare, f16_rounding, Tolerance, AO, BILINEAR, NORMALS, OUTPUT};
 use common::{gpu, read_ao, texture_of};
 
@@ -152,6 +153,7 @@ fn run_case(case: &Case) -> Vec<String> {
     let desc = EffectDesc {
         depth_precision: case.depth,
         stage: case.stage,
+        shaders: shaders_for(&case.preset, case.depth),
         ..Default::default()
     };
     let mut effect = Effect::new(&g.device, &g.queue, desc.clone()).expect("effect");
@@ -481,6 +483,81 @@ fn cases() -> Vec<Case> {
         }
     }
     out
+}
+
+/// The embedded modules for the built-in presets; for a variant (a feature of
+/// [`Features::VARIANTS`] on), its modules rendered from the templates and validated.
+/// Both stages' (a fragment case also runs the compute path).
+fn shaders_for(preset: &Preset, depth: assao_runtime::DepthPrecision) -> ShaderSource {
+    let mut keys: Vec<PassKey> = Vec::new();
+    for normals in [NormalSource::Supplied, NormalSource::Reconstructed] {
+        let permutation = preset.try_permutation(normals, depth).expect("valid");
+        for stage in Stage::ALL {
+            keys.extend(permutation.pass_keys(*stage));
+        }
+    }
+    if keys.iter().all(|k| embedded_wgsl(&k.slug()).is_some()) {
+        return ShaderSource::Embedded;
+    }
+    let templates = assao_compiler::TemplateSet::embedded().unwrap();
+    let modules = keys
+        .iter()
+        .map(|k| {
+            let rendered = assao_compiler::render(&templates, k).unwrap();
+            assao_compiler::parse_and_validate(k, &rendered).unwrap_or_else(|e| panic!("{e}"));
+            (k.slug(), rendered.text)
+        })
+        .collect();
+    ShaderSource::Modules(std::sync::Arc::new(modules))
+}
+
+/// Each built-in preset with `variant` on: both stages and normal sources, on the scenes whose
+/// border the variant changes most (open floors and planes reaching the image's edges).
+fn variant_cases(variant: Features) -> Vec<Case> {
+    let scenes: Vec<Scene> = ["ball_on_floor", "oblique_plane", "stairs"]
+        .iter()
+        .map(|n| Scene::builtin_named(n).expect("built-in scene"))
+        .collect();
+    let mut out = Vec::new();
+    let mut k = 0;
+    for mut preset in Preset::builtin() {
+        preset.features |= variant;
+        preset.name = format!("{}+{}", preset.name, variant.slug());
+        for (stage, supplied, size) in [
+            (Stage::Compute, true, [67, 45]),
+            (Stage::Compute, false, [64, 48]),
+            (Stage::Fragment, true, [45, 67]),
+            (Stage::Fragment, false, [33, 19]),
+        ] {
+            out.push(Case {
+                preset: preset.clone(),
+                scene: scenes[k % scenes.len()].clone(),
+                size,
+                supplied,
+                conv: DepthConvention::default(),
+                scissor: None,
+                depth: assao_runtime::DepthPrecision::F32,
+                stage,
+            });
+            k += 1;
+        }
+    }
+    out
+}
+
+fn run_cases(cases: &[Case]) {
+    let failures: Vec<String> = cases.iter().flat_map(run_case).collect();
+    assert!(
+        failures.is_empty(),
+        "{} failures:\n{}",
+        failures.len(),
+        failures.join("\n")
+    );
+}
+
+#[test]
+fn skipping_offscreen_taps_matches_cpu() {
+    run_cases(&variant_cases(Features::SKIP_OFFSCREEN));
 }
 
 fn run_preset(name: &str) {

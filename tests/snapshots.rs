@@ -1,11 +1,12 @@
 //! Snapshots of generated shaders (text only): the WGSL of every module of the default bundle
 //! (compute and fragment stage), and every other text target of each preset's modules for the
-//! article's profile (supplied normals, f32 depth). The key is in each snapshot's metadata. After the assertions, any
+//! article's profile (supplied normals, f32 depth), and the WGSL of the modules each variant
+//! (`Features::VARIANTS`) changes in each preset. The key is in each snapshot's metadata. After the assertions, any
 //! `.snap` file not produced here fails the test (`--unreferenced=reject` semantics without
 //! needing cargo-insta in CI).
 
 use assao_compiler::{compile, Emitted, Target, TemplateSet};
-use assao_model::{DepthPrecision, NormalSource, PassKey, Preset, Stage};
+use assao_model::{DepthPrecision, Features, NormalSource, PassKey, Preset, Stage};
 use insta::internals::Content;
 use std::collections::BTreeSet;
 
@@ -42,6 +43,20 @@ fn generated_shaders_match_their_snapshots() {
                         }
                     }
                 }
+            }
+        }
+    }
+    // Each variant (off in every built-in preset) on each preset: the modules it changes, in
+    // WGSL, supplied normals, f32 depth.
+    for variant in Features::VARIANTS.iter() {
+        for p in &presets {
+            let mut preset = p.clone();
+            preset.features |= variant;
+            for &stage in Stage::ALL {
+                let permutation = preset
+                    .try_permutation(NormalSource::Supplied, DepthPrecision::F32)
+                    .unwrap();
+                all.extend(permutation.pass_keys(stage));
             }
         }
     }

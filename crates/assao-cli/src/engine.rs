@@ -110,7 +110,7 @@ fn pass_keys_for(preset: &Preset) -> Result<Vec<PassKey>> {
 /// The modules for `keys`: the embedded ones where they cover them (the built-in presets),
 /// else every module rendered from the built-in templates and validated by naga, so that a
 /// custom preset runs without a bundle.
-fn shaders_for(keys: &[PassKey]) -> Result<ShaderSource> {
+pub(crate) fn shaders_for(keys: &[PassKey]) -> Result<ShaderSource> {
     if keys
         .iter()
         .all(|k| shaders::embedded_wgsl(&k.slug()).is_some())

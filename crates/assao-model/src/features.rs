@@ -27,6 +27,12 @@ bitflags! {
         const ADAPTIVE = 1 << 8;
         /// The base pass and importance map passes that feed [`Features::ADAPTIVE`] (§6.1–6.3).
         const IMPORTANCE_MAP = 1 << 9;
+        /// Border handling: a tap side whose sample leaves the viewport is skipped (weight 0,
+        /// so the taps on screen are renormalised) instead of reading the edge texel at the
+        /// sample's own ray, the original's clamp, which puts an occluder beyond the edge of
+        /// a receding surface. Not part of the original: a variant, off in every built-in
+        /// preset.
+        const SKIP_OFFSCREEN = 1 << 10;
     }
 }
 
@@ -44,7 +50,12 @@ impl Features {
         (Features::SMART_APPLY, "sapply", "smart_apply"),
         (Features::ADAPTIVE, "adaptive", "adaptive"),
         (Features::IMPORTANCE_MAP, "imap", "importance_map"),
+        (Features::SKIP_OFFSCREEN, "offskip", "skip_offscreen_taps"),
     ];
+
+    /// The variants (not in the original ASSAO): a preset file may leave them out, which
+    /// means off; the original's features must all be listed.
+    pub const VARIANTS: Features = Features::SKIP_OFFSCREEN;
 
     /// Canonical text: stable names joined by `-` in bit order, or `none`.
     pub fn slug(self) -> String {

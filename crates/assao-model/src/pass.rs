@@ -242,7 +242,8 @@ impl Pass {
             Pass::AdaptiveBase => Reads {
                 features: Features::HALO_REDUCTION
                     .union(Features::DEPTH_MIPS)
-                    .union(Features::NORMAL_EDGES),
+                    .union(Features::NORMAL_EDGES)
+                    .union(Features::SKIP_OFFSCREEN),
                 normals: true,
                 ..none
             },
@@ -254,7 +255,8 @@ impl Pass {
                     .union(Features::DEPTH_EDGES)
                     .union(Features::NORMAL_EDGES)
                     .union(Features::DETAIL_AO)
-                    .union(Features::ADAPTIVE),
+                    .union(Features::ADAPTIVE)
+                    .union(Features::SKIP_OFFSCREEN),
                 normals: true,
                 ..none
             },

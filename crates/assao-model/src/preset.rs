@@ -206,7 +206,7 @@ impl Preset {
         for (flag, _, field) in Features::TABLE {
             match patch.get(field) {
                 Some(on) => features.set(*flag, on),
-                None if base.is_none() => {
+                None if base.is_none() && !Features::VARIANTS.contains(*flag) => {
                     return Err(located(
                         &format!("features.{field}"),
                         "missing (list every feature, or start from `base`)".into(),

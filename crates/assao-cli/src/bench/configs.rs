@@ -1,5 +1,6 @@
 //! The configurations `assao bench` measures.
 
+use assao_model::Features;
 use assao_runtime::{DepthPrecision, Preset, Settings};
 
 /// One point of the speed/error plot.
@@ -53,14 +54,43 @@ pub fn normals_name(supplied: bool) -> &'static str {
     }
 }
 
+/// The variants the bench measures beside the original permutations, each on its own.
+pub const VARIANTS: [Features; 1] = [Features::SKIP_OFFSCREEN];
+
+/// A built-in preset with `variant` on, named `<preset>+<variant slug>`.
+pub fn variant_of(preset: &Preset, variant: Features) -> Preset {
+    let mut p = preset.clone();
+    p.features |= variant;
+    p.name = format!("{}+{}", preset.name, variant.slug());
+    p
+}
+
+/// The built-in preset a configuration's preset is, or is a variant of.
+pub fn base_name(name: &str) -> &str {
+    name.split('+').next().unwrap_or(name)
+}
+
 /// Every preset × blur passes 0..=6 × normals, plus Highest's adaptive limit 0.1..=1.0 at its
 /// default blur, with f32 depth storage; and, with `f16`, every preset's defaults with f16
-/// depth storage. `quick`: every preset at its defaults × normals (× f32, f16). The defaults
-/// come first, so an interrupted run has measured them.
+/// depth storage; and every preset's defaults with each of [`VARIANTS`] (f32). `quick`: every
+/// preset and variant at its defaults × normals (× f32, f16). The defaults come first, so an
+/// interrupted run has measured them.
 pub fn all(quick: bool, f16: bool) -> Vec<Config> {
     let mut defaults = Vec::new();
+    let mut variants = Vec::new();
     let mut sweeps = Vec::new();
     for preset in Preset::builtin() {
+        for supplied_normals in [true, false] {
+            for variant in VARIANTS {
+                let preset = variant_of(&preset, variant);
+                variants.push(Config {
+                    settings: preset.settings,
+                    preset,
+                    supplied_normals,
+                    depth: DepthPrecision::F32,
+                });
+            }
+        }
         for supplied_normals in [true, false] {
             let config = |settings: Settings| Config {
                 preset: preset.clone(),
@@ -96,6 +126,7 @@ pub fn all(quick: bool, f16: bool) -> Vec<Config> {
             }
         }
     }
+    defaults.extend(variants);
     defaults.extend(sweeps);
     defaults
 }
@@ -108,7 +139,7 @@ pub fn only_presets(configs: Vec<Config>, names: &[String]) -> Vec<Config> {
     }
     configs
         .into_iter()
-        .filter(|c| names.iter().any(|n| n.trim() == c.preset.name))
+        .filter(|c| names.iter().any(|n| n.trim() == base_name(&c.preset.name)))
         .collect()
 }
 
@@ -135,10 +166,12 @@ mod tests {
         assert_eq!(only_presets(all.clone(), &[]).len(), all.len());
         let some = only_presets(all, &["highest".into(), "lowest".into()]);
         let names: Vec<&str> = some.iter().map(|c| c.preset.name.as_str()).collect();
-        // Two presets × two normal sources × two depth precisions, Lowest first.
-        assert_eq!(names.len(), 8);
+        // Two presets × two normal sources × two depth precisions, Lowest first; then each
+        // variant of the two at f32.
+        assert_eq!(names.len(), 8 + 4 * VARIANTS.len());
         assert!(names[..4].iter().all(|n| *n == "lowest"));
-        assert!(names[4..].iter().all(|n| *n == "highest"));
+        assert!(names[4..8].iter().all(|n| *n == "highest"));
+        assert!(names[8..].iter().all(|n| base_name(n) != *n), "{names:?}");
         assert!(check_presets(&["highest".into(), " lowest".into()]).is_ok());
         let err = check_presets(&["low".into(), "ultra".into()])
             .unwrap_err()

@@ -22,7 +22,17 @@ fn effective_radius(preset: &Preset, settings: &Settings) -> f64 {
 
 struct SceneData {
     render: Render,
+    /// The interior: not sky, `--border` pixels or more from every edge.
     mask: Vec<bool>,
+    /// The border band: not sky, fewer than `--border` pixels from an edge.
+    band: Vec<bool>,
+}
+
+/// Which pixels a statistic pools.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Region {
+    Interior,
+    Border,
 }
 
 /// (scene index, preset name, normals supplied).
@@ -99,7 +109,8 @@ impl References {
             .map(|s| {
                 let render = s.render(size, DepthConvention::default());
                 let mask = metrics::valid_mask(&render.view_depth, size, args.border);
-                SceneData { render, mask }
+                let band = metrics::border_mask(&render.view_depth, size, args.border);
+                SceneData { render, mask, band }
             })
             .collect();
         let mut presets: BTreeMap<String, Preset> = BTreeMap::new();
@@ -224,24 +235,27 @@ impl References {
         })
     }
 
-    fn pooled(&self, pick: impl Fn(usize) -> (Vec<f32>, Vec<f32>)) -> Stats {
+    fn pooled(&self, region: Region, pick: impl Fn(usize) -> (Vec<f32>, Vec<f32>)) -> Stats {
         let (mut a, mut b, mut mask) = (Vec::new(), Vec::new(), Vec::new());
         for (i, scene) in self.scenes.iter().enumerate() {
             let (x, y) = pick(i);
             a.extend(x);
             b.extend(y);
-            mask.extend(&scene.mask);
+            mask.extend(match region {
+                Region::Interior => &scene.mask,
+                Region::Border => &scene.band,
+            });
         }
         metrics::compare(&a, &b, &mask).expect("equal lengths by construction")
     }
 
     /// Converged estimator against visibility, per preset and normal source: the estimator's
-    /// own bias, pooled over the scenes.
+    /// own bias, pooled over the scenes' interiors.
     pub fn model_bias(&self) -> Vec<(String, bool, Stats)> {
         let mut out = Vec::new();
         for (name, r) in &self.radius {
             for supplied in [true, false] {
-                let stats = self.pooled(|i| {
+                let stats = self.pooled(Region::Interior, |i| {
                     (
                         self.converged[&(i, name.clone(), supplied)].clone(),
                         self.truth[&(i, *r)].clone(),
@@ -254,13 +268,17 @@ impl References {
     }
 }
 
-/// A configuration's errors, pooled over the scenes.
+/// A configuration's errors, pooled over the scenes: over their interiors, and over their
+/// border bands apart.
 #[derive(Clone, Debug)]
 pub struct Errors {
     /// Against the converged estimator: sampling error.
     pub vs_converged: Stats,
     /// Against ray-traced visibility: model bias plus sampling error.
     pub vs_truth: Stats,
+    /// The same two over the border band.
+    pub border_vs_converged: Stats,
+    pub border_vs_truth: Stats,
 }
 
 /// Runs the configuration on the GPU at the error size on every scene (comparable settings)
@@ -289,16 +307,24 @@ pub fn measure(
     }
     let name = config.preset.name.clone();
     let r = refs.radius[&name];
-    let vs_converged = refs.pooled(|i| {
-        (
-            outputs[i].clone(),
-            refs.converged[&(i, name.clone(), config.supplied_normals)].clone(),
-        )
-    });
-    let vs_truth = refs.pooled(|i| (outputs[i].clone(), refs.truth[&(i, r)].clone()));
+    let vs_converged = |region| {
+        refs.pooled(region, |i| {
+            (
+                outputs[i].clone(),
+                refs.converged[&(i, name.clone(), config.supplied_normals)].clone(),
+            )
+        })
+    };
+    let vs_truth = |region| {
+        refs.pooled(region, |i| {
+            (outputs[i].clone(), refs.truth[&(i, r)].clone())
+        })
+    };
     Ok(Errors {
-        vs_converged,
-        vs_truth,
+        vs_converged: vs_converged(Region::Interior),
+        vs_truth: vs_truth(Region::Interior),
+        border_vs_converged: vs_converged(Region::Border),
+        border_vs_truth: vs_truth(Region::Border),
     })
 }
 

@@ -164,6 +164,22 @@ pub fn bench(args: BenchArgs) -> Result<()> {
         args.frames
     );
 
+    // The compute modules of every configuration: embedded for the built-in presets, rendered
+    // and validated here for the variants.
+    let mut keys = Vec::new();
+    for c in &configs {
+        for normals in [
+            assao_model::NormalSource::Supplied,
+            assao_model::NormalSource::Reconstructed,
+        ] {
+            let permutation = c.preset.try_permutation(normals, c.depth)?;
+            keys.extend(permutation.pass_keys(assao_model::Stage::Compute));
+        }
+    }
+    keys.sort();
+    keys.dedup();
+    let shaders = crate::engine::shaders_for(&keys)?;
+
     let references = errors::References::build(&scenes, &configs, error_size, &args)
         .context("building the reference images")?;
     eprintln!(
@@ -194,7 +210,7 @@ pub fn bench(args: BenchArgs) -> Result<()> {
     };
     let mut model = model::Model::new()?;
     let mut rows = Vec::new();
-    let mut timer = timing::Timer::new(&device, &queue, args.settle_seconds)?;
+    let mut timer = timing::Timer::new(&device, &queue, args.settle_seconds, shaders.clone())?;
     let mut error_effects = std::collections::HashMap::new();
     for (c, config) in configs.iter().enumerate() {
         let error_effect = match error_effects.entry(config.depth) {
@@ -202,6 +218,7 @@ pub fn bench(args: BenchArgs) -> Result<()> {
             std::collections::hash_map::Entry::Vacant(e) => {
                 let desc = assao_runtime::EffectDesc {
                     depth_precision: config.depth,
+                    shaders: shaders.clone(),
                     ..Default::default()
                 };
                 e.insert(assao_runtime::Effect::new(&device, &queue, desc)?)

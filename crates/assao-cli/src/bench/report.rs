@@ -109,19 +109,22 @@ fn bound(t: &Timing, limits: Option<&Limits>) -> Option<(f64, Against)> {
     ))
 }
 
-/// Below a table: every bound it did not trust, and why.
+/// Below a table: every bound it did not trust, grouped by the reason (in the order of
+/// first appearance).
 fn untrusted_list(out: &mut String, untrusted: &[(String, String)]) {
     if untrusted.is_empty() {
         return;
     }
-    let _ = writeln!(
-        out,
-        "
-Bounds not trusted:
-"
-    );
+    let mut reasons: Vec<(&str, Vec<&str>)> = Vec::new();
     for (what, why) in untrusted {
-        let _ = writeln!(out, "- {what}: {why}.");
+        match reasons.iter_mut().find(|(r, _)| r == why) {
+            Some((_, whats)) => whats.push(what),
+            None => reasons.push((why, vec![what])),
+        }
+    }
+    let _ = writeln!(out, "\nBounds not trusted:\n");
+    for (why, whats) in reasons {
+        let _ = writeln!(out, "- {}: {why}.", whats.join(", "));
     }
 }
 
@@ -198,7 +201,7 @@ pub fn csv(meta: &Meta, rows: &[Row]) -> String {
         );
         let e = &r.errors;
         let errors = format!(
-            "{:.5},{:.5},{:.2},{:.5},{:.5},{:.2},{:.5}",
+            "{:.5},{:.5},{:.2},{:.5},{:.5},{:.2},{:.5},{:.5},{:.5},{:.5},{:.5}",
             e.vs_converged.rmse,
             e.vs_converged.max_abs,
             e.vs_converged.psnr_db,
@@ -206,6 +209,10 @@ pub fn csv(meta: &Meta, rows: &[Row]) -> String {
             e.vs_truth.max_abs,
             e.vs_truth.psnr_db,
             e.vs_truth.mean_signed,
+            e.border_vs_converged.rmse,
+            e.border_vs_truth.rmse,
+            e.border_vs_truth.max_abs,
+            e.border_vs_truth.mean_signed,
         );
         // Errors only: the timing columns empty.
         let timings: Vec<String> = if r.timings.is_empty() {
@@ -226,7 +233,7 @@ pub fn csv(meta: &Meta, rows: &[Row]) -> String {
 /// bench.csv's columns: the configuration, one timing (`timing_columns`), the errors.
 const CONFIG_HEADER: &str = "preset,normals,depth,blur_passes,blur_runs,adaptive_limit";
 const TIMING_HEADER: &str = "width,height,gpu_ms_median,gpu_ms_p10,gpu_ms_p90,gpu_ms_median_every_pass,frames,record_us_median,memory_bytes,passes,bound_ms,ratio_to_bound,bound_not_trusted,fetches_per_px,bytes_per_px,pass_bounds_ms";
-const ERROR_HEADER: &str = "rmse_vs_converged,max_vs_converged,psnr_vs_converged,rmse_vs_truth,max_vs_truth,psnr_vs_truth,bias_vs_truth";
+const ERROR_HEADER: &str = "rmse_vs_converged,max_vs_converged,psnr_vs_converged,rmse_vs_truth,max_vs_truth,psnr_vs_truth,bias_vs_truth,border_rmse_vs_converged,border_rmse_vs_truth,border_max_vs_truth,border_bias_vs_truth";
 
 /// One timing's CSV columns, `width` to `pass_bounds_ms` (`ratio_to_bound` empty and
 /// `bound_not_trusted` the reason where the bound is not trusted).
@@ -310,7 +317,7 @@ pub fn markdown(meta: &Meta, rows: &[Row]) -> String {
     }
     let _ = writeln!(
         out,
-        "- Errors at {}x{} on the same scenes, valid pixels only (sky excluded, {} px border excluded), pooled: against the converged estimator ({} taps, full resolution, no blur, f32) = sampling error, and against ray-traced radius-limited visibility ({} stratified rays per pixel) = model bias + sampling error. Both with the settings that make the second comparable: effective strength 1, power 1, clamp 1, no fade (ground-truth.md).",
+        "- Errors at {}x{} on the same scenes, sky excluded, pooled over the interior (pixels at least {} px from every edge; every error column not marked border) and, apart, over the border band (the rest): the border is where a kernel leaves the screen. Errors against the converged estimator ({} taps, full resolution, no blur, f32) = sampling error, and against ray-traced radius-limited visibility ({} stratified rays per pixel) = model bias + sampling error. Both with the settings that make the second comparable: effective strength 1, power 1, clamp 1, no fade (ground-truth.md).",
         meta.error_size[0], meta.error_size[1], meta.border, meta.taps, meta.rays
     );
     let _ = writeln!(
@@ -390,6 +397,7 @@ pub fn markdown(meta: &Meta, rows: &[Row]) -> String {
     if !sizes.is_empty() {
         defaults_table(&mut out, rows, &sizes, meta.limits.as_ref());
     }
+    border_table(&mut out, meta, rows);
     let _ = writeln!(out, "\n## Every configuration\n");
     let mut header = String::from("| preset | normals | depth | blur (runs) | limit |");
     let mut rule = String::from("|---|---|---|---|---|");
@@ -401,8 +409,8 @@ pub fn markdown(meta: &Meta, rows: &[Row]) -> String {
         let _ = write!(header, " bound ms (× bound) {}x{} |", s[0], s[1]);
         rule.push_str("---|");
     }
-    header.push_str(" record µs | memory MiB | RMSE vs converged | RMSE vs truth | max vs truth |");
-    rule.push_str("---|---|---|---|---|");
+    header.push_str(" record µs | memory MiB | RMSE vs converged | RMSE vs truth | max vs truth | border: RMSE vs converged | border: RMSE vs truth |");
+    rule.push_str("---|---|---|---|---|---|---|");
     let _ = writeln!(out, "{header}\n{rule}");
     let mut untrusted = Vec::new();
     for r in rows {
@@ -440,7 +448,7 @@ pub fn markdown(meta: &Meta, rows: &[Row]) -> String {
         let last = r.timings.last();
         let _ = write!(
             line,
-            " {} | {} | {:.4} | {:.4} | {:.3} |",
+            " {} | {} | {:.4} | {:.4} | {:.3} | {:.4} | {:.4} |",
             last.map_or("–".into(), |t| format!("{:.1}", t.record_us)),
             last.map_or("–".into(), |t| format!(
                 "{:.1}",
@@ -448,7 +456,9 @@ pub fn markdown(meta: &Meta, rows: &[Row]) -> String {
             )),
             r.errors.vs_converged.rmse,
             r.errors.vs_truth.rmse,
-            r.errors.vs_truth.max_abs
+            r.errors.vs_truth.max_abs,
+            r.errors.border_vs_converged.rmse,
+            r.errors.border_vs_truth.rmse,
         );
         let _ = writeln!(out, "{line}");
     }
@@ -536,6 +546,45 @@ pub fn markdown(meta: &Meta, rows: &[Row]) -> String {
         }
     }
     out
+}
+
+/// "The image border": at each preset's defaults (f32), the error against visibility in the
+/// interior and in the border band, with the band's mean signed error (negative: darker than
+/// visibility, occluders invented beyond the edge) and the time at the largest size: how the
+/// border handling variants compare with the original's clamp.
+fn border_table(out: &mut String, meta: &Meta, rows: &[Row]) {
+    let _ = writeln!(out, "\n## The image border\n");
+    let _ = writeln!(
+        out,
+        "RMSE against ray-traced visibility at each preset's defaults (f32), in the interior and in the {} px border band, where taps leave the screen; the band's mean signed error (negative: darker than visibility); the GPU time at the largest timed size.\n",
+        meta.border
+    );
+    let _ = writeln!(
+        out,
+        "| preset | normals | interior RMSE | border RMSE | border mean signed | border RMSE vs converged | GPU ms |\n|---|---|---|---|---|---|---|"
+    );
+    for r in rows
+        .iter()
+        .filter(at_defaults)
+        .filter(|r| r.config.depth == assao_runtime::DepthPrecision::F32)
+    {
+        let e = &r.errors;
+        let ms = r
+            .timings
+            .iter()
+            .max_by_key(|t| t.size[0] as u64 * t.size[1] as u64)
+            .map_or("–".into(), |t| format!("{:.3}", t.total.median_ms));
+        let _ = writeln!(
+            out,
+            "| {} | {} | {:.4} | {:.4} | {:+.4} | {:.4} | {ms} |",
+            r.config.preset.name,
+            normals_name(r.config.supplied_normals),
+            e.vs_truth.rmse,
+            e.border_vs_truth.rmse,
+            e.border_vs_truth.mean_signed,
+            e.border_vs_converged.rmse,
+        );
+    }
 }
 
 /// "At each preset's defaults": the f32 rows at the preset's own settings, with the f16 row
@@ -768,6 +817,8 @@ mod tests {
                     errors: Errors {
                         vs_converged: stats,
                         vs_truth: stats,
+                        border_vs_converged: stats,
+                        border_vs_truth: stats,
                     },
                 }
             })

@@ -87,12 +87,19 @@ pub struct Timer {
     /// work leaves the GPU idle long enough to lower its clocks (on an H100 the next timings
     /// came out 2-2.5x slow), and ten warm-up frames do not raise them again.
     settle_seconds: f64,
+    /// The modules of every configuration (rendered ones where a variant is not embedded).
+    shaders: assao_runtime::ShaderSource,
 }
 
 const QUERIES: u32 = 4096;
 
 impl Timer {
-    pub fn new(device: &wgpu::Device, queue: &wgpu::Queue, settle_seconds: f64) -> Result<Timer> {
+    pub fn new(
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        settle_seconds: f64,
+        shaders: assao_runtime::ShaderSource,
+    ) -> Result<Timer> {
         let query_set = device.create_query_set(&wgpu::QuerySetDescriptor {
             label: Some("assao_bench_timestamps"),
             ty: wgpu::QueryType::Timestamp,
@@ -121,6 +128,7 @@ impl Timer {
             readback,
             period_ns: queue.get_timestamp_period() as f64,
             settle_seconds,
+            shaders,
         })
     }
 
@@ -214,6 +222,7 @@ impl Timer {
             if !self.effects.contains_key(&key) {
                 let desc = EffectDesc {
                     depth_precision: config.depth,
+                    shaders: self.shaders.clone(),
                     ..Default::default()
                 };
                 let effect = Effect::new(&self.device, &self.queue, desc)?;

@@ -19,7 +19,9 @@
 //!   cancels in the normalisation;
 //! - offsets are rounded to whole pixels (ties to even, as §4.4) and a sample's view position
 //!   uses its (unclamped) sample uv, as the generate pass does;
-//! - no detail AO, no edges (so no thin-feature fade), no blur, no 8-bit storage.
+//! - no detail AO, no edges (so no thin-feature fade), no blur, no 8-bit storage;
+//! - with SKIP_OFFSCREEN, a sample outside the viewport is skipped, as the generate pass
+//!   does (the estimator the preset runs, converged), else clamped onto the edge.
 
 use super::generate::{halo, obscurance, visibility};
 use super::prepare::{exact_normals, linear_depths};
@@ -49,6 +51,7 @@ pub fn converged(input: &Input, taps: u32) -> Result<Plane<f32>, Error> {
     let c = &ctx.c;
     let (w, h) = (ctx.w as f32, ctx.h as f32);
     let halo_on = ctx.has(Features::HALO_REDUCTION);
+    let skip_offscreen = ctx.has(Features::SKIP_OFFSCREEN);
     Ok(Plane::from_fn([ctx.w, ctx.h], |x, y| {
         let z = lin.get(x, y);
         if z >= c.max_view_depth {
@@ -73,6 +76,10 @@ pub fn converged(input: &Input, taps: u32) -> Result<Plane<f32>, Error> {
             );
             let step = o / Vec2::new(w, h);
             for s_uv in [uv + step, uv - step] {
+                let outside = s_uv.x < 0.0 || s_uv.y < 0.0 || s_uv.x >= 1.0 || s_uv.y >= 1.0;
+                if skip_offscreen && outside {
+                    continue;
+                }
                 let [tx, ty] = point_texel(s_uv, [ctx.w, ctx.h]);
                 let delta = ctx.proj.view_pos(s_uv, lin.get(tx, ty)) - pos;
                 let wgt = if halo_on {

@@ -103,6 +103,9 @@ fn texel(ctx: &Ctx, slice: &Slice, mode: Mode, x: u32, y: u32) -> [u8; 2] {
     let n = slice.normals.at(px, py);
 
     let mut edges = [1.0f32; 4];
+    // The detail AO term and the taps' Σ weight · obscurance, kept apart for the border
+    // handling by skipping.
+    let mut detail = 0.0f32;
     let mut numerator = 0.0f32;
     if !base_pass {
         if ctx.has(Features::DEPTH_EDGES) {
@@ -110,7 +113,7 @@ fn texel(ctx: &Ctx, slice: &Slice, mode: Mode, x: u32, y: u32) -> [u8; 2] {
             edges = depth_edges(z, zl, zr, zt, zb);
         }
         if ctx.has(Features::DETAIL_AO) {
-            numerator += detail_ao(ctx, n, pos, [zl, zr, zt, zb], sx, sy, falloff, edges);
+            detail = detail_ao(ctx, n, pos, [zl, zr, zt, zb], sx, sy, falloff, edges);
         }
         if ctx.has(Features::NORMAL_EDGES) {
             let neighbour = |dx: i64, dy: i64| {
@@ -138,7 +141,10 @@ fn texel(ctx: &Ctx, slice: &Slice, mode: Mode, x: u32, y: u32) -> [u8; 2] {
         .has(Features::DEPTH_MIPS)
         .then(|| rho.log2() + kernel::DEPTH_MIP_GLOBAL_OFFSET);
     let halo_on = ctx.has(Features::HALO_REDUCTION);
+    let skip_offscreen = ctx.has(Features::SKIP_OFFSCREEN);
     let mut sum_w = 0.0f32;
+    // The weight of the tap sides skipped for leaving the viewport (SKIP_OFFSCREEN).
+    let skipped = std::cell::Cell::new(0.0f32);
     let tap = |i: usize, extra: f32, numerator: &mut f32, sum_w: &mut f32| {
         let [qx, qy, weight, bias] = kernel::SAMPLE_DISK[i];
         let o = tap_offset(rho, m, [qx, qy]);
@@ -151,6 +157,11 @@ fn texel(ctx: &Ctx, slice: &Slice, mode: Mode, x: u32, y: u32) -> [u8; 2] {
         let lvl = &slice.levels[level];
         let step = o * Vec2::new(2.0 / w, 2.0 / h);
         for s_uv in [uv + step, uv - step] {
+            let outside = s_uv.x < 0.0 || s_uv.y < 0.0 || s_uv.x >= 1.0 || s_uv.y >= 1.0;
+            if skip_offscreen && outside {
+                skipped.set(skipped.get() + weight * extra);
+                continue;
+            }
             let [tx, ty] = point_texel(s_uv, lvl.size);
             let hit = ctx.proj.view_pos(s_uv, lvl.get(tx, ty));
             let delta = hit - pos;
@@ -192,7 +203,7 @@ fn texel(ctx: &Ctx, slice: &Slice, mode: Mode, x: u32, y: u32) -> [u8; 2] {
             let base_taps = kernel::ADAPTIVE_BASE_TAPS as f32;
             let extra_taps = kernel::ADAPTIVE_EXTRA_TAPS as f32;
             let max_taps = kernel::MAX_TAPS as f32;
-            numerator *= base_taps / max_taps + imp * extra_taps / max_taps;
+            detail *= base_taps / max_taps + imp * extra_taps / max_taps;
             let [ab, gb] = base.get(x, y);
             let bw = from_unorm8(gb) * kernel::ADAPTIVE_BASE_WEIGHT_SCALE;
             sum_w += bw;
@@ -206,7 +217,15 @@ fn texel(ctx: &Ctx, slice: &Slice, mode: Mode, x: u32, y: u32) -> [u8; 2] {
         }
     }
 
-    let a = numerator / sum_w.max(1.0e-30);
+    let a = if skip_offscreen {
+        // Border handling by skipping: the taps on screen averaged alone, the detail term
+        // over the weight every tap side would have had (the base pass's skipped weight is not
+        // stored, so the adaptive generate counts its extra taps' only).
+        let taps = if sum_w > 0.0 { numerator / sum_w } else { 0.0 };
+        taps + detail / (sum_w + skipped.get()).max(1.0e-30)
+    } else {
+        (numerator + detail) / sum_w.max(1.0e-30)
+    };
     let mut fade = c.fade(pos.z);
     // Thin-feature fade (spec §4.9 step 2); with no edges (all 1) it is 1.
     let g = sat(0.35 * (1.0 - edges[0] - edges[1])) + sat(0.35 * (1.0 - edges[2] - edges[3]));
