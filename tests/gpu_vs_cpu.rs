@@ -560,6 +560,11 @@ fn skipping_offscreen_taps_matches_cpu() {
     run_cases(&variant_cases(Features::SKIP_OFFSCREEN));
 }
 
+#[test]
+fn sharing_rotations_matches_cpu() {
+    run_cases(&variant_cases(Features::SHARED_ROTATION));
+}
+
 fn run_preset(name: &str) {
     let failures: Vec<String> = cases()
         .iter()

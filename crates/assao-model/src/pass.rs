@@ -243,7 +243,8 @@ impl Pass {
                 features: Features::HALO_REDUCTION
                     .union(Features::DEPTH_MIPS)
                     .union(Features::NORMAL_EDGES)
-                    .union(Features::SKIP_OFFSCREEN),
+                    .union(Features::SKIP_OFFSCREEN)
+                    .union(Features::SHARED_ROTATION),
                 normals: true,
                 ..none
             },
@@ -256,7 +257,8 @@ impl Pass {
                     .union(Features::NORMAL_EDGES)
                     .union(Features::DETAIL_AO)
                     .union(Features::ADAPTIVE)
-                    .union(Features::SKIP_OFFSCREEN),
+                    .union(Features::SKIP_OFFSCREEN)
+                    .union(Features::SHARED_ROTATION),
                 normals: true,
                 ..none
             },

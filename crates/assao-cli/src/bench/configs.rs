@@ -55,7 +55,7 @@ pub fn normals_name(supplied: bool) -> &'static str {
 }
 
 /// The variants the bench measures beside the original permutations, each on its own.
-pub const VARIANTS: [Features; 1] = [Features::SKIP_OFFSCREEN];
+pub const VARIANTS: [Features; 2] = [Features::SKIP_OFFSCREEN, Features::SHARED_ROTATION];
 
 /// A built-in preset with `variant` on, named `<preset>+<variant slug>`.
 pub fn variant_of(preset: &Preset, variant: Features) -> Preset {

@@ -136,7 +136,14 @@ fn texel(ctx: &Ctx, slice: &Slice, mode: Mode, x: u32, y: u32) -> [u8; 2] {
         }
     }
 
-    let m = c.rot_scale[slice.p][((2 * y + x) % 5) as usize];
+    // The pattern matrix (spec §3.4), per texel or, SHARED_ROTATION, per tile.
+    let (rx, ry) = if ctx.has(Features::SHARED_ROTATION) {
+        let shift = kernel::SHARED_ROTATION_SHIFT;
+        (x >> shift, y >> shift)
+    } else {
+        (x, y)
+    };
+    let m = c.rot_scale[slice.p][((2 * ry + rx) % 5) as usize];
     let mip_offset = ctx
         .has(Features::DEPTH_MIPS)
         .then(|| rho.log2() + kernel::DEPTH_MIP_GLOBAL_OFFSET);
