@@ -16,10 +16,12 @@ const W: f64 = 460.0;
 const H: f64 = 320.0;
 const MARGIN: [f64; 4] = [64.0, 36.0, 16.0, 48.0]; // left, top, right, bottom
 
+/// The colour of a preset, of its variants and of its calibration (`high+offskip`: high's).
 fn colour(preset: &str) -> &'static str {
+    let base = super::configs::base_name(preset);
     PRESET_COLOURS
         .iter()
-        .find(|(n, _)| *n == preset)
+        .find(|(n, _)| *n == base)
         .map_or("#9467bd", |(_, c)| c)
 }
 
@@ -156,7 +158,20 @@ fn panel(out: &mut String, ox: f64, oy: f64, title: &str, points: &[(f64, f64, &
     );
     for (x, y, preset, supplied) in points {
         let (cx, cy, c) = (sx(*x), sy(*y), colour(preset));
-        if *supplied {
+        // A variant or a calibrated preset: a triangle, filled with supplied normals.
+        if super::configs::base_name(preset) != *preset {
+            let fill = if *supplied { c } else { "none" };
+            let _ = writeln!(
+                out,
+                r#"<polygon points="{:.1},{:.1} {:.1},{:.1} {:.1},{:.1}" fill="{fill}" stroke="{c}" stroke-width="1.2"/>"#,
+                cx,
+                cy - 4.0,
+                cx - 3.6,
+                cy + 2.8,
+                cx + 3.6,
+                cy + 2.8
+            );
+        } else if *supplied {
             let _ = writeln!(
                 out,
                 r#"<circle cx="{cx:.1}" cy="{cy:.1}" r="3.2" fill="{c}"/>"#
@@ -173,9 +188,12 @@ fn panel(out: &mut String, ox: f64, oy: f64, title: &str, points: &[(f64, f64, &
     for &i in &front {
         let _ = writeln!(
             out,
-            r##"<circle cx="{:.1}" cy="{:.1}" r="6" fill="none" stroke="#000" stroke-width="1"/>"##,
+            r##"<circle cx="{:.1}" cy="{:.1}" r="6" fill="none" stroke="#000" stroke-width="1"/><text x="{:.1}" y="{:.1}" font-size="8" fill="#333">{}</text>"##,
             sx(xy[i].0),
-            sy(xy[i].1)
+            sy(xy[i].1),
+            sx(xy[i].0) + 7.0,
+            sy(xy[i].1) - 5.0,
+            escape(points[i].2)
         );
     }
 }
@@ -196,7 +214,7 @@ pub fn svg(meta: &Meta, rows: &[Row]) -> String {
         .map(|r| r.timings.iter().map(|t| t.size).collect())
         .unwrap_or_default();
     let width = W * sizes.len().max(2) as f64;
-    let height = 2.0 * H + 70.0;
+    let height = 2.0 * H + 88.0;
     let mut out = String::new();
     let _ = writeln!(
         out,
@@ -256,7 +274,7 @@ pub fn svg(meta: &Meta, rows: &[Row]) -> String {
         );
     }
     let mut x = 10.0;
-    let y = height - 16.0;
+    let y = height - 34.0;
     for (name, c) in PRESET_COLOURS {
         let _ = writeln!(
             out,
@@ -266,9 +284,10 @@ pub fn svg(meta: &Meta, rows: &[Row]) -> String {
         );
         x += 78.0;
     }
+    let (x, y) = (10.0, height - 14.0);
     let _ = writeln!(
         out,
-        r#"<text x="{x:.1}" y="{y:.1}" font-size="11">● supplied normals  □ reconstructed  ◯ Pareto front (dashed)</text>"#
+        r#"<text x="{x:.1}" y="{y:.1}" font-size="11">● supplied normals  □ reconstructed  ▲ △ a variant or calibrated preset  ◯ Pareto front (dashed, named)</text>"#
     );
     out.push_str("</svg>\n");
     out
