@@ -12,9 +12,32 @@ pub struct Config {
     /// Storage of the deinterleaved depths (the f16 axis: half the bytes; on an H100 r16float
     /// fetches ran 1.7x faster than r32float).
     pub depth: DepthPrecision,
+    /// A calibrated preset (`assao fit`): its errors are measured at its own shadow settings
+    /// (the calibration is that remapping) against visibility at its built-in preset's radius.
+    pub calibrated: bool,
 }
 
 impl Config {
+    /// The settings its errors are measured at: the comparable ones (strength, power and
+    /// clamp 1, no fade), or, calibrated, its own without the fade.
+    pub fn error_settings(&self, settings: &Settings) -> Settings {
+        if self.calibrated {
+            no_fade(settings)
+        } else {
+            assao_reference::metrics::comparable(settings)
+        }
+    }
+
+    /// The world radius of the visibility its errors are measured against: its built-in
+    /// preset's effective radius (settings radius × multiplier), the AO the user asked for.
+    pub fn truth_radius(&self) -> f64 {
+        let nominal = |p: &Preset| p.settings.radius as f64 * p.radius_multiplier as f64;
+        match Preset::builtin_named(base_name(&self.preset.name)) {
+            Some(p) if self.calibrated => nominal(&p),
+            _ => nominal(&self.preset),
+        }
+    }
+
     pub fn name(&self) -> String {
         let mut name = format!(
             "{} blur {} {}",
@@ -65,6 +88,39 @@ pub fn variant_of(preset: &Preset, variant: Features) -> Preset {
     p
 }
 
+/// `settings` with the distance fade beyond any scene.
+pub fn no_fade(settings: &Settings) -> Settings {
+    let mut s = *settings;
+    s.fade_out_from = 1.0e20;
+    s.fade_out_to = 1.0e20;
+    s
+}
+
+/// Each built-in preset's calibration found in `dir` (`<preset>.ron`, as `assao fit` writes
+/// them), named `<preset>+calibrated`, at its settings, both normal sources, f32; in the
+/// built-in presets' order. A preset without a file is left out.
+pub fn calibrated(dir: &std::path::Path) -> anyhow::Result<Vec<Config>> {
+    let mut out = Vec::new();
+    for builtin in Preset::builtin() {
+        let path = dir.join(format!("{}.ron", builtin.name));
+        if !path.exists() {
+            continue;
+        }
+        let mut preset = crate::engine::load_preset(&path.to_string_lossy())?;
+        preset.name = format!("{}+calibrated", builtin.name);
+        for supplied_normals in [true, false] {
+            out.push(Config {
+                settings: preset.settings,
+                preset: preset.clone(),
+                supplied_normals,
+                depth: DepthPrecision::F32,
+                calibrated: true,
+            });
+        }
+    }
+    Ok(out)
+}
+
 /// The built-in preset a configuration's preset is, or is a variant of.
 pub fn base_name(name: &str) -> &str {
     name.split('+').next().unwrap_or(name)
@@ -88,6 +144,7 @@ pub fn all(quick: bool, f16: bool) -> Vec<Config> {
                     preset,
                     supplied_normals,
                     depth: DepthPrecision::F32,
+                    calibrated: false,
                 });
             }
         }
@@ -97,6 +154,7 @@ pub fn all(quick: bool, f16: bool) -> Vec<Config> {
                 settings,
                 supplied_normals,
                 depth: DepthPrecision::F32,
+                calibrated: false,
             };
             defaults.push(config(preset.settings));
             if f16 {
@@ -159,6 +217,42 @@ pub fn check_presets(names: &[String]) -> anyhow::Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_calibrated_preset_is_measured_at_its_settings_against_its_presets_radius() {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(
+            dir.path().join("high.ron"),
+            r#"(base: "high", settings: (radius: 2.0, shadow_multiplier: 1.5, shadow_power: 1.2))"#,
+        )
+        .unwrap();
+        let found = calibrated(dir.path()).unwrap();
+        assert_eq!(found.len(), 2, "both normal sources");
+        let c = &found[0];
+        assert!(c.calibrated && c.preset.name == "high+calibrated");
+        assert_eq!(base_name(&c.preset.name), "high");
+        let high = Preset::builtin_named("high").unwrap();
+        assert_eq!(
+            c.truth_radius(),
+            high.settings.radius as f64 * high.radius_multiplier as f64
+        );
+        let e = c.error_settings(&c.settings);
+        assert_eq!(
+            (e.radius, e.shadow_multiplier, e.shadow_power),
+            (2.0, 1.5, 1.2)
+        );
+        assert!(e.fade_out_from > 1e19 && e.fade_out_to > 1e19);
+        // An original preset's errors use the comparable settings.
+        let original = &all(true, false)[0];
+        assert_eq!(
+            original.error_settings(&original.settings).shadow_power,
+            1.0
+        );
+        // A broken file is an error naming it.
+        std::fs::write(dir.path().join("low.ron"), "(base: \"nope\")").unwrap();
+        let err = format!("{:#}", calibrated(dir.path()).unwrap_err());
+        assert!(err.contains("low.ron"), "{err}");
+    }
 
     #[test]
     fn only_presets_keeps_the_named_ones_in_order_and_names_the_valid_ones() {

@@ -13,13 +13,6 @@ use sha2::{Digest, Sha256};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use assao_reference::metrics::comparable;
-
-/// The world radius the preset's shaders use (settings radius × the preset's multiplier).
-fn effective_radius(preset: &Preset, settings: &Settings) -> f64 {
-    settings.radius as f64 * preset.radius_multiplier as f64
-}
-
 struct SceneData {
     render: Render,
     /// The interior: not sky, `--border` pixels or more from every edge.
@@ -113,9 +106,17 @@ impl References {
                 SceneData { render, mask, band }
             })
             .collect();
-        let mut presets: BTreeMap<String, Preset> = BTreeMap::new();
+        // Each preset once, with the settings and truth radius its errors are measured at.
+        let mut presets: BTreeMap<String, (Preset, Settings, f64)> = BTreeMap::new();
         for c in configs {
-            presets.insert(c.preset.name.clone(), c.preset.clone());
+            presets.insert(
+                c.preset.name.clone(),
+                (
+                    c.preset.clone(),
+                    c.error_settings(&c.preset.settings),
+                    c.truth_radius(),
+                ),
+            );
         }
         let scene_text = |s: &Scene| ron::to_string(s).unwrap_or_else(|_| s.name.clone());
         let pixels = (size[0] * size[1]) as usize;
@@ -123,8 +124,8 @@ impl References {
         // Ray-traced visibility, one per scene and distinct radius.
         let mut radius = BTreeMap::new();
         let mut truth = BTreeMap::new();
-        for (name, preset) in &presets {
-            let r = effective_radius(preset, &preset.settings);
+        for (name, (_, _, r)) in &presets {
+            let r = *r;
             radius.insert(name.clone(), r.to_bits());
             for (i, scene) in scenes.iter().enumerate() {
                 if truth.contains_key(&(i, r.to_bits())) {
@@ -164,10 +165,10 @@ impl References {
         // Converged estimator, one per scene, preset and normal source (the estimator depends
         // on the preset's radius multiplier, near limit and halo reduction).
         let mut jobs = Vec::new();
-        for (name, preset) in &presets {
+        for (name, (preset, settings, _)) in &presets {
             for (i, scene) in scenes.iter().enumerate() {
                 for supplied in [true, false] {
-                    let settings = comparable(&preset.settings);
+                    let settings = *settings;
                     let path = cache_path(
                         &args.cache,
                         "converged",
@@ -281,7 +282,7 @@ pub struct Errors {
     pub border_vs_truth: Stats,
 }
 
-/// Runs the configuration on the GPU at the error size on every scene (comparable settings)
+/// Runs the configuration on the GPU at the error size on every scene (at its error settings)
 /// and compares with both references.
 pub fn measure(
     device: &wgpu::Device,
@@ -290,7 +291,7 @@ pub fn measure(
     config: &Config,
     refs: &References,
 ) -> Result<Errors> {
-    let settings = comparable(&config.settings);
+    let settings = config.error_settings(&config.settings);
     let mut outputs = Vec::new();
     for scene in &refs.scenes {
         let render = &scene.render;

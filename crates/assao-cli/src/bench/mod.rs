@@ -87,6 +87,10 @@ pub struct BenchArgs {
     /// consecutive ones agree within 2 %.
     #[arg(long, default_value_t = 20, value_parser = clap::value_parser!(u32).range(1..))]
     pub limit_runs: u32,
+    /// Also measure the calibrated presets in this directory (`<preset>.ron`, written by
+    /// `assao fit`); default: `presets/calibrated` where it exists.
+    #[arg(long, value_name = "DIR")]
+    pub calibrated: Option<PathBuf>,
     /// Where the references are cached.
     #[arg(long, default_value = ".assao-cache")]
     pub cache: PathBuf,
@@ -155,7 +159,33 @@ pub fn bench(args: BenchArgs) -> Result<()> {
     if !f16 {
         eprintln!("note: no r16float storage on this adapter: f16 depth configurations skipped");
     }
-    let configs = configs::only_presets(configs::all(args.quick, f16), &args.presets);
+    let mut configs = configs::all(args.quick, f16);
+    let calibrated_dir = match &args.calibrated {
+        Some(dir) if !dir.is_dir() => {
+            anyhow::bail!("--calibrated {}: not a directory", dir.display())
+        }
+        Some(dir) => Some(dir.clone()),
+        None => Some(PathBuf::from("presets/calibrated")).filter(|d| d.is_dir()),
+    };
+    match &calibrated_dir {
+        Some(dir) => {
+            let found = configs::calibrated(dir)
+                .with_context(|| format!("--calibrated {}", dir.display()))?;
+            eprintln!(
+                "{} calibrated presets from {}",
+                found.len() / 2,
+                dir.display()
+            );
+            // Before the sweeps, so that an interrupted run has measured them.
+            let sweeps = configs
+                .iter()
+                .position(|c| c.settings != c.preset.settings)
+                .unwrap_or(configs.len());
+            configs.splice(sweeps..sweeps, found);
+        }
+        None => eprintln!("note: no presets/calibrated here: no calibrated presets measured"),
+    }
+    let configs = configs::only_presets(configs, &args.presets);
     eprintln!(
         "{} configurations x {} scenes x {} sizes, {} timed frames each",
         configs.len(),
