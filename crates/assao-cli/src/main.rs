@@ -8,12 +8,15 @@
 //! assao render --scene ball_on_floor --preset high --size 640x360 --out ao.png
 //! assao run --depth depth.exr --fov-y 60 --near 0.1 --out ao.png
 //! assao sheet --out contact-sheet.png
+//! assao fit                        # presets/calibrated/*.ron and fit.md
 //! ```
 
 mod bench;
 mod build;
+mod cache;
 mod diff;
 mod engine;
+mod fit;
 mod images;
 mod inputs;
 mod memory;
@@ -78,6 +81,9 @@ enum Command {
     /// uniform buffer, the CPU oracle's AO): what the web page and ports without this toolkit
     /// read.
     Inputs(inputs::InputsArgs),
+    /// Calibrated presets: fit the settings that shape the AO to ray-traced visibility on
+    /// some built-in scenes (CPU oracle), report on held-out ones, write presets/calibrated/.
+    Fit(fit::FitArgs),
 }
 
 fn main() {
@@ -104,5 +110,6 @@ fn dispatch(cli: Cli) -> Result<()> {
         Command::BenchCompare(args) => bench::compare(args),
         Command::Diff(args) => diff::diff(args),
         Command::Inputs(args) => inputs::inputs(args),
+        Command::Fit(args) => fit::fit(args),
     }
 }

@@ -7,11 +7,8 @@ use anyhow::Result;
 use assao_reference::metrics::{self, Stats};
 use assao_reference::oracle;
 use assao_reference::scene::{DepthConvention, Render, Scene};
-use assao_reference::truth::{self, TruthParams};
 use assao_runtime::{Preset, Settings};
-use sha2::{Digest, Sha256};
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
 
 struct SceneData {
     render: Render,
@@ -40,54 +37,6 @@ pub struct References {
     converged: BTreeMap<ConvergedKey, Vec<f32>>,
     /// Preset name -> effective radius bits, for looking the truth up.
     radius: BTreeMap<String, u64>,
-}
-
-/// Stable cache file name of a reference.
-fn cache_path(dir: &Path, kind: &str, parts: &[String]) -> PathBuf {
-    let mut h = Sha256::new();
-    h.update(format!(
-        "assao-bench-reference v1 {}\n",
-        env!("CARGO_PKG_VERSION")
-    ));
-    for p in parts {
-        h.update(p.as_bytes());
-        h.update([0]);
-    }
-    let hex: String = h.finalize()[..12]
-        .iter()
-        .map(|b| format!("{b:02x}"))
-        .collect();
-    dir.join(format!("{kind}-{hex}.f32"))
-}
-
-/// A cached reference, or `None` (built again) when there is none or it cannot be one: the
-/// wrong length, or a value outside [0, 1] (every reference is a visibility or an AO; NaN
-/// marks a pixel without one, sky or border). A damaged file is reported, not used.
-fn load_cached(path: &Path, len: usize) -> Option<Vec<f32>> {
-    let bytes = std::fs::read(path).ok()?;
-    if bytes.len() != 4 * len {
-        return None;
-    }
-    let values: Vec<f32> = bytes
-        .chunks_exact(4)
-        .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
-        .collect();
-    if let Some(v) = values
-        .iter()
-        .find(|v| !(v.is_nan() || (0.0..=1.0).contains(*v)))
-    {
-        eprintln!(
-            "warning: {}: a cached reference holds {v}, outside [0, 1]; building it again",
-            path.display()
-        );
-        return None;
-    }
-    Some(values)
-}
-
-fn store_cached(path: &Path, values: &[f32]) -> Result<()> {
-    let bytes: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
-    crate::output::write_bytes(path, bytes)
 }
 
 impl References {
@@ -131,33 +80,7 @@ impl References {
                 if truth.contains_key(&(i, r.to_bits())) {
                     continue;
                 }
-                let path = cache_path(
-                    &args.cache,
-                    "truth",
-                    &[
-                        scene_text(scene),
-                        format!("{size:?}"),
-                        format!("{r:e}"),
-                        args.rays.to_string(),
-                    ],
-                );
-                let values = match load_cached(&path, pixels) {
-                    Some(v) => v,
-                    None => {
-                        eprintln!(
-                            "ray tracing {} at {}x{} (radius {r:.3}, {} rays)",
-                            scene.name, size[0], size[1], args.rays
-                        );
-                        let params = TruthParams {
-                            radius: r,
-                            rays: args.rays,
-                            ..TruthParams::default()
-                        };
-                        let t = truth::render_truth(scene, size, &params);
-                        store_cached(&path, &t.visibility)?;
-                        t.visibility
-                    }
-                };
+                let values = crate::cache::truth(scene, size, r, args.rays, &args.cache)?;
                 truth.insert((i, r.to_bits()), values);
             }
         }
@@ -169,7 +92,7 @@ impl References {
             for (i, scene) in scenes.iter().enumerate() {
                 for supplied in [true, false] {
                     let settings = *settings;
-                    let path = cache_path(
+                    let path = crate::cache::path(
                         &args.cache,
                         "converged",
                         &[
@@ -195,7 +118,7 @@ impl References {
                     scope.spawn(move || {
                         part.iter()
                             .map(|(i, name, preset, settings, supplied, path)| {
-                                if let Some(v) = load_cached(path, pixels) {
+                                if let Some(v) = crate::cache::load(path, pixels) {
                                     return Ok(((*i, name.clone(), *supplied), v));
                                 }
                                 let render = &data[*i].render;
@@ -211,7 +134,7 @@ impl References {
                                     )
                                 };
                                 let plane = oracle::converged(&input, args.taps)?;
-                                store_cached(path, &plane.data)?;
+                                crate::cache::store(path, &plane.data)?;
                                 Ok(((*i, name.clone(), *supplied), plane.data))
                             })
                             .collect::<Vec<_>>()
@@ -327,26 +250,4 @@ pub fn measure(
         border_vs_converged: vs_converged(Region::Border),
         border_vs_truth: vs_truth(Region::Border),
     })
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn a_cached_reference_is_used_only_if_it_can_be_one() {
-        let tmp = tempfile::tempdir().unwrap();
-        let path = tmp.path().join("truth.f32");
-        let write = |values: &[f32]| store_cached(&path, values).unwrap();
-        write(&[0.0, 0.5, f32::NAN, 1.0]);
-        let read = load_cached(&path, 4).unwrap();
-        assert_eq!(read[..2], [0.0, 0.5]);
-        assert!(read[2].is_nan());
-        assert_eq!(load_cached(&path, 5), None, "the wrong length");
-        for bad in [1.5, -0.25, f32::INFINITY] {
-            write(&[0.5, bad, 0.5, 0.5]);
-            assert_eq!(load_cached(&path, 4), None, "{bad}");
-        }
-        assert_eq!(load_cached(&tmp.path().join("none.f32"), 4), None);
-    }
 }
