@@ -826,8 +826,9 @@ mod tests {
         let mut out = String::new();
         defaults_table(&mut out, &rows, &sizes, None);
         let lines: Vec<&str> = out.lines().filter(|l| l.starts_with("| ")).collect();
-        // The header and one line per preset and normal source.
-        assert_eq!(lines.len(), 1 + 5 * 2, "{out}");
+        // The header and one line per preset or variant and normal source.
+        let variants = super::super::configs::VARIANTS.len();
+        assert_eq!(lines.len(), 1 + 5 * 2 * (1 + variants), "{out}");
         assert_eq!(
             lines[1],
             "| lowest | supplied | 1.000 (0.500) | 3.000 (1.500) | – | – | 33 % | 7.0 |"
