@@ -81,7 +81,7 @@ pub struct FitArgs {
     /// Directory of the calibrated presets (`<preset>.ron`).
     #[arg(long, default_value = "presets/calibrated")]
     pub out: PathBuf,
-    /// The Markdown report [default: `<out>/fit.md`].
+    /// The Markdown report (default: `<out>/fit.md`).
     #[arg(long, value_name = "FILE")]
     pub report: Option<PathBuf>,
 }

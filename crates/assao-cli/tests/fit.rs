@@ -134,7 +134,7 @@ fn fit_writes_presets_that_load_back_and_a_report_of_the_split() {
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .collect();
     assert!(
-        !cached.is_empty() && cached.iter().all(|n| n.starts_with("fit-truth-")),
+        !cached.is_empty() && cached.iter().all(|n| n.starts_with("truth-")),
         "{cached:?}"
     );
 }
