@@ -49,10 +49,21 @@ pub const BENCH_CPU_ADAPTER_SCENE_BYTES_PER_PX: u64 = 16;
 /// %M assao bench --errors-only --quick --scenes pillars --error-size S --cache EMPTY_DIR`),
 /// rounded up; [`BENCH_ERRORS_SCENE_BYTES_PER_PX`] more for each scene.
 pub const BENCH_ERRORS_BYTES_PER_PX: u64 = 640;
-/// Each scene's references, kept to the end of the run: the converged AO of every preset and
-/// normal source and the ray-traced visibility of every radius (15 planes of 4 bytes; three
-/// scenes grew the peak by 697 bytes a pixel instead of one's 604, same command).
-pub const BENCH_ERRORS_SCENE_BYTES_PER_PX: u64 = 64;
+/// Each scene's references, kept to the end of the run, beside
+/// [`BENCH_ERRORS_PRESET_SCENE_BYTES_PER_PX`] for each preset: the ray-traced visibility of
+/// every radius and the scene's masks (with the five presets, three scenes grew the peak by 697
+/// bytes a pixel instead of one's 604, same command: 47 a scene against the 64 these give).
+pub const BENCH_ERRORS_SCENE_BYTES_PER_PX: u64 = 24;
+/// Each preset's (or variant's, or calibrated preset's) converged AO of one scene, both normal
+/// sources: two planes of 4 bytes.
+pub const BENCH_ERRORS_PRESET_SCENE_BYTES_PER_PX: u64 = 8;
+
+/// Bytes a pixel of `--error-size` for `scenes` scenes and `presets` distinct presets.
+pub fn bench_errors_bytes_per_px(scenes: u64, presets: u64) -> u64 {
+    let scene = BENCH_ERRORS_SCENE_BYTES_PER_PX
+        .saturating_add(presets.saturating_mul(BENCH_ERRORS_PRESET_SCENE_BYTES_PER_PX));
+    BENCH_ERRORS_BYTES_PER_PX.saturating_add(scenes.saturating_mul(scene))
+}
 /// Whether `adapter`'s memory is host memory (a CPU adapter such as lavapipe), so that the
 /// textures count against [`available`] too.
 pub fn device_memory_is_host(adapter: &wgpu::Adapter) -> bool {
@@ -105,12 +116,12 @@ pub fn check_bench(
     sizes: &[[u32; 2]],
     error_size: [u32; 2],
     scenes: usize,
+    presets: usize,
     device_memory_is_host: bool,
     available: Option<u64>,
 ) -> Result<()> {
     let scenes = scenes as u64;
-    let error_per_px = BENCH_ERRORS_BYTES_PER_PX
-        .saturating_add(scenes.saturating_mul(BENCH_ERRORS_SCENE_BYTES_PER_PX));
+    let error_per_px = bench_errors_bytes_per_px(scenes, presets as u64);
     check("--error-size", error_size, error_per_px, 0, available)?;
     // The references stay while the sizes are timed.
     let references =
@@ -215,9 +226,9 @@ mod tests {
         // A few KiB of references.
         const TINY: [u32; 2] = [16, 9];
         // Seven scenes on a CPU adapter: 112 + 7 x 16 = 224 bytes a pixel, 1.73 GiB at 4K.
-        assert!(check_bench(&[k4], TINY, 7, true, Some(2 * gib)).is_ok());
+        assert!(check_bench(&[k4], TINY, 7, 5, true, Some(2 * gib)).is_ok());
         // Two 4K sizes need twice that: refused, naming the option and the per-pixel figure.
-        let e = check_bench(&[k4, k4], TINY, 7, true, Some(2 * gib))
+        let e = check_bench(&[k4, k4], TINY, 7, 5, true, Some(2 * gib))
             .unwrap_err()
             .to_string();
         assert!(
@@ -226,19 +237,28 @@ mod tests {
             "{e}"
         );
         // Fewer scenes need less; a discrete GPU holds one size's host buffers at a time.
-        assert!(check_bench(&[k4, k4], TINY, 1, true, Some(3 * gib)).is_ok());
-        assert!(check_bench(&[k4, k4, k4], TINY, 7, false, Some(gib)).is_ok());
-        assert!(check_bench(&[[16384, 16384]], TINY, 7, false, Some(gib)).is_err());
+        assert!(check_bench(&[k4, k4], TINY, 1, 5, true, Some(3 * gib)).is_ok());
+        assert!(check_bench(&[k4, k4, k4], TINY, 7, 5, false, Some(gib)).is_ok());
+        assert!(check_bench(&[[16384, 16384]], TINY, 7, 5, false, Some(gib)).is_err());
         // Sizes beyond any u64 sum saturate instead of wrapping around to a small need.
         let many = vec![[16384, 16384]; 1 << 12];
-        assert!(check_bench(&many, TINY, usize::MAX, true, Some(u64::MAX - 1)).is_err());
+        assert!(check_bench(
+            &many,
+            TINY,
+            usize::MAX,
+            usize::MAX,
+            true,
+            Some(u64::MAX - 1)
+        )
+        .is_err());
     }
 
     #[test]
     fn bench_error_references_count_before_and_beside_the_sizes() {
         let gib = 1u64 << 30;
-        // 4096x4096 errors of seven scenes: (640 + 7 x 64) bytes a pixel, 17 GiB.
-        let e = check_bench(&[], [4096, 4096], 7, false, Some(16 * gib))
+        // 4096x4096 errors of seven scenes, five presets: (640 + 7 x (24 + 5 x 8)) bytes a pixel,
+        // 17 GiB.
+        let e = check_bench(&[], [4096, 4096], 7, 5, false, Some(16 * gib))
             .unwrap_err()
             .to_string();
         assert!(
@@ -246,14 +266,14 @@ mod tests {
                 && e.contains("1088 bytes a pixel"),
             "{e}"
         );
-        assert!(check_bench(&[], [4096, 4096], 7, false, Some(18 * gib)).is_ok());
+        assert!(check_bench(&[], [4096, 4096], 7, 5, false, Some(18 * gib)).is_ok());
         // 2048x2048 references (4.25 GiB) leave too little beside a 4K size on a CPU adapter
         // (1.73 GiB) in 5.5 GiB, which each fits alone.
         let k4 = [3840, 2160];
         let room = Some(5 * gib + gib / 2);
-        assert!(check_bench(&[], [2048, 2048], 7, true, room).is_ok());
-        assert!(check_bench(&[k4], [16, 9], 7, true, room).is_ok());
-        let e = check_bench(&[k4], [2048, 2048], 7, true, room)
+        assert!(check_bench(&[], [2048, 2048], 7, 5, true, room).is_ok());
+        assert!(check_bench(&[k4], [16, 9], 7, 5, true, room).is_ok());
+        let e = check_bench(&[k4], [2048, 2048], 7, 5, true, room)
             .unwrap_err()
             .to_string();
         assert!(e.starts_with("--sizes 3840x2160"), "{e}");

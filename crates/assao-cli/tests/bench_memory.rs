@@ -17,6 +17,8 @@ use common::children_peak;
 
 /// Two scenes: the figures are a base plus so much a scene.
 const SCENES: &str = "pillars,stairs";
+/// The variants `assao bench` measures beside each preset (`bench::configs::VARIANTS`).
+const VARIANTS: u64 = 2;
 
 /// Peak bytes of `assao bench` with `args` (each run's peak must be above the runs before it,
 /// so they go smallest first).
@@ -51,8 +53,11 @@ fn the_memory_per_pixel_bounds_what_a_bench_uses() {
     let b = errors(large_e);
     let error_growth = (b - a) as f64 / (pixels(large_e) - pixels(small_e));
     let scenes = SCENES.split(',').count() as u64;
-    let bound =
-        memory::BENCH_ERRORS_BYTES_PER_PX + scenes * memory::BENCH_ERRORS_SCENE_BYTES_PER_PX;
+    // `--quick`: each preset, each of its variants and (where presets/calibrated exists in
+    // the working directory) each calibrated preset.
+    let calibrated = std::path::Path::new("presets/calibrated").is_dir();
+    let presets = 5 * (1 + VARIANTS) + if calibrated { 5 } else { 0 };
+    let bound = memory::bench_errors_bytes_per_px(scenes, presets);
     // At sizes CI can afford, fixed costs (the oracle's tables, the error renders' pipelines)
     // are much of each peak, so the growth is below what larger sizes show (459 bytes a pixel
     // here in a debug build against 604 for one scene between 128x72 and 384x216, release):

@@ -147,13 +147,6 @@ pub fn bench(args: BenchArgs) -> Result<()> {
         assao_runtime::check_viewport(&device, *s)
             .with_context(|| format!("--sizes {}x{} on {summary}", s[0], s[1]))?;
     }
-    crate::memory::check_bench(
-        &sizes,
-        error_size,
-        scenes.len(),
-        crate::memory::device_memory_is_host(&adapter),
-        crate::memory::available(),
-    )?;
     // The f16 axis needs r16float storage textures.
     let f16 = assao_runtime::supports_f16_storage(&device);
     if !f16 {
@@ -186,6 +179,16 @@ pub fn bench(args: BenchArgs) -> Result<()> {
         None => eprintln!("note: no presets/calibrated here: no calibrated presets measured"),
     }
     let configs = configs::only_presets(configs, &args.presets);
+    let presets: std::collections::BTreeSet<&str> =
+        configs.iter().map(|c| c.preset.name.as_str()).collect();
+    crate::memory::check_bench(
+        &sizes,
+        error_size,
+        scenes.len(),
+        presets.len(),
+        crate::memory::device_memory_is_host(&adapter),
+        crate::memory::available(),
+    )?;
     eprintln!(
         "{} configurations x {} scenes x {} sizes, {} timed frames each",
         configs.len(),
