@@ -302,7 +302,8 @@ fn user_errors_name_their_input() {
         "0 is not in 1..=65536",
     );
     // References too large for the memory are refused before any work (16384² of the seven
-    // built-in scenes need about 272 GiB at 1088 bytes a pixel).
+    // built-in scenes, five presets with two variants each and five calibrated ones, need
+    // about 482 GiB at 1928 bytes a pixel).
     fails(
         &assao(&[
             "bench",
@@ -312,7 +313,7 @@ fn user_errors_name_their_input() {
             "--out",
             o,
         ]),
-        "--error-size 16384x16384: needs about 272.1 GiB",
+        "--error-size 16384x16384: needs about 482.1 GiB",
     );
     fails(
         &assao(&["render", "--scene", "sky", "--preset", "ultra", "--out", o]),
@@ -599,9 +600,15 @@ fn bench_writes_table_csv_and_plot_naming_the_adapter() {
         "adapter named"
     );
     // 5 presets × 2 normal sources × f32 and f16 depth storage (lavapipe has r16float storage),
-    // one size: 20 data rows after the two comments (adapter, measured limits) and the header.
-    assert_eq!(csv.lines().count(), 23, "{csv}");
+    // each preset's two variants and its calibration (presets/calibrated) × 2 normal sources
+    // at f32, one size: 50 data rows after the two comments (adapter, measured limits) and
+    // the header.
+    assert_eq!(csv.lines().count(), 53, "{csv}");
     assert_eq!(csv.matches(",f16,").count(), 10, "{csv}");
+    for name in ["high+offskip,", "high+rotshared,", "high+calibrated,"] {
+        assert_eq!(csv.matches(name).count(), 2, "{name} {csv}");
+    }
+    assert!(md.contains("## The image border"), "{md}");
     assert!(csv
         .lines()
         .nth(1)
