@@ -566,17 +566,11 @@ fn sharing_rotations_matches_cpu() {
 }
 
 fn run_preset(name: &str) {
-    let failures: Vec<String> = cases()
-        .iter()
+    let cases: Vec<Case> = cases()
+        .into_iter()
         .filter(|c| c.preset.name == name)
-        .flat_map(run_case)
         .collect();
-    assert!(
-        failures.is_empty(),
-        "{} failures:\n{}",
-        failures.len(),
-        failures.join("\n")
-    );
+    run_cases(&cases);
 }
 
 #[test]

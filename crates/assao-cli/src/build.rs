@@ -4,8 +4,6 @@
 use anyhow::{bail, Context as _, Result};
 use assao_compiler::bundle::EngineEntry;
 use assao_compiler::{Bundle, BundleInputs, TemplateSet};
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -30,19 +28,9 @@ pub fn build(
             .with_context(|| format!("reading presets from {}", presets.display()))?,
     };
     let count = inputs.modules().len() as u64;
-    let bar = ProgressBar::with_draw_target(
-        Some(count),
-        if std::io::stderr().is_terminal() {
-            ProgressDrawTarget::stderr()
-        } else {
-            ProgressDrawTarget::hidden()
-        },
-    );
-    bar.set_style(
-        ProgressStyle::with_template(
-            "{spinner} compiling {pos}/{len} modules {wide_bar} {elapsed}",
-        )
-        .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    let bar = crate::progress_bar(
+        count,
+        "{spinner} compiling {pos}/{len} modules {wide_bar} {elapsed}",
     );
     let bundle = Bundle::build(&inputs, &|| bar.inc(1));
     bar.finish_and_clear();

@@ -31,8 +31,7 @@ use assao_reference::metrics;
 use assao_reference::scene::Scene;
 use assao_runtime::{Preset, Settings};
 use data::{Errors, Role, SceneData};
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use std::io::IsTerminal;
+use indicatif::ProgressBar;
 use std::path::PathBuf;
 
 /// The default fit scenes: a corner, steps and columns (contact creases, open edges, gaps).
@@ -358,19 +357,9 @@ pub fn fit(args: FitArgs) -> Result<()> {
 
 /// The progress bar of one preset's search: shown on a terminal only.
 fn progress_bar(preset: &str, budget: u32) -> ProgressBar {
-    let bar = ProgressBar::with_draw_target(
-        Some(u64::from(budget)),
-        if std::io::stderr().is_terminal() {
-            ProgressDrawTarget::stderr()
-        } else {
-            ProgressDrawTarget::hidden()
-        },
-    );
-    bar.set_style(
-        ProgressStyle::with_template(
-            "{spinner} fitting {prefix} {wide_bar} {pos}/{len} evaluations, {msg} {elapsed}",
-        )
-        .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    let bar = crate::progress_bar(
+        u64::from(budget),
+        "{spinner} fitting {prefix} {wide_bar} {pos}/{len} evaluations, {msg} {elapsed}",
     );
     bar.set_prefix(preset.to_owned());
     bar

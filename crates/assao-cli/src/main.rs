@@ -113,3 +113,20 @@ fn dispatch(cli: Cli) -> Result<()> {
         Command::Fit(args) => fit::fit(args),
     }
 }
+
+/// A progress bar of `len` steps drawn with `template` on a terminal only (hidden when stderr
+/// is a pipe or file, so logs stay clean).
+pub(crate) fn progress_bar(len: u64, template: &str) -> indicatif::ProgressBar {
+    use std::io::IsTerminal as _;
+    let target = if std::io::stderr().is_terminal() {
+        indicatif::ProgressDrawTarget::stderr()
+    } else {
+        indicatif::ProgressDrawTarget::hidden()
+    };
+    let bar = indicatif::ProgressBar::with_draw_target(Some(len), target);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(template)
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    bar
+}

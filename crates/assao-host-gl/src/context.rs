@@ -42,7 +42,14 @@ impl Context {
             unsafe { egl.get_display(egl::DEFAULT_DISPLAY) }
                 .ok_or_else(|| Error::Gl("EGL: no default display".into()))?
         };
-        egl.initialize(display).map_err(|e| fail("initialize", e))?;
+        {
+            // One process-wide count of the contexts on the display, under which it is
+            // initialised and terminated (EGL does not count: one host's eglTerminate would end
+            // another's display mid-use, as tests running in parallel threads showed).
+            let mut users = DISPLAY_USERS.lock().unwrap_or_else(|p| p.into_inner());
+            egl.initialize(display).map_err(|e| fail("initialize", e))?;
+            *users += 1;
+        }
         let (api_enum, renderable, version) = match api {
             Api::Gl45 => (egl::OPENGL_API, egl::OPENGL_BIT, (4, 5)),
             Api::Gles31 => (egl::OPENGL_ES_API, egl::OPENGL_ES3_BIT, (3, 1)),
@@ -111,6 +118,14 @@ impl Drop for Context {
         if let Some(s) = self.surface {
             let _ = self.egl.destroy_surface(self.display, s);
         }
-        let _ = self.egl.terminate(self.display);
+        let mut users = DISPLAY_USERS.lock().unwrap_or_else(|p| p.into_inner());
+        *users = users.saturating_sub(1);
+        if *users == 0 {
+            let _ = self.egl.terminate(self.display);
+        }
     }
 }
+
+/// Contexts alive on the EGL display (see `Context::new`). One that fails after initialising
+/// leaves its count: the display then stays initialised, which costs nothing.
+static DISPLAY_USERS: std::sync::Mutex<usize> = std::sync::Mutex::new(0);
