@@ -54,8 +54,9 @@ fn projection_compiles_each_pass_once_per_axes_read() {
     assert_eq!(count("prepare-depths"), 12);
     // Half slices only (the slice of each dispatch layer).
     assert_eq!(count("blur-smart"), 2);
-    // Halo x MIPs, for reconstructed normals and, times normal edges, for supplied ones.
-    assert_eq!(count("adaptive-base"), 12);
+    // Halo x MIPs, for reconstructed normals and, times normal edges, for supplied ones; times
+    // the two variants it reads (skipped offscreen taps, shared rotation).
+    assert_eq!(count("adaptive-base"), 12 * 4);
     // Unread axes are `any` and read axes are not.
     let mip = modules
         .iter()
