@@ -163,6 +163,26 @@ fn custom_presets_toggle_features_from_a_base() {
     assert_eq!((err.line, err.column), (1, 15), "{err}");
 }
 
+#[test]
+fn a_full_preset_may_leave_the_variants_out_but_not_the_originals_features() {
+    // presets/high.ron lists the original's features only: the variants are off.
+    let full = include_str!("../presets/high.ron");
+    let p = Preset::parse("high-copy", "high-copy.ron", full).unwrap();
+    assert!(p.features.intersection(Features::VARIANTS).is_empty());
+    assert_eq!(p.features, builtin("high").features);
+    // Listed, a variant is on.
+    let with = full.replace(
+        "importance_map: false,",
+        "importance_map: false,\n        skip_offscreen_taps: true,\n        shared_rotation: true,",
+    );
+    let p = Preset::parse("high-variants", "v.ron", &with).unwrap();
+    assert!(p.features.contains(Features::VARIANTS));
+    // Leaving out one of the original's features is still an error that names it.
+    let without = full.replace("        detail_ao: true,\n", "");
+    let err = Preset::parse("high-less", "l.ron", &without).unwrap_err();
+    assert_eq!(err.field.as_deref(), Some("features.detail_ao"), "{err}");
+}
+
 /// (source, expected line, expected field, a word the message must contain)
 #[test]
 fn bad_presets_name_file_line_and_field() {
