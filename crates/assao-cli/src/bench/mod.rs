@@ -30,6 +30,7 @@ mod model;
 mod plot;
 mod report;
 mod timing;
+mod trust;
 
 use anyhow::{Context as _, Result};
 use assao_reference::scene::Scene;
