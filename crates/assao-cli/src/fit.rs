@@ -206,16 +206,6 @@ fn presets_named(list: &[String]) -> Result<Vec<Preset>> {
     Ok(presets)
 }
 
-/// The shipped settings with the fade off (far beyond any scene, as `metrics::comparable`).
-fn without_fade(settings: &Settings) -> Settings {
-    let comparable = metrics::comparable(settings);
-    Settings {
-        fade_out_from: comparable.fade_out_from,
-        fade_out_to: comparable.fade_out_to,
-        ..*settings
-    }
-}
-
 /// Bytes a pixel the fit holds: each scene's render (48), encoded normals (12), truth (4),
 /// masks (2) and the diagnosis's pooled copies of its output, converged estimate, truth and
 /// mask (13 and the images they come from, 8), rounded up to 96; and each thread's oracle run
@@ -384,7 +374,7 @@ fn fit_preset(
     let fit_scenes: Vec<&SceneData> = fit_idx.iter().map(|&i| &scenes[i]).collect();
     let fit_truths: Vec<&[f32]> = fit_idx.iter().map(|&i| truths[i].as_slice()).collect();
 
-    let shipped = without_fade(&preset.settings);
+    let shipped = metrics::no_fade(&preset.settings);
     let comparable = metrics::comparable(&preset.settings);
     let starts = data::evaluate(&fit_scenes, &fit_truths, preset, &[shipped, comparable])?;
     let (shipped_value, comparable_value) =

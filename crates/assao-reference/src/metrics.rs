@@ -25,7 +25,12 @@ pub fn comparable(settings: &Settings) -> Settings {
     s.shadow_multiplier = 1.0 / assao_model::kernel::SHADOW_STRENGTH_SCALE;
     s.shadow_power = 1.0;
     s.shadow_clamp = 1.0;
-    // Far beyond any scene: the fade never applies.
+    no_fade(&s)
+}
+
+/// `settings` with the distance fade far beyond any scene, so that it never applies.
+pub fn no_fade(settings: &Settings) -> Settings {
+    let mut s = *settings;
     s.fade_out_from = 1.0e20;
     s.fade_out_to = 1.0e20;
     s

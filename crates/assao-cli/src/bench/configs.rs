@@ -22,7 +22,7 @@ impl Config {
     /// clamp 1, no fade), or, calibrated, its own without the fade.
     pub fn error_settings(&self, settings: &Settings) -> Settings {
         if self.calibrated {
-            no_fade(settings)
+            assao_reference::metrics::no_fade(settings)
         } else {
             assao_reference::metrics::comparable(settings)
         }
@@ -86,14 +86,6 @@ pub fn variant_of(preset: &Preset, variant: Features) -> Preset {
     p.features |= variant;
     p.name = format!("{}+{}", preset.name, variant.slug());
     p
-}
-
-/// `settings` with the distance fade beyond any scene.
-pub fn no_fade(settings: &Settings) -> Settings {
-    let mut s = *settings;
-    s.fade_out_from = 1.0e20;
-    s.fade_out_to = 1.0e20;
-    s
 }
 
 /// Each built-in preset's calibration found in `dir` (`<preset>.ron`, as `assao fit` writes
