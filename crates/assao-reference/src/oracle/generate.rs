@@ -29,6 +29,9 @@ pub(super) struct Slice<'a> {
     /// MIP levels as stored (level 0 first).
     pub levels: &'a [Plane<f32>],
     pub normals: &'a Normals,
+    /// Level 0 of every computed slice (PACKED_SLICES: the texel's slices share the largest
+    /// lookup radius of those that are not sky).
+    pub centres: &'a [&'a Plane<f32>],
 }
 
 /// Per-sample obscurance (spec §4.4 step 5):
@@ -55,6 +58,14 @@ pub fn tap_offset(rho: f32, m: [f32; 4], q: [f32; 2]) -> Vec2 {
 pub(super) fn halo(delta_z: f32, effect_radius: f32) -> f32 {
     let r = sat(2.0 - (-delta_z).max(0.0) / effect_radius);
     kernel::HALO_AMOUNT * r + (1.0 - kernel::HALO_AMOUNT)
+}
+
+/// The view-space size of one half-resolution pixel (x) at stored depth `z` (spec §3.2, before
+/// the precision pull), R_eff there, and the lookup radius ρ in half-resolution texels (§4.2).
+fn lookup_radius(ctx: &Ctx, uv: Vec2, z: f32) -> (f32, f32, f32) {
+    let sx = z * 2.0 * ctx.proj.tx * 2.0 / ctx.w as f32;
+    let r_eff = ctx.c.radius_at(ctx.proj.view_pos(uv, z).length());
+    (sx, r_eff, kernel::RADIUS_SHRINK * r_eff / sx)
 }
 
 /// Final visibility from the averaged obscurance (spec §4.9 steps 3–4).
@@ -91,11 +102,8 @@ fn texel(ctx: &Ctx, slice: &Slice, mode: Mode, x: u32, y: u32) -> [u8; 2] {
     let (w, h) = (ctx.w as f32, ctx.h as f32);
     let uv = Vec2::new((2.0 * x as f32 + 0.5) / w, (2.0 * y as f32 + 0.5) / h);
     let unpulled = ctx.proj.view_pos(uv, z);
-    // View-space size of one half-res pixel at z (spec §3.2), before the precision pull.
-    let sx = z * 2.0 * ctx.proj.tx * 2.0 / w;
+    let (sx, r_eff, rho) = lookup_radius(ctx, uv, z);
     let sy = -z * 2.0 * ctx.proj.ty * 2.0 / h;
-    let r_eff = c.radius_at(unpulled.length());
-    let rho = kernel::RADIUS_SHRINK * r_eff / sx;
     let falloff = -1.0 / (r_eff * r_eff);
     let pos = unpulled * c.precision_offset_mod;
 
@@ -143,7 +151,21 @@ fn texel(ctx: &Ctx, slice: &Slice, mode: Mode, x: u32, y: u32) -> [u8; 2] {
     } else {
         (x, y)
     };
-    let m = c.rot_scale[slice.p][((2 * ry + rx) % 5) as usize];
+    let index = ((2 * ry + rx) % 5) as usize;
+    // PACKED_SLICES: every computed slice of the texel takes slice 0's matrix and the largest
+    // lookup radius of the slices that are not sky, so that one fetch serves them all.
+    let (rho, m) = if ctx.has(Features::PACKED_SLICES) {
+        let shared = slice
+            .centres
+            .iter()
+            .map(|l| l.get(x, y))
+            .filter(|&zs| zs < c.max_view_depth)
+            .map(|zs| lookup_radius(ctx, uv, zs).2)
+            .fold(0.0f32, f32::max);
+        (shared, c.rot_scale[0][index])
+    } else {
+        (rho, c.rot_scale[slice.p][index])
+    };
     let mip_offset = ctx
         .has(Features::DEPTH_MIPS)
         .then(|| rho.log2() + kernel::DEPTH_MIP_GLOBAL_OFFSET);
