@@ -168,6 +168,59 @@ fn half_depth(p: vec2<i32>, slice: i32) -> f32 {
 }
 
 
+// R_eff at a view position (spec §3.3): the radius shrinks toward the camera.
+fn effective_radius(pos: vec3<f32>) -> f32 {
+    let near = saturate(length(pos) * constants.effect_sampling_radius_near_limit_rec);
+    return max(constants.effect_radius * (0.8 * near + 0.2), MIN_RADIUS);
+}
+
+// Which of the five pattern matrices (spec §3.4) texel `p` takes.
+fn matrix_index(p: vec2<i32>) -> i32 {
+    return (2 * p.y + p.x) % 5;
+}
+
+// What one slice's texel brings to its taps and its finalisation.
+struct Texel {
+    c: Centre,
+    // The lookup radius in half-resolution texels (spec §4.2).
+    rho: f32,
+}
+
+// The texel of `slice` at `p`, of stored depth `z` (not sky) and axis neighbours `lrtb`, up to
+// its taps; its pattern matrix is set by `aim`.
+fn begin(p: vec2<i32>, slice: i32, z: f32, lrtb: vec4<f32>) -> Texel {
+    let uv = (vec2<f32>(p) * 2.0 + 0.5) * constants.viewport_pixel_size;
+    let pos = view_pos(uv, z);
+    let normal = load_normal(p, slice);
+
+    // Lookup radius (spec §3.3, §4.2). pixel_size.y is negative: y grows up in view space.
+    let pixel_size = z * constants.ndc_to_view_mul * constants.viewport_2x_pixel_size;
+    let r_eff = effective_radius(pos);
+
+    var t: Texel;
+    t.rho = 0.85 * r_eff / pixel_size.x;
+    t.c.slice = slice;
+    t.c.uv = uv;
+    t.c.pos = pos * constants.depth_precision_offset_mod;
+    t.c.normal = normal;
+    t.c.falloff = -1.0 / (r_eff * r_eff);
+    t.c.rec_radius = 1.0 / max(constants.effect_radius, MIN_RADIUS);
+    return t;
+}
+
+// A centre with its sample offsets: `matrix` (spec §3.4) scaled by the lookup radius `rho`.
+fn aim(centre: Centre, rho: f32, matrix: vec4<f32>) -> Centre {
+    var c = centre;
+    c.rot = matrix * rho;
+    c.mip_offset = log2(rho) + -4.3;
+    return c;
+}
+
+// The axis neighbours of a slice texel (left, right, top, bottom), mirrored at the border.
+fn neighbours(p: vec2<i32>, slice: i32) -> vec4<f32> {
+    return vec4<f32>(0.0);
+}
+
 // Returns what this pass stores: (raw obscurance, weight sum / 20).
 fn generate(p: vec2<i32>, slice: i32) -> vec2<f32> {
     let z = textureLoad(depths, p, slice, 0).x;
@@ -175,26 +228,9 @@ fn generate(p: vec2<i32>, slice: i32) -> vec2<f32> {
         // Sky or beyond the stored range: no occlusion (spec §8 item 3).
         return vec2<f32>(0.0, 0.0);
     }
-    let uv = (vec2<f32>(p) * 2.0 + 0.5) * constants.viewport_pixel_size;
-    let pos = view_pos(uv, z);
-    let normal = load_normal(p, slice);
-
-    // Lookup radius (spec §3.3, §4.2). pixel_size.y is negative: y grows up in view space.
-    let pixel_size = z * constants.ndc_to_view_mul * constants.viewport_2x_pixel_size;
-    let near = saturate(length(pos) * constants.effect_sampling_radius_near_limit_rec);
-    let r_eff = max(constants.effect_radius * (0.8 * near + 0.2), MIN_RADIUS);
-    let rho = 0.85 * r_eff / pixel_size.x;
-    let matrix_index = (2 * p.y + p.x) % 5;
-
-    var c: Centre;
-    c.slice = slice;
-    c.uv = uv;
-    c.pos = pos * constants.depth_precision_offset_mod;
-    c.normal = normal;
-    c.rot = constants.slices[slice].pattern_rot_scale[matrix_index] * rho;
-    c.falloff = -1.0 / (r_eff * r_eff);
-    c.mip_offset = log2(rho) + -4.3;
-    c.rec_radius = 1.0 / max(constants.effect_radius, MIN_RADIUS);
+    var t = begin(p, slice, z, neighbours(p, slice));
+    t.c = aim(t.c, t.rho, constants.slices[slice].pattern_rot_scale[matrix_index(p)]);
+    let c = t.c;
 
     var sum = vec2<f32>(0.0);
     // The first 5 entries of the progressive disk (spec §4.3): (x, y, weight, mip bias).

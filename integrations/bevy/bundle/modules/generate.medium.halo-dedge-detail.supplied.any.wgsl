@@ -221,6 +221,90 @@ fn distance_fade(z: f32) -> f32 {
     return select(0.0, 1.0, z < constants.effect_fade_out_to);
 }
 
+// R_eff at a view position (spec §3.3): the radius shrinks toward the camera.
+fn effective_radius(pos: vec3<f32>) -> f32 {
+    let near = saturate(length(pos) * constants.effect_sampling_radius_near_limit_rec);
+    return max(constants.effect_radius * (0.8 * near + 0.2), MIN_RADIUS);
+}
+
+// Which of the five pattern matrices (spec §3.4) texel `p` takes.
+fn matrix_index(p: vec2<i32>) -> i32 {
+    return (2 * p.y + p.x) % 5;
+}
+
+// What one slice's texel brings to its taps and its finalisation.
+struct Texel {
+    c: Centre,
+    // The lookup radius in half-resolution texels (spec §4.2).
+    rho: f32,
+    edges: vec4<f32>,
+    detail: f32,
+}
+
+// The texel of `slice` at `p`, of stored depth `z` (not sky) and axis neighbours `lrtb`, up to
+// its taps; its pattern matrix is set by `aim`.
+fn begin(p: vec2<i32>, slice: i32, z: f32, lrtb: vec4<f32>) -> Texel {
+    let uv = (vec2<f32>(p) * 2.0 + 0.5) * constants.viewport_pixel_size;
+    let pos = view_pos(uv, z);
+    let normal = load_normal(p, slice);
+
+    // Lookup radius (spec §3.3, §4.2). pixel_size.y is negative: y grows up in view space.
+    let pixel_size = z * constants.ndc_to_view_mul * constants.viewport_2x_pixel_size;
+    let r_eff = effective_radius(pos);
+
+    var t: Texel;
+    t.rho = 0.85 * r_eff / pixel_size.x;
+    t.c.slice = slice;
+    t.c.uv = uv;
+    t.c.pos = pos * constants.depth_precision_offset_mod;
+    t.c.normal = normal;
+    t.c.falloff = -1.0 / (r_eff * r_eff);
+    t.c.rec_radius = 1.0 / max(constants.effect_radius, MIN_RADIUS);
+    t.edges = depth_edges(z, lrtb);
+
+    // Detail AO (spec §4.7): the four neighbours at half the radius, weighted by depth edges.
+    let dir = t.c.pos / t.c.pos.z;
+    let d = lrtb - t.c.pos.z;
+    let detail_falloff = 4.0 * t.c.falloff;
+    let detail_occ = vec4<f32>(
+        obscurance(normal, vec3<f32>(-pixel_size.x, 0.0, 0.0) + dir * d.x, detail_falloff),
+        obscurance(normal, vec3<f32>(pixel_size.x, 0.0, 0.0) + dir * d.y, detail_falloff),
+        obscurance(normal, vec3<f32>(0.0, -pixel_size.y, 0.0) + dir * d.z, detail_falloff),
+        obscurance(normal, vec3<f32>(0.0, pixel_size.y, 0.0) + dir * d.w, detail_falloff),
+    );
+    t.detail = constants.detail_ao_strength * dot(t.edges, detail_occ);
+    return t;
+}
+
+// A centre with its sample offsets: `matrix` (spec §3.4) scaled by the lookup radius `rho`.
+fn aim(centre: Centre, rho: f32, matrix: vec4<f32>) -> Centre {
+    var c = centre;
+    c.rot = matrix * rho;
+    return c;
+}
+
+// The axis neighbours of a slice texel (left, right, top, bottom), mirrored at the border.
+fn neighbours(p: vec2<i32>, slice: i32) -> vec4<f32> {
+    return vec4<f32>(
+        half_depth(p + vec2<i32>(-1, 0), slice),
+        half_depth(p + vec2<i32>(1, 0), slice),
+        half_depth(p + vec2<i32>(0, -1), slice),
+        half_depth(p + vec2<i32>(0, 1), slice),
+    );
+}
+
+// Finalisation (spec §4.9) of a texel from its taps' (sum of weight * obscurance, sum of
+// weight): (visibility, packed edges).
+fn finish(t: Texel, sum: vec2<f32>) -> vec2<f32> {
+    var obscured = (sum.x + t.detail) / max(sum.y, 1e-30);
+    var fade = distance_fade(t.c.pos.z);
+    let thin = saturate(0.35 * (1.0 - t.edges.x - t.edges.y)) + saturate(0.35 * (1.0 - t.edges.z - t.edges.w));
+    fade *= saturate(1.0 - thin);
+    obscured = min(obscured * constants.effect_shadow_strength, constants.effect_shadow_clamp) * fade;
+    let visibility = safe_pow(saturate(1.0 - obscured), constants.effect_shadow_pow);
+    return vec2<f32>(visibility, pack_edges(t.edges));
+}
+
 // Returns what this pass stores: (visibility, packed edges).
 fn generate(p: vec2<i32>, slice: i32) -> vec2<f32> {
     let z = textureLoad(depths, p, slice, 0).x;
@@ -228,45 +312,9 @@ fn generate(p: vec2<i32>, slice: i32) -> vec2<f32> {
         // Sky or beyond the stored range: no occlusion (spec §8 item 3).
         return vec2<f32>(1.0, 1.0);
     }
-    let uv = (vec2<f32>(p) * 2.0 + 0.5) * constants.viewport_pixel_size;
-    let pos = view_pos(uv, z);
-    let normal = load_normal(p, slice);
-
-    // Lookup radius (spec §3.3, §4.2). pixel_size.y is negative: y grows up in view space.
-    let pixel_size = z * constants.ndc_to_view_mul * constants.viewport_2x_pixel_size;
-    let near = saturate(length(pos) * constants.effect_sampling_radius_near_limit_rec);
-    let r_eff = max(constants.effect_radius * (0.8 * near + 0.2), MIN_RADIUS);
-    let rho = 0.85 * r_eff / pixel_size.x;
-    let matrix_index = (2 * p.y + p.x) % 5;
-
-    var c: Centre;
-    c.slice = slice;
-    c.uv = uv;
-    c.pos = pos * constants.depth_precision_offset_mod;
-    c.normal = normal;
-    c.rot = constants.slices[slice].pattern_rot_scale[matrix_index] * rho;
-    c.falloff = -1.0 / (r_eff * r_eff);
-    c.rec_radius = 1.0 / max(constants.effect_radius, MIN_RADIUS);
-
-    let lrtb = vec4<f32>(
-        half_depth(p + vec2<i32>(-1, 0), slice),
-        half_depth(p + vec2<i32>(1, 0), slice),
-        half_depth(p + vec2<i32>(0, -1), slice),
-        half_depth(p + vec2<i32>(0, 1), slice),
-    );
-    var edges = depth_edges(z, lrtb);
-
-    // Detail AO (spec §4.7): the four neighbours at half the radius, weighted by depth edges.
-    let dir = c.pos / c.pos.z;
-    let d = lrtb - c.pos.z;
-    let detail_falloff = 4.0 * c.falloff;
-    let detail_occ = vec4<f32>(
-        obscurance(normal, vec3<f32>(-pixel_size.x, 0.0, 0.0) + dir * d.x, detail_falloff),
-        obscurance(normal, vec3<f32>(pixel_size.x, 0.0, 0.0) + dir * d.y, detail_falloff),
-        obscurance(normal, vec3<f32>(0.0, -pixel_size.y, 0.0) + dir * d.z, detail_falloff),
-        obscurance(normal, vec3<f32>(0.0, pixel_size.y, 0.0) + dir * d.w, detail_falloff),
-    );
-    var detail = constants.detail_ao_strength * dot(edges, detail_occ);
+    var t = begin(p, slice, z, neighbours(p, slice));
+    t.c = aim(t.c, t.rho, constants.slices[slice].pattern_rot_scale[matrix_index(p)]);
+    let c = t.c;
 
     var sum = vec2<f32>(0.0);
     // The first 5 entries of the progressive disk (spec §4.3): (x, y, weight, mip bias).
@@ -275,15 +323,7 @@ fn generate(p: vec2<i32>, slice: i32) -> vec2<f32> {
     sum += tap(c, vec4<f32>(0.10459357, 0.08372527, 1.11, -2.730563), 1.0);
     sum += tap(c, vec4<f32>(-0.682868, 0.04963045, 1.09, -0.498827), 1.0);
     sum += tap(c, vec4<f32>(-0.13570161, -0.64190155, 1.25, -0.532765), 1.0);
-
-    // Finalisation (spec §4.9).
-    var obscured = (sum.x + detail) / max(sum.y, 1e-30);
-    var fade = distance_fade(c.pos.z);
-    let thin = saturate(0.35 * (1.0 - edges.x - edges.y)) + saturate(0.35 * (1.0 - edges.z - edges.w));
-    fade *= saturate(1.0 - thin);
-    obscured = min(obscured * constants.effect_shadow_strength, constants.effect_shadow_clamp) * fade;
-    let visibility = safe_pow(saturate(1.0 - obscured), constants.effect_shadow_pow);
-    return vec2<f32>(visibility, pack_edges(edges));
+    return finish(t, sum);
 }
 
 @compute @workgroup_size(16, 16, 1)
