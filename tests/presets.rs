@@ -173,7 +173,7 @@ fn a_full_preset_may_leave_the_variants_out_but_not_the_originals_features() {
     // Listed, a variant is on.
     let with = full.replace(
         "importance_map: false,",
-        "importance_map: false,\n        skip_offscreen_taps: true,\n        shared_rotation: true,",
+        "importance_map: false,\n        skip_offscreen_taps: true,\n        shared_rotation: true,\n        packed_slices: true,",
     );
     let p = Preset::parse("high-variants", "v.ron", &with).unwrap();
     assert!(p.features.contains(Features::VARIANTS));
@@ -288,4 +288,53 @@ fn bad_presets_name_file_line_and_field() {
 fn preset_names_must_be_file_safe() {
     let err = Preset::parse("My Preset", "My Preset.ron", "(base: \"high\")").unwrap_err();
     assert!(err.to_string().contains("lower-case"), "{err}");
+}
+
+/// A malformed preset, scene, engine manifest or bundle manifest is reported in the RON a user
+/// writes: the one located-error type (`assao_model::locate::LocatedError`) for all four, and
+/// never a name of the toolkit's own Rust types (`RawPreset`, `RawEngine`, ...).
+#[test]
+fn malformed_inputs_name_the_ron_form_not_an_internal_type() {
+    use assao_model::locate::LocatedError;
+    let inputs = [
+        "oops",
+        "Thing(radius: 1.0)",
+        "[1, 2]",
+        "\"text\"",
+        "(features: 3)",
+        "(camera: 3)",
+        "(presets: (3))",
+        "",
+    ];
+    let internal = [
+        "Raw", "Header", "Engine", "Scene", "Preset", "Camera", "Settings", "Features", "Manifest",
+        "struct `", "struct R",
+    ];
+    for text in inputs {
+        let errors: [(&str, LocatedError); 4] = [
+            ("preset", Preset::parse("p", "p.ron", text).unwrap_err()),
+            (
+                "scene",
+                assao_reference::scene::Scene::parse("s.ron", text).unwrap_err(),
+            ),
+            (
+                "engine manifest",
+                assao_model::EngineManifest::parse("e.ron", text).unwrap_err(),
+            ),
+            (
+                "bundle manifest",
+                assao_manifest::Manifest::parse("m.ron", text).unwrap_err(),
+            ),
+        ];
+        for (what, e) in errors {
+            let message = e.to_string();
+            for name in internal {
+                assert!(
+                    !e.message.contains(name),
+                    "{what} `{text}`: `{message}` names `{name}`"
+                );
+            }
+            assert!(e.line >= 1 && e.column >= 1, "{what} `{text}`: {message}");
+        }
+    }
 }

@@ -87,10 +87,26 @@ enum Command {
 }
 
 fn main() {
+    quiet_device_select();
     let cli = Cli::parse();
     if let Err(e) = output::remove_temporaries_on_interrupt().and_then(|()| dispatch(cli)) {
         eprintln!("error: {e:#}");
         std::process::exit(1);
+    }
+}
+
+/// Mesa's implicit Vulkan layer `VK_LAYER_MESA_device_select` asks the Wayland compositor which
+/// GPU drives the display. Without a usable `XDG_RUNTIME_DIR` (a shell outside a desktop
+/// session, a container, a CI job) there is no compositor to ask, and libwayland prints
+/// "error: XDG_RUNTIME_DIR is invalid or not set in the environment." for each try although
+/// nothing failed. Then the layer is switched off with Mesa's own `NODEVICE_SELECT=1`, unless
+/// the user set that variable; wgpu picks the adapter either way. Runs first in `main`, before
+/// any other thread exists.
+fn quiet_device_select() {
+    let runtime_dir = std::env::var_os("XDG_RUNTIME_DIR").map(std::path::PathBuf::from);
+    let usable = runtime_dir.is_some_and(|dir| dir.is_dir());
+    if !usable && std::env::var_os("NODEVICE_SELECT").is_none() {
+        std::env::set_var("NODEVICE_SELECT", "1");
     }
 }
 

@@ -825,3 +825,32 @@ fn inputs_that_are_not_regular_files_are_refused_not_waited_on() {
     fails(&scene, "not a regular file and not a built-in scene");
     assert!(!out.exists());
 }
+
+/// Run outside the scripts (no `XDG_RUNTIME_DIR`, as in a plain shell or a container), a
+/// command that succeeds prints no line that looks like an error: Mesa's device-select layer
+/// would otherwise print libwayland's "error: XDG_RUNTIME_DIR is invalid" twice.
+#[test]
+fn a_successful_render_outside_a_desktop_session_prints_no_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let out_path = dir.path().join("ao.png");
+    for runtime_dir in [None, Some("/nonexistent-runtime-dir")] {
+        let mut command = std::process::Command::new(env!("CARGO_BIN_EXE_assao"));
+        command
+            .current_dir(common::repo())
+            .args(["render", "--scene", "clutter", "--size", "48x32", "--out"])
+            .arg(&out_path)
+            .env_remove("NODEVICE_SELECT");
+        match runtime_dir {
+            None => command.env_remove("XDG_RUNTIME_DIR"),
+            Some(d) => command.env("XDG_RUNTIME_DIR", d),
+        };
+        let out = command.output().expect("run assao");
+        let t = ok(&out);
+        let noisy: Vec<&str> = t
+            .lines()
+            .filter(|l| l.to_lowercase().contains("error"))
+            .collect();
+        assert!(noisy.is_empty(), "{runtime_dir:?}: {t}");
+        assert!(out_path.exists());
+    }
+}

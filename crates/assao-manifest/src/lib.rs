@@ -50,15 +50,7 @@ pub const MANIFEST_JSON: &str = "manifest.json";
 pub const MODULES_DIR: &str = "modules";
 
 /// A manifest that could not be read, with where.
-#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
-#[error("{file}:{line}:{column}: {}{message}", field.as_ref().map(|f| format!("field `{f}`: ")).unwrap_or_default())]
-pub struct ManifestError {
-    pub file: String,
-    pub line: usize,
-    pub column: usize,
-    pub field: Option<String>,
-    pub message: String,
-}
+pub type ManifestError = assao_model::locate::LocatedError;
 
 /// The two fields read before the rest, so that a manifest of another version is refused
 /// with its version rather than with the first field this crate does not know.
@@ -75,30 +67,8 @@ impl Manifest {
     pub fn parse(file: &str, text: &str) -> Result<Manifest, ManifestError> {
         let text = without_bom(text);
         let index = SpanIndex::scan(text);
-        let at = |field: &str, message: String| {
-            let (line, column) = index.position_of(field);
-            ManifestError {
-                file: file.to_owned(),
-                line,
-                column,
-                field: Some(field.to_owned()),
-                message,
-            }
-        };
-        let located = |e: &ron::error::SpannedError| {
-            let l = index.ron_error(e);
-            ManifestError {
-                file: file.to_owned(),
-                line: l.at.0,
-                column: l.at.1,
-                field: l.field,
-                message: l.message,
-            }
-        };
-        let header: Header = ron::Options::default()
-            .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
-            .from_str(text)
-            .map_err(|e| located(&e))?;
+        let at = |field: &str, message: String| index.at(file, field, message);
+        let header: Header = assao_model::locate::parse_ron(file, text)?;
         match header.format.as_deref() {
             Some(FORMAT) => {}
             Some(other) => {
@@ -129,7 +99,7 @@ impl Manifest {
             }
             None => return Err(at("format_version", "missing".into())),
         }
-        ron::from_str(text).map_err(|e| located(&e))
+        ron::from_str(text).map_err(|e| index.located(file, &e))
     }
 
     /// Reads `dir/manifest.ron`.

@@ -203,15 +203,7 @@ impl Reason {
 }
 
 /// An engine manifest that could not be used, with where and why.
-#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
-#[error("{file}:{line}:{column}: {}{message}", field.as_ref().map(|f| format!("field `{f}`: ")).unwrap_or_default())]
-pub struct EngineError {
-    pub file: String,
-    pub line: usize,
-    pub column: usize,
-    pub field: Option<String>,
-    pub message: String,
-}
+pub type EngineError = crate::locate::LocatedError;
 
 /// A `custom_presets` entry: a path as written (relative to the manifest's directory) and
 /// where it is written, for errors about it.
@@ -270,20 +262,8 @@ impl EngineManifest {
     pub fn parse(file: &str, source: &str) -> Result<EngineManifest, EngineError> {
         let source = crate::locate::without_bom(source);
         let index = SpanIndex::scan(source);
-        let at = |path: &str, message: String| {
-            let (line, column) = index.position_of(path);
-            EngineError {
-                file: file.to_owned(),
-                line,
-                column,
-                field: Some(path.to_owned()),
-                message,
-            }
-        };
-        let raw: RawEngine = ron::Options::default()
-            .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
-            .from_str(source)
-            .map_err(|e| from_ron(file, &index, &e))?;
+        let at = |path: &str, message: String| index.at(file, path, message);
+        let raw: RawEngine = crate::locate::parse_ron(file, source)?;
 
         let mut names: Vec<String> = Vec::new();
         let mut taken = |name: &str, path: &str| {
@@ -505,17 +485,5 @@ fn shift(e: PresetError, (line, column): Pos, path: &str) -> EngineError {
             None => path.to_owned(),
         }),
         message: e.message,
-    }
-}
-
-/// A ron error, located at the innermost field around its position.
-fn from_ron(file: &str, index: &SpanIndex, e: &ron::error::SpannedError) -> EngineError {
-    let located = index.ron_error(e);
-    EngineError {
-        file: file.to_owned(),
-        line: located.at.0,
-        column: located.at.1,
-        field: located.field,
-        message: located.message,
     }
 }

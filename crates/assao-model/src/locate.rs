@@ -154,10 +154,105 @@ impl SpanIndex {
                     list(expected)
                 ),
             ),
+            // The messages that would name one of the toolkit's Rust types name the RON form.
+            Error::ExpectedDifferentStructName { found, .. } => (
+                at,
+                inner_path,
+                format!(
+                    "expected `(` opening a struct (its name may be left out), found `{found}`"
+                ),
+            ),
+            Error::ExpectedNamedStructLike(_) => (at, inner_path, "expected `(`".to_owned()),
+            Error::InvalidValueForType { expected, found } => (
+                at,
+                inner_path,
+                format!("expected {} but found {found}", user_type(expected)),
+            ),
             code => (at, inner_path, code.to_string()),
         };
         LocatedRonError { at, field, message }
     }
+
+    /// An error at the field `path` (at its name; the document's start if it has no such field).
+    pub fn at(&self, file: &str, path: &str, message: impl Into<String>) -> LocatedError {
+        LocatedError::new(file, self.position_of(path), Some(path), message)
+    }
+
+    /// A ron error of this document, at the innermost field around it ([`Self::ron_error`]).
+    pub fn located(&self, file: &str, e: &SpannedError) -> LocatedError {
+        let l = self.ron_error(e);
+        LocatedError {
+            file: file.to_owned(),
+            line: l.at.0,
+            column: l.at.1,
+            field: l.field.filter(|f| !f.is_empty()),
+            message: l.message,
+        }
+    }
+}
+
+/// serde's name of an expected type (`struct RawEngine`, `enum Quality`) as the RON a user
+/// writes: the toolkit's type names mean nothing in a preset file.
+fn user_type(expected: &str) -> String {
+    if expected.starts_with("struct ") || expected.starts_with("tuple struct ") {
+        "a struct `( ... )`".to_owned()
+    } else if expected.starts_with("enum ") {
+        "one of the field's variants".to_owned()
+    } else {
+        expected.to_owned()
+    }
+}
+
+/// A RON input of the toolkit (a preset, a scene, an engine manifest, a bundle manifest) that
+/// could not be used: the file as the caller names it, the 1-based line and column, the
+/// field's path where there is one (`settings.radius`, `primitives[2].radius`), and why.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("{file}:{line}:{column}: {}{message}", field.as_ref().map(|f| format!("field `{f}`: ")).unwrap_or_default())]
+pub struct LocatedError {
+    pub file: String,
+    pub line: usize,
+    pub column: usize,
+    pub field: Option<String>,
+    pub message: String,
+}
+
+impl LocatedError {
+    pub fn new(file: &str, at: Pos, field: Option<&str>, message: impl Into<String>) -> Self {
+        LocatedError {
+            file: file.to_owned(),
+            line: at.0,
+            column: at.1,
+            field: field.map(str::to_owned),
+            message: message.into(),
+        }
+    }
+}
+
+/// Parses one RON document of the toolkit: a leading [`BOM`] is skipped and `Option` fields
+/// may leave out `Some(...)`; an error is located at its field ([`SpanIndex::located`]).
+pub fn parse_ron<T: serde::de::DeserializeOwned>(
+    file: &str,
+    source: &str,
+) -> Result<T, LocatedError> {
+    parse_ron_with_hint(file, source, |_, _| {})
+}
+
+/// [`parse_ron`], with `hint` given ron's error and the located one to reword (a scene's vector
+/// fields say how a vector is written).
+pub fn parse_ron_with_hint<T: serde::de::DeserializeOwned>(
+    file: &str,
+    source: &str,
+    hint: impl Fn(&Error, &mut LocatedError),
+) -> Result<T, LocatedError> {
+    let source = without_bom(source);
+    ron::Options::default()
+        .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
+        .from_str(source)
+        .map_err(|e| {
+            let mut located = SpanIndex::scan(source).located(file, &e);
+            hint(&e.code, &mut located);
+            located
+        })
 }
 
 /// A ron error as the toolkit reports it (see [`SpanIndex::ron_error`]).

@@ -33,15 +33,7 @@ pub struct Preset {
 }
 
 /// A preset file that could not be used, with where and why.
-#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
-#[error("{file}:{line}:{column}: {}{message}", field.as_ref().map(|f| format!("field `{f}`: ")).unwrap_or_default())]
-pub struct PresetError {
-    pub file: String,
-    pub line: usize,
-    pub column: usize,
-    pub field: Option<String>,
-    pub message: String,
-}
+pub type PresetError = crate::locate::LocatedError;
 
 /// The valid range of `radius_multiplier` and `near_limit_multiplier`: (0, 10].
 pub fn multiplier_in_range(v: f32) -> bool {
@@ -163,13 +155,7 @@ impl Preset {
                 format!("preset name `{name}` (the file stem) must be lower-case letters, digits, `_` or `-`"),
             ));
         }
-        let raw: RawPreset = ron::Options::default()
-            .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
-            .from_str(source)
-            .map_err(|e| {
-                let e = index.ron_error(&e);
-                at(e.at.0, e.at.1, e.field.as_deref(), e.message)
-            })?;
+        let raw: RawPreset = crate::locate::parse_ron(file, source)?;
 
         let base = match &raw.base {
             Some(base) => Some(Preset::builtin_named(base).ok_or_else(|| {

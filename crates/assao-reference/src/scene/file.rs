@@ -10,15 +10,7 @@ use std::path::Path;
 /// The position is that of the offending value (type errors, as ron reports them), of the
 /// field's name (unknown, repeated and invalid fields), or of the struct that lacks a
 /// required field. `field` is a path such as `camera.near` or `primitives[2].radius`.
-#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
-#[error("{file}:{line}:{column}: {}{message}", field.as_ref().map(|f| format!("field `{f}`: ")).unwrap_or_default())]
-pub struct SceneError {
-    pub file: String,
-    pub line: usize,
-    pub column: usize,
-    pub field: Option<String>,
-    pub message: String,
-}
+pub type SceneError = assao_model::locate::LocatedError;
 
 /// A value that breaks a rule of [`Scene::validate`].
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
@@ -66,10 +58,7 @@ impl Scene {
     /// Parses and validates a scene. `file` only names the file in errors.
     pub fn parse(file: &str, source: &str) -> Result<Scene, SceneError> {
         let source = assao_model::locate::without_bom(source);
-        let scene: Scene = ron::Options::default()
-            .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
-            .from_str(source)
-            .map_err(|e| from_ron(file, source, &e))?;
+        let scene: Scene = assao_model::locate::parse_ron_with_hint(file, source, vector_hint)?;
         scene.validate().map_err(|e| {
             let (line, column) = SpanIndex::scan(source).position_of(&e.field);
             SceneError {
@@ -296,22 +285,15 @@ fn check_primitive(p: &Primitive) -> Result<(), Problem> {
     Ok(())
 }
 
-/// A ron error, given the field it happened in.
-fn from_ron(file: &str, source: &str, e: &ron::error::SpannedError) -> SceneError {
+/// A ron error in a vector field (`position`, `normal`, ...) that wanted a struct or a list
+/// says what a vector is written as.
+fn vector_hint(code: &ron::error::Error, located: &mut SceneError) {
     use ron::error::Error;
-    let mut located = SpanIndex::scan(source).ron_error(e);
     let in_vector = located
         .field
         .as_deref()
         .is_some_and(|p| VECTOR_FIELDS.contains(&p.rsplit('.').next().unwrap_or(p)));
-    if in_vector && matches!(e.code, Error::ExpectedStructLike | Error::ExpectedArray) {
+    if in_vector && matches!(code, Error::ExpectedStructLike | Error::ExpectedArray) {
         located.message = "expected a vector `(x, y, z)`".to_owned();
-    }
-    SceneError {
-        file: file.to_owned(),
-        line: located.at.0,
-        column: located.at.1,
-        field: located.field.filter(|f| !f.is_empty()),
-        message: located.message,
     }
 }
