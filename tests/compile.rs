@@ -86,17 +86,28 @@ fn wgsl_errors_point_at_the_template_line() {
         Path::new(env!("CARGO_MANIFEST_DIR")).join("templates/generate.wgsl.hbs"),
     )
     .unwrap();
-    let needle = "let rho = {{k.radius_shrink}} * r_eff / pixel_size.x;";
+    let needle = "t.rho = {{k.radius_shrink}} * r_eff / pixel_size.x;";
     let want_line = line_of(&original, needle);
     // A type error (validation) and a syntax error (parse), both in generate.wgsl.hbs.
     for (broken, kind) in [
-        ("let rho = {{k.radius_shrink}} * r_eff / pixel_size.x * vec2<f32>(1.0) * vec3<f32>(1.0);", "validation"),
-        ("let rho = {{k.radius_shrink}} * r_eff / pixel_size.x;;;)", "parse"),
+        (
+            "t.rho = {{k.radius_shrink}} * r_eff / pixel_size.x * vec2<f32>(1.0) * vec3<f32>(1.0);",
+            "validation",
+        ),
+        (
+            "t.rho = {{k.radius_shrink}} * r_eff / pixel_size.x;;;)",
+            "parse",
+        ),
     ] {
         let dir = broken_templates(|t| t.replace(needle, broken), "generate.wgsl.hbs");
         let templates = TemplateSet::from_dir(dir.path()).unwrap();
         let err = compile(&templates, &high_generate()).expect_err(kind);
-        let Error::Wgsl { file, line, slug, .. } = &err else { panic!("{kind}: {err}") };
+        let Error::Wgsl {
+            file, line, slug, ..
+        } = &err
+        else {
+            panic!("{kind}: {err}")
+        };
         let want = format!("{}/generate.wgsl.hbs", dir.path().display());
         assert_eq!(file, &want, "{kind}: {err}");
         assert_eq!(*line, want_line, "{kind}: {err}");

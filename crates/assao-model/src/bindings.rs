@@ -257,8 +257,7 @@ pub fn wgsl_outputs(key: &PassKey) -> String {
 /// the compute stage with supplied normals and normal edges. Each normal is then decoded once
 /// instead of five times, and generate reads one slice's normals as densely as its depths.
 /// Without normal edges generate reads one normal per texel, and the extra store and read
-/// cost more than they save (an H100: Low +2 %, Medium +3 %; High −2.4 %, Highest −5 %;
-/// `docs/bench/h100-03e5dc2`).
+/// cost more than they save (docs/performance.md, "Measured design choices").
 pub fn slice_normals(key: &PassKey) -> bool {
     key.normals
         .is_some_and(|normals| slice_normals_in(key.stage, normals, key.features))
@@ -315,7 +314,7 @@ pub fn bindings(key: &PassKey) -> Vec<Binding> {
     let list: Vec<(&'static str, Resource, BindingKind)> = match key.stage {
         Stage::Compute => list,
         Stage::Fragment => {
-            let per_slice = key.pass.dispatch().layers == crate::Layers::Slices;
+            let per_slice = key.dispatch().layers == crate::Layers::Slices;
             list.into_iter()
                 .filter(|(_, _, kind)| {
                     !matches!(

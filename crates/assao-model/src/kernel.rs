@@ -46,8 +46,8 @@ pub const ADAPTIVE_BASE_TAPS: u32 = 5;
 pub const ADAPTIVE_EXTRA_TAPS: u32 = MAX_TAPS - ADAPTIVE_BASE_TAPS;
 /// The adaptive generate issues its extra taps in groups of this many under one branch (the
 /// taps of a group past the pixel's tap count weigh 0): fewer divergent branches for a few
-/// masked fetches. Not in the spec; the result is unchanged. Measured on an NVIDIA H200
-/// (`docs/bench/h200-6b41688`): Highest 1.4–3.3 % faster with 4, no faster with 8.
+/// masked fetches. Not in the spec; the result is unchanged; 4 measured faster than 1 and 8
+/// (docs/performance.md, "Measured design choices").
 pub const ADAPTIVE_TAP_GROUP: u32 = 4;
 
 /// `27 · importance′ + 0.5` of an adaptive pixel (spec §6.4 step 5), importance′ being its

@@ -147,9 +147,8 @@ impl Permutation {
     /// Whether `stage` runs a non-smart blur iteration and the half apply as one
     /// [`Pass::BlurApplyNonSmartHalf`] dispatch: compute, the half apply, the non-smart blur
     /// (of which a frame runs at most one iteration) and no adaptive sampling (whose generate
-    /// reads the blurred base). On an NVIDIA H100 at 3840×2160 that made Lowest 1.20–1.28×
-    /// faster (0.205 → 0.164 ms with supplied normals; RMSE +4·10⁻⁵ against the converged
-    /// estimator; docs/bench/h100-df1fc60/candidates/fused-before-after.md).
+    /// reads the blurred base). Measured faster at Lowest (docs/performance.md, "Measured
+    /// design choices").
     pub fn fuses_last_blur(&self, stage: Stage) -> bool {
         let f = self.features;
         Pass::BlurApplyNonSmartHalf.runs_in(stage)
@@ -433,29 +432,10 @@ pub struct PassKey {
 const ANY: &str = "any";
 
 impl PassKey {
-    /// How this module is dispatched: [`Pass::dispatch`] (one texel an invocation in a
-    /// fragment module), with 16×16 workgroups for the
-    /// compute depth MIP chain (one level-1 texel per invocation and slice: 2×2 of level 3 a
-    /// group) and for the compute generate pass except at High. The generate sizes are
-    /// measured, not derived: on an NVIDIA H100 at 3840×2160, 16×16 instead of 8×8 took
-    /// generate from 0.101 to 0.081 ms at Lowest (reconstructed normals), 0.202 → 0.167 at
-    /// Low, 0.320 → 0.270 at Medium and 0.481 → 0.453 at Highest, but 0.558 → 0.590 at High
-    /// (docs/bench/h100-2b2a6f9).
+    /// How this module is dispatched ([`crate::module_dispatch`], where every workgroup
+    /// size and extent is decided).
     pub fn dispatch(&self) -> Dispatch {
-        let mut d = self.pass.dispatch();
-        let wide_generate = self.pass == Pass::Generate && self.quality != Some(Quality::High);
-        if self.stage == Stage::Compute && (self.pass == Pass::DepthMip || wide_generate) {
-            d.workgroup_size = crate::pass::TILE_WG;
-        }
-        // A fragment invocation shades one texel.
-        if self.stage == Stage::Fragment {
-            d.texels_per_invocation = [1, 1];
-        }
-        // Packed slices: one compute invocation computes every slice of its texel.
-        if self.stage == Stage::Compute && self.packs_slices() {
-            d.layers = crate::Layers::One;
-        }
-        d
+        crate::pass::module_dispatch(self)
     }
 
     /// A compute generate of [`Features::PACKED_SLICES`]: one invocation per half-resolution

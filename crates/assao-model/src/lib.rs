@@ -40,7 +40,8 @@ pub use engine::{
 pub use features::Features;
 pub use key::{Key, KeyError, PassKey, Permutation};
 pub use pass::{
-    Dispatch, Extent, Layers, Pass, Reads, COMPUTE_ENTRY, FRAGMENT_ENTRY, QUAD, VERTEX_ENTRY,
+    module_dispatch, Dispatch, Extent, Layers, Pass, Reads, COMPUTE_ENTRY, FRAGMENT_ENTRY, QUAD,
+    VERTEX_ENTRY,
 };
 pub use preset::{Preset, PresetError, PresetFieldError, BUILTIN_SOURCES};
 pub use schedule::{AoArray, FrameStep, ImportanceMap};

@@ -1,12 +1,14 @@
-//! The passes of the compute port (spec §1.3), what each reads of the key, and how each is
-//! dispatched. This table is the single source of workgroup sizes and dispatch extents.
+//! The passes of the effect (spec §1.3), what each reads of the key, and how each is
+//! dispatched: [`module_dispatch`] is the single place where a module's workgroup size,
+//! texels per invocation, extent and layers are decided ([`crate::PassKey::dispatch`] calls it).
 
 use crate::axes::named_enum;
 use crate::{Features, NormalSource, Stage};
 use serde::{Deserialize, Serialize};
 
-/// One compute entry point of the effect. A pass is compiled once per distinct projection of the
-/// key onto the axes it reads ([`Pass::reads`]).
+/// One pass of the effect: a compute entry point, or in the fragment stage a vertex and fragment
+/// pair. A pass is compiled once per distinct projection of the key onto the axes it reads
+/// ([`Pass::reads_in`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 pub enum Pass {
     /// P1: deinterleave and linearise depth into the 4 slices (and, in the compute stage,
@@ -192,6 +194,28 @@ pub(crate) const TILE_WG: [u32; 3] = [16, 16, 1];
 /// A 2×2 quad of texels an invocation ([`Dispatch::texels_per_invocation`]).
 pub const QUAD: [u32; 2] = [2, 2];
 
+/// How a module is dispatched: its pass's [`Pass::dispatch`], then what its key changes. A
+/// fragment invocation shades one texel. The compute depth MIP chain takes 16×16 workgroups
+/// (one level-1 texel per invocation and slice: 2×2 of level 3 a group), and so does the compute
+/// generate pass except at High: measured, not derived (docs/performance.md, "Workgroup
+/// sizes"). A compute generate of packed slices computes every slice of its texel in one
+/// invocation ([`crate::PassKey::packs_slices`]).
+pub fn module_dispatch(key: &crate::PassKey) -> Dispatch {
+    let mut d = key.pass.dispatch();
+    let compute = key.stage == Stage::Compute;
+    let wide_generate = key.pass == Pass::Generate && key.quality != Some(crate::Quality::High);
+    if compute && (key.pass == Pass::DepthMip || wide_generate) {
+        d.workgroup_size = TILE_WG;
+    }
+    if !compute {
+        d.texels_per_invocation = [1, 1];
+    }
+    if key.packs_slices() {
+        d.layers = Layers::One;
+    }
+    d
+}
+
 /// The entry point of a compute-stage module (the templates declare it; the compiler checks).
 pub const COMPUTE_ENTRY: &str = "main";
 /// The vertex entry point of a fragment-stage module: a full-screen triangle from
@@ -320,10 +344,8 @@ impl Pass {
             texels_per_invocation: match self {
                 // Each invocation computes the 2×2 pixels over one half-resolution texel
                 // (one pixel of each slice), 16×16 pixels a group: measured faster than one
-                // pixel an invocation on an NVIDIA H100 (Medium 0.469 → 0.441 ms, Highest
-                // 0.849 → 0.819 ms at 3840×2160, byte-identical output;
-                // docs/bench/h100-df1fc60/candidates/quadapply-before-after.md). The same
-                // quads in the half apply and the smart blur pair measured no faster there.
+                // pixel an invocation, where the same quads in the half apply and the smart
+                // blur pair were not (docs/performance.md, "Workgroup sizes").
                 Pass::ApplySmart => QUAD,
                 // 32×32 pixels a group from a 19×19 tile of blurred texels: the quads make the
                 // tile border a smaller share; the fused pass was timed with them

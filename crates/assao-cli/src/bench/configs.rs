@@ -9,8 +9,8 @@ pub struct Config {
     pub preset: Preset,
     pub settings: Settings,
     pub supplied_normals: bool,
-    /// Storage of the deinterleaved depths (the f16 axis: half the bytes; on an H100 r16float
-    /// fetches ran 1.7x faster than r32float).
+    /// Storage of the deinterleaved depths (the f16 axis: half the bytes, and faster fetches:
+    /// the bench's limits table).
     pub depth: DepthPrecision,
     /// A calibrated preset (`assao fit`): its errors are measured at its own shadow settings
     /// (the calibration is that remapping) against visibility at its built-in preset's radius.

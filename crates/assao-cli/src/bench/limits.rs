@@ -4,8 +4,8 @@
 //! and memory bandwidth (a buffer copy larger than any cache). They are the denominators of
 //! the cost model's lower bound ([`super::model`]).
 //!
-//! A bound is only as good as its limits, and a cold GPU measures them low (an H100 that had
-//! idled through the CPU reference work measured a quarter of its fetch rate). So the GPU is
+//! A bound is only as good as its limits, and a cold GPU measures them low (docs/performance.md,
+//! "Limits the bound can trust"). So the GPU is
 //! first kept busy for the settle time, and each microbenchmark then runs in rounds (each the
 //! median of `runs` dispatches) until two consecutive rounds agree within [`AGREEMENT`]; a
 //! rate whose rounds never agreed is reported as not settled, and the report trusts no bound
@@ -110,8 +110,8 @@ pub struct FetchRate {
     /// Taps rotated per pixel, as every pass's footprint: the rate the bound uses.
     pub per_pixel: Measured,
     /// The same taps with one rotation per workgroup: the most cache-friendly footprint.
-    /// Informative (on an H100 a layout of one rotation per workgroup lost more in locality
-    /// than this gains: docs/bench/h100-3570a1c).
+    /// Informative: a layout of one rotation per workgroup lost more in locality than this
+    /// gains (docs/performance.md, "Measured design choices").
     pub uniform_rotation: Measured,
 }
 

@@ -80,7 +80,8 @@ pub struct BenchArgs {
     pub errors_only: bool,
     /// Seconds of untimed frames before timing at a size or depth precision whose inputs or
     /// effect were just created (that CPU work idles the GPU), so that the GPU has raised its
-    /// clocks again (on an H100 those configurations otherwise measured 2-2.5x slow).
+    /// clocks again (without it such configurations measured slow: docs/performance.md,
+    /// "Measured design choices").
     #[arg(long, default_value_t = 2.0)]
     pub settle_seconds: f64,
     /// Timed dispatches in each round of a limit microbenchmark (fetch rate per format, store

@@ -84,8 +84,8 @@ pub struct Timer {
     readback: wgpu::Buffer,
     period_ns: f64,
     /// Seconds of untimed frames after the timer had to create inputs or an effect: that CPU
-    /// work leaves the GPU idle long enough to lower its clocks (on an H100 the next timings
-    /// came out 2-2.5x slow), and ten warm-up frames do not raise them again.
+    /// work leaves the GPU idle long enough to lower its clocks, and ten warm-up frames do not
+    /// raise them again (docs/performance.md, "Measured design choices").
     settle_seconds: f64,
     /// The modules of every configuration (rendered ones where a variant is not embedded).
     shaders: assao_runtime::ShaderSource,
