@@ -106,13 +106,8 @@ impl Manifest {
     pub fn read_dir(dir: &Path) -> Result<Manifest, ManifestError> {
         let path = dir.join(MANIFEST);
         let name = path.display().to_string();
-        let text = std::fs::read_to_string(&path).map_err(|e| ManifestError {
-            file: name.clone(),
-            line: 0,
-            column: 0,
-            field: None,
-            message: format!("cannot read: {e}"),
-        })?;
+        let text = std::fs::read_to_string(&path)
+            .map_err(|e| ManifestError::new(&name, (0, 0), None, format!("cannot read: {e}")))?;
         Manifest::parse(&name, &text)
     }
 

@@ -131,18 +131,11 @@ impl Preset {
     /// Parses and validates a preset. `file` is how errors name the file.
     pub fn parse(name: &str, file: &str, source: &str) -> Result<Preset, PresetError> {
         let source = crate::locate::without_bom(source);
-        let at = |line: usize, column: usize, field: Option<&str>, message: String| PresetError {
-            file: file.to_owned(),
-            line,
-            column,
-            field: field.map(str::to_owned),
-            message,
+        let at = |line: usize, column: usize, field: Option<&str>, message: String| {
+            PresetError::new(file, (line, column), field, message)
         };
         let index = SpanIndex::scan(source);
-        let located = |field: &str, message: String| {
-            let (line, column) = index.position_of(field);
-            at(line, column, Some(field), message)
-        };
+        let located = |field: &str, message: String| index.at(file, field, message);
         if name.is_empty()
             || !name
                 .chars()

@@ -59,28 +59,17 @@ impl Scene {
     pub fn parse(file: &str, source: &str) -> Result<Scene, SceneError> {
         let source = assao_model::locate::without_bom(source);
         let scene: Scene = assao_model::locate::parse_ron_with_hint(file, source, vector_hint)?;
-        scene.validate().map_err(|e| {
-            let (line, column) = SpanIndex::scan(source).position_of(&e.field);
-            SceneError {
-                file: file.to_owned(),
-                line,
-                column,
-                field: Some(e.field),
-                message: e.message,
-            }
-        })?;
+        scene
+            .validate()
+            .map_err(|e| SpanIndex::scan(source).at(file, &e.field, e.message))?;
         Ok(scene)
     }
 
     /// Reads and parses a scene file; errors name the file as `path` displays.
     pub fn load(path: &Path) -> Result<Scene, SceneError> {
         let file = path.display().to_string();
-        let source = std::fs::read_to_string(path).map_err(|e| SceneError {
-            file: file.clone(),
-            line: 1,
-            column: 1,
-            field: None,
-            message: format!("cannot read the file: {e}"),
+        let source = std::fs::read_to_string(path).map_err(|e| {
+            SceneError::new(&file, (1, 1), None, format!("cannot read the file: {e}"))
         })?;
         Scene::parse(&file, &source)
     }
