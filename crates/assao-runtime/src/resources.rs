@@ -216,7 +216,9 @@ impl Resources {
             let format = crate::pipelines::storage_format(
                 assao_model::bindings::packed_depth_format(shape.depth),
             );
-            let layers = assao_model::kernel::DEPTH_MIP_LEVELS;
+            let layers = assao_model::objects::object_named("packed_depths")
+                .expect("packed_depths is an object of the model")
+                .layers;
             with_view(
                 device,
                 spec("assao_packed_depths", half, layers, 1, format, false),
