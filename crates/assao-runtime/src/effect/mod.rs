@@ -1,7 +1,8 @@
-//! The effect object: permutation selection, the per-frame plan and recording.
+//! The effect object: permutation selection, then each frame planned (`plan.rs`, on a cache
+//! miss only) and encoded (`encode.rs`), after the input checks of `checks.rs`.
 
 use crate::composite::{Composite, CompositeCache};
-use crate::pipelines::{Pipeline, PipelineCache};
+use crate::pipelines::PipelineCache;
 use crate::resources::{Resources, Shape, FINAL, PING, PONG};
 use crate::shaders::ShaderSource;
 use crate::Error;
@@ -12,7 +13,13 @@ use assao_model::{
     DepthPrecision, Features, NormalSource, Pass, PassKey, Permutation, Preset, Settings, Stage,
 };
 
+mod checks;
+mod encode;
 mod plan;
+
+use checks::check_frame;
+pub(crate) use checks::check_texture;
+pub use checks::{check_viewport, supports_f16_storage};
 
 /// How the effect is created.
 #[derive(Clone, Debug)]
@@ -340,15 +347,15 @@ impl Effect {
         self.record_inner(encoder, preset, settings, frame, count, None)
     }
 
-    fn record_inner(
+    /// Plans the frame: selects the permutation, checks the inputs, packs the constants and
+    /// (only when their inputs changed) creates the resources, pipelines and the plan's bind
+    /// groups, then uploads the constants if their bytes changed. Returns the scissors.
+    fn prepare(
         &mut self,
-        encoder: &mut wgpu::CommandEncoder,
         preset: &Preset,
         settings: &Settings,
         frame: &Frame,
-        count: usize,
-        timestamps: Option<Timestamps>,
-    ) -> Result<(), Error> {
+    ) -> Result<([u32; 4], [u32; 4]), Error> {
         let permutation = select(preset, frame.normals.is_some(), self.desc.depth_precision)?;
         check_viewport(&self.device, frame.viewport)?;
         check_frame(frame)?;
@@ -431,6 +438,19 @@ impl Effect {
             self.uploaded.extend_from_slice(&self.uniform_bytes);
         }
 
+        Ok(scissors)
+    }
+
+    fn record_inner(
+        &mut self,
+        encoder: &mut wgpu::CommandEncoder,
+        preset: &Preset,
+        settings: &Settings,
+        frame: &Frame,
+        count: usize,
+        timestamps: Option<Timestamps>,
+    ) -> Result<(), Error> {
+        let scissors = self.prepare(preset, settings, frame)?;
         let resources = self.resources.as_ref().expect("created above");
         let groups = self.desc.debug_groups;
         if groups {
@@ -442,116 +462,7 @@ impl Effect {
         }
         let plan = self.plan.as_ref().expect("built above");
         let steps = &plan.steps[..plan.steps.len().min(count)];
-        let every_pass = timestamps.is_some_and(|t| t.every_pass);
-        // Consecutive dispatches share one compute pass (wgpu still orders each dispatch after
-        // the writes it reads), unless every pass is timed: then each step is its own pass.
-        // Frame timestamps go at the beginning of the first pass and the end of the last.
-        let mut i = 0;
-        while i < steps.len() {
-            let dispatches = if every_pass {
-                1
-            } else {
-                steps[i..]
-                    .iter()
-                    .take_while(|s| matches!(s.info.work, Work::Dispatch(_)))
-                    .count()
-                    .max(1)
-            };
-            let run = &steps[i..i + dispatches];
-            let (begin, end) = match timestamps {
-                Some(t) if t.every_pass => (
-                    Some(t.first + 2 * i as u32),
-                    Some(t.first + 2 * i as u32 + 1),
-                ),
-                Some(t) => (
-                    (i == 0).then_some(t.first),
-                    (i + dispatches == steps.len()).then_some(t.first + 1),
-                ),
-                None => (None, None),
-            };
-            // A pass with neither timestamp gets no timestamp writes at all.
-            let query_set = timestamps
-                .filter(|_| begin.is_some() || end.is_some())
-                .map(|t| t.query_set);
-            let step = &run[0];
-            match step.info.work {
-                Work::Dispatch(_) => {
-                    let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                        label: groups.then_some(if dispatches == 1 { step.label } else { "assao" }),
-                        timestamp_writes: query_set.map(|query_set| {
-                            wgpu::ComputePassTimestampWrites {
-                                query_set,
-                                beginning_of_pass_write_index: begin,
-                                end_of_pass_write_index: end,
-                            }
-                        }),
-                    });
-                    for step in run {
-                        let (Pipeline::Compute(p), Work::Dispatch([x, y, z])) =
-                            (&self.pipelines.get(&step.info.key).pipeline, step.info.work)
-                        else {
-                            unreachable!("a dispatch step has a compute pipeline");
-                        };
-                        if groups {
-                            pass.push_debug_group(step.label);
-                        }
-                        pass.set_pipeline(p);
-                        pass.set_bind_group(0, &step.bind_group, &[]);
-                        pass.dispatch_workgroups(x, y, z);
-                        if groups {
-                            pass.pop_debug_group();
-                        }
-                    }
-                }
-                Work::Draw { scissor, .. } => {
-                    let Pipeline::Render(p) = &self.pipelines.get(&step.info.key).pipeline else {
-                        unreachable!("a draw step has a render pipeline");
-                    };
-                    // At most 4 targets (the four slices): a fixed array, no allocation.
-                    let attachments: [Option<wgpu::RenderPassColorAttachment>; 4] =
-                        std::array::from_fn(|i| {
-                            step.targets
-                                .get(i)
-                                .map(|view| wgpu::RenderPassColorAttachment {
-                                    view,
-                                    depth_slice: None,
-                                    resolve_target: None,
-                                    // Load: texels outside the scissor keep their values (§5.9).
-                                    ops: wgpu::Operations {
-                                        load: wgpu::LoadOp::Load,
-                                        store: wgpu::StoreOp::Store,
-                                    },
-                                })
-                        });
-                    let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                        label: groups.then_some(step.label),
-                        color_attachments: &attachments[..step.targets.len()],
-                        depth_stencil_attachment: None,
-                        timestamp_writes: query_set.map(|query_set| {
-                            wgpu::RenderPassTimestampWrites {
-                                query_set,
-                                beginning_of_pass_write_index: begin,
-                                end_of_pass_write_index: end,
-                            }
-                        }),
-                        occlusion_query_set: None,
-                        multiview_mask: None,
-                    });
-                    if groups {
-                        pass.push_debug_group(step.label);
-                    }
-                    pass.set_pipeline(p);
-                    pass.set_bind_group(0, &step.bind_group, &[]);
-                    let [l, t, r, b] = scissor;
-                    pass.set_scissor_rect(l, t, r - l, b - t);
-                    pass.draw(0..3, 0..1);
-                    if groups {
-                        pass.pop_debug_group();
-                    }
-                }
-            }
-            i += dispatches;
-        }
+        encode::encode(encoder, &self.pipelines, steps, timestamps, groups);
         if count >= plan.steps.len() {
             if let Some(c) = &frame.composite {
                 self.composite.record(
@@ -622,111 +533,4 @@ pub struct Intermediates<'a> {
     pub importance_pong: Option<&'a wgpu::Texture>,
     pub load_counter: &'a wgpu::Buffer,
     pub output: &'a wgpu::Texture,
-}
-
-/// Whether the compute stage can store f16 depths ([`DepthPrecision::F16`]): whether R16Float
-/// storage textures can be created. `TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES` only makes
-/// format support a question for the adapter (whose answer a device does not carry; OpenGL
-/// adapters say no), so a 1×1 one is created in a validation error scope.
-pub fn supports_f16_storage(device: &wgpu::Device) -> bool {
-    if !device
-        .features()
-        .contains(wgpu::Features::TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES)
-    {
-        return false;
-    }
-    let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-    let probe = device.create_texture(&crate::gpu::texture_2d(
-        "assao_f16_storage_probe",
-        [1, 1],
-        wgpu::TextureFormat::R16Float,
-        wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::TEXTURE_BINDING,
-    ));
-    let error = pollster::block_on(scope.pop());
-    probe.destroy();
-    error.is_none()
-}
-
-fn size2(t: &wgpu::Texture) -> [u32; 2] {
-    [t.width(), t.height()]
-}
-
-/// A caller's texture has `usage` (named `usage_name` in the error), one sample and covers
-/// the viewport.
-pub(crate) fn check_texture(
-    what: &'static str,
-    t: &wgpu::Texture,
-    (usage, usage_name): (wgpu::TextureUsages, &'static str),
-    viewport: [u32; 2],
-) -> Result<(), Error> {
-    if !t.usage().contains(usage) {
-        return Err(Error::Usage {
-            what,
-            usage: usage_name,
-        });
-    }
-    if t.sample_count() != 1 {
-        return Err(Error::Multisampled {
-            what,
-            samples: t.sample_count(),
-        });
-    }
-    let size = size2(t);
-    if size[0] < viewport[0] || size[1] < viewport[1] {
-        return Err(Error::TooSmall {
-            what,
-            size,
-            viewport,
-        });
-    }
-    Ok(())
-}
-
-/// The viewport is one the effect supports and its textures fit the device's
-/// `max_texture_dimension_2d` (what [`Effect::record`] checks first; for tools that create
-/// the inputs themselves).
-pub fn check_viewport(device: &wgpu::Device, viewport: [u32; 2]) -> Result<(), Error> {
-    uniforms::check_viewport(viewport)?;
-    let limit = device.limits().max_texture_dimension_2d;
-    if viewport[0].max(viewport[1]) > limit {
-        return Err(Error::DeviceLimit { viewport, limit });
-    }
-    Ok(())
-}
-
-/// The usage the effect's inputs need.
-const SAMPLED: (wgpu::TextureUsages, &str) =
-    (wgpu::TextureUsages::TEXTURE_BINDING, "TEXTURE_BINDING");
-
-fn check_frame(frame: &Frame) -> Result<(), Error> {
-    let depth = frame.depth.texture();
-    match depth.format() {
-        wgpu::TextureFormat::Depth32Float
-        | wgpu::TextureFormat::Depth24Plus
-        | wgpu::TextureFormat::R32Float => {}
-        other => return Err(Error::DepthFormat(other)),
-    }
-    check_texture("depth input", depth, SAMPLED, frame.viewport)?;
-    if let Some(n) = &frame.normals {
-        let matrix = n.world_to_view.unwrap_or(glam::Mat3::IDENTITY);
-        let values = [
-            ("normals unpack_mul", n.unpack_mul),
-            ("normals unpack_add", n.unpack_add),
-        ];
-        for (what, value) in values
-            .into_iter()
-            .chain(matrix.to_cols_array().map(|v| ("normals world_to_view", v)))
-        {
-            if !value.is_finite() {
-                return Err(Error::NotFinite { what, value });
-            }
-        }
-        let t = n.view.texture();
-        match t.format().sample_type(None, None) {
-            Some(wgpu::TextureSampleType::Float { .. }) => {}
-            _ => return Err(Error::NormalsFormat(t.format())),
-        }
-        check_texture("normals input", t, SAMPLED, frame.viewport)?;
-    }
-    Ok(())
 }
