@@ -5,10 +5,11 @@ use super::Frame;
 use crate::Error;
 use assao_model::uniforms;
 
-/// Whether the compute stage can store f16 depths ([`DepthPrecision::F16`]): whether R16Float
-/// storage textures can be created. `TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES` only makes
-/// format support a question for the adapter (whose answer a device does not carry; OpenGL
-/// adapters say no), so a 1×1 one is created in a validation error scope.
+/// Whether the compute stage can store f16 depths
+/// ([`DepthPrecision::F16`](crate::DepthPrecision::F16)): whether R16Float storage textures
+/// can be created. `TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES` only makes format support a
+/// question for the adapter (whose answer a device does not carry; OpenGL adapters say no),
+/// so a 1×1 one is created in a validation error scope.
 pub fn supports_f16_storage(device: &wgpu::Device) -> bool {
     if !device
         .features()
@@ -64,8 +65,8 @@ pub(crate) fn check_texture(
 }
 
 /// The viewport is one the effect supports and its textures fit the device's
-/// `max_texture_dimension_2d` (what [`Effect::record`] checks first; for tools that create
-/// the inputs themselves).
+/// `max_texture_dimension_2d` (what [`Effect::record`](super::Effect::record) checks first;
+/// for tools that create the inputs themselves).
 pub fn check_viewport(device: &wgpu::Device, viewport: [u32; 2]) -> Result<(), Error> {
     uniforms::check_viewport(viewport)?;
     let limit = device.limits().max_texture_dimension_2d;
