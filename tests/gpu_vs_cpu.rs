@@ -570,11 +570,6 @@ fn skipping_offscreen_taps_matches_cpu() {
     run_cases(&variant_cases(Features::SKIP_OFFSCREEN, &BORDER_SCENES));
 }
 
-#[test]
-fn sharing_rotations_matches_cpu() {
-    run_cases(&variant_cases(Features::SHARED_ROTATION, &BORDER_SCENES));
-}
-
 /// Packed slices: the compute stage's one invocation for every slice of a texel (sky lanes
 /// among them: `sky`) against the oracle, and the fragment stage's per-slice equivalent.
 #[test]

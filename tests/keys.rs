@@ -17,6 +17,10 @@ fn every_slug_round_trips() {
         "enumeration suspiciously small: {}",
         all.len()
     );
+    assert!(
+        all.windows(2).all(|w| w[0] != w[1]),
+        "each permutation once"
+    );
     for p in &all {
         assert_eq!(
             Permutation::from_slug(&p.slug()).as_ref(),
@@ -55,8 +59,8 @@ fn projection_compiles_each_pass_once_per_axes_read() {
     // Half slices only (the slice of each dispatch layer).
     assert_eq!(count("blur-smart"), 2);
     // Halo x MIPs, for reconstructed normals and, times normal edges, for supplied ones; times
-    // the two variants it reads (skipped offscreen taps, shared rotation).
-    assert_eq!(count("adaptive-base"), 12 * 4);
+    // the variant it reads (skipped offscreen taps).
+    assert_eq!(count("adaptive-base"), 12 * 2);
     // Unread axes are `any` and read axes are not.
     let mip = modules
         .iter()

@@ -19,7 +19,7 @@ use common::children_peak;
 const SCENES: &str = "pillars,stairs";
 /// The variants `assao bench` measures beside each preset (`bench::configs::VARIANTS`), and
 /// the presets one of them cannot take (packed slices: not Highest's adaptive path).
-const VARIANTS: u64 = 3;
+const VARIANTS: u64 = 2;
 const VARIANTS_REFUSED: u64 = 1;
 
 /// Peak bytes of `assao bench` with `args` (each run's peak must be above the runs before it,

@@ -33,12 +33,6 @@ bitflags! {
         /// a receding surface. Not part of the original: a variant, off in every built-in
         /// preset.
         const SKIP_OFFSCREEN = 1 << 10;
-        /// One pattern matrix (rotation and scale of the sample disk) per tile of
-        /// 2^[`crate::kernel::SHARED_ROTATION_SHIFT`] texels a side instead of per texel:
-        /// neighbouring invocations fetch at the same offsets (cache-friendlier), at the cost
-        /// of noise the blur cannot average within a tile. A variant, off in every built-in
-        /// preset.
-        const SHARED_ROTATION = 1 << 11;
         /// The computed slices of one half-resolution texel share their sample offsets:
         /// slice 0's pattern matrix scaled by the largest lookup radius of the slices that are
         /// not sky (and that radius's MIP offset), so one fetch of a texture holding the four
@@ -66,15 +60,12 @@ impl Features {
         (Features::ADAPTIVE, "adaptive", "adaptive"),
         (Features::IMPORTANCE_MAP, "imap", "importance_map"),
         (Features::SKIP_OFFSCREEN, "offskip", "skip_offscreen_taps"),
-        (Features::SHARED_ROTATION, "rotshared", "shared_rotation"),
         (Features::PACKED_SLICES, "packed", "packed_slices"),
     ];
 
     /// The variants (not in the original ASSAO): a preset file may leave them out, which
     /// means off; the original's features must all be listed.
-    pub const VARIANTS: Features = Features::SKIP_OFFSCREEN
-        .union(Features::SHARED_ROTATION)
-        .union(Features::PACKED_SLICES);
+    pub const VARIANTS: Features = Features::SKIP_OFFSCREEN.union(Features::PACKED_SLICES);
 
     /// Canonical text: stable names joined by `-` in bit order, or `none`.
     pub fn slug(self) -> String {

@@ -94,10 +94,6 @@ pub const DEPTH_MIP_GLOBAL_OFFSET: f32 = -4.3;
 /// Lookup-radius shrink so slope samples stay in the falloff sphere (spec §4.2).
 pub const RADIUS_SHRINK: f32 = 0.85;
 
-/// With [`crate::Features::SHARED_ROTATION`], the generate passes pick the pattern matrix per
-/// square tile of 2^this half-resolution texels a side (16: one matrix per 16×16 workgroup)
-/// instead of per texel (spec §3.4's `(2y + x) mod 5`).
-pub const SHARED_ROTATION_SHIFT: u32 = 4;
 /// Halo reduction: weight = 0.6·r + 0.4 (spec §4.4 step 6).
 pub const HALO_AMOUNT: f32 = 0.6;
 /// Edge packing scale: k = round(sat(e)·3.05) (spec §4.10).

@@ -292,7 +292,11 @@ impl Permutation {
         let mut out = Vec::new();
         for &quality in Quality::ALL {
             for bits in 0..=Features::all().bits() {
-                let features = Features::from_bits_truncate(bits);
+                // Only sets of defined flags: a bit no flag has (a gap left by a deleted
+                // flag) would otherwise repeat every set below it.
+                let Some(features) = Features::from_bits(bits) else {
+                    continue;
+                };
                 if check_features(quality, features).is_err() {
                     continue;
                 }

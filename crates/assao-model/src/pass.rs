@@ -277,8 +277,7 @@ impl Pass {
                 features: Features::HALO_REDUCTION
                     .union(Features::DEPTH_MIPS)
                     .union(Features::NORMAL_EDGES)
-                    .union(Features::SKIP_OFFSCREEN)
-                    .union(Features::SHARED_ROTATION),
+                    .union(Features::SKIP_OFFSCREEN),
                 normals: true,
                 ..none
             },
@@ -292,7 +291,6 @@ impl Pass {
                     .union(Features::DETAIL_AO)
                     .union(Features::ADAPTIVE)
                     .union(Features::SKIP_OFFSCREEN)
-                    .union(Features::SHARED_ROTATION)
                     .union(Features::PACKED_SLICES),
                 normals: true,
                 ..none

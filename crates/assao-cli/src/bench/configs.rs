@@ -79,11 +79,7 @@ pub fn normals_name(supplied: bool) -> &'static str {
 
 /// The variants the bench measures beside the original permutations, each on its own, on
 /// every preset it makes a valid permutation of (packed slices: not Highest's adaptive path).
-pub const VARIANTS: [Features; 3] = [
-    Features::SKIP_OFFSCREEN,
-    Features::SHARED_ROTATION,
-    Features::PACKED_SLICES,
-];
+pub const VARIANTS: [Features; 2] = [Features::SKIP_OFFSCREEN, Features::PACKED_SLICES];
 
 /// A built-in preset with `variant` on, named `<preset>+<variant slug>`.
 pub fn variant_of(preset: &Preset, variant: Features) -> Preset {

@@ -144,14 +144,8 @@ fn texel(ctx: &Ctx, slice: &Slice, mode: Mode, x: u32, y: u32) -> [u8; 2] {
         }
     }
 
-    // The pattern matrix (spec §3.4), per texel or, SHARED_ROTATION, per tile.
-    let (rx, ry) = if ctx.has(Features::SHARED_ROTATION) {
-        let shift = kernel::SHARED_ROTATION_SHIFT;
-        (x >> shift, y >> shift)
-    } else {
-        (x, y)
-    };
-    let index = ((2 * ry + rx) % 5) as usize;
+    // The pattern matrix (spec §3.4).
+    let index = ((2 * y + x) % 5) as usize;
     // PACKED_SLICES: every computed slice of the texel takes slice 0's matrix and the largest
     // lookup radius of the slices that are not sky, so that one fetch serves them all.
     let (rho, m) = if ctx.has(Features::PACKED_SLICES) {
