@@ -75,17 +75,6 @@ fn expected(key: &PassKey) -> Cost {
                 stores.extend([("mip_target_2", 1.0), ("mip_target_3", 0.25)]);
             }
         }
-        Pass::PackDepths => {
-            // Each level's texel of every computed slice, under a branch per level that the
-            // count takes (the bench's model scales it to the levels' texels).
-            let levels = if f.contains(Features::DEPTH_MIPS) {
-                f64::from(kernel::DEPTH_MIP_LEVELS)
-            } else {
-                1.0
-            };
-            loads.push(("depths".into(), slices * levels));
-            stores.push(("packed_out", levels));
-        }
         Pass::AdaptiveBase | Pass::Generate => {
             let adaptive = f.contains(Features::ADAPTIVE);
             let taps = f64::from(if key.pass == Pass::AdaptiveBase {
@@ -98,22 +87,11 @@ fn expected(key: &PassKey) -> Cost {
             });
             let neighbours = key.pass == Pass::Generate
                 && f.intersects(Features::DEPTH_EDGES | Features::DETAIL_AO);
-            // Centre, the four neighbours for edges or detail (§4.5, §4.7), two sides a tap:
-            // of one slice, or of every slice at once from the packed depths.
-            let packed = key.packs_slices();
-            // The fragment stage's packed slices: every slice's centre, for the shared radius.
-            let shared_radius = !packed && f.contains(Features::PACKED_SLICES);
-            let depth_loads = 1.0
-                + 4.0 * flag(neighbours)
-                + f64::from(kernel::TAP_DEPTH_LOADS) * taps
-                + slices * flag(shared_radius);
-            if packed {
-                loads.push(("packed_depths".into(), depth_loads));
-            } else {
-                loads.push(("depths".into(), depth_loads));
-            }
-            // A packed invocation computes every slice.
-            let lanes = if packed { slices } else { 1.0 };
+            // Centre, the four neighbours for edges or detail (§4.5, §4.7), two sides a tap.
+            loads.push((
+                "depths".into(),
+                1.0 + 4.0 * flag(neighbours) + f64::from(kernel::TAP_DEPTH_LOADS) * taps,
+            ));
             let normal_edges = key.pass == Pass::Generate && f.contains(Features::NORMAL_EDGES);
             // The slice's normals that prepare decoded, where it did.
             let normals = if slice_normals {
@@ -121,12 +99,12 @@ fn expected(key: &PassKey) -> Cost {
             } else {
                 "normals"
             };
-            loads.push((normals.into(), lanes * (1.0 + 4.0 * flag(normal_edges))));
+            loads.push((normals.into(), 1.0 + 4.0 * flag(normal_edges)));
             if key.pass == Pass::Generate && adaptive {
                 loads.push(("base_ao".into(), 1.0));
                 bilinear("importance", 1.0, &mut loads, &mut samples);
             }
-            out("ao_out", lanes, &mut stores);
+            out("ao_out", 1.0, &mut stores);
         }
         Pass::ImportanceGenerate => {
             loads.push(("base_ao".into(), 16.0));

@@ -121,8 +121,8 @@ fn example_manifests_need_far_fewer_permutations_than_the_full_matrix() {
     let full_modules = all_keys.len();
     let full_files = full_matrix_files(&all_keys);
     let full_permutations = Permutation::all().len();
-    assert_eq!(PassKey::all().len(), 2748, "compute modules");
-    assert_eq!(full_modules, 2748 + PassKey::all_in(Stage::Fragment).len());
+    assert_eq!(PassKey::all().len(), 1460, "compute modules");
+    assert_eq!(full_modules, 1460 + PassKey::all_in(Stage::Fragment).len());
     let default = Bundle::build(&BundleInputs::builtin().unwrap(), &|| {}).unwrap();
     assert!(default.manifest.engine.is_none());
     println!(

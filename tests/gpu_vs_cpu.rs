@@ -511,10 +511,10 @@ fn shaders_for(preset: &Preset, depth: assao_runtime::DepthPrecision) -> ShaderS
     ShaderSource::Modules(std::sync::Arc::new(modules))
 }
 
-/// Each built-in preset with `variant` on (where that is a valid permutation): both stages and
-/// normal sources, on `scenes` in turn.
-fn variant_cases(variant: Features, scenes: &[&str]) -> Vec<Case> {
-    let scenes: Vec<Scene> = scenes
+/// Each built-in preset with `variant` on: both stages and normal sources, on the scenes whose
+/// border the variant changes most (open floors and planes reaching the image's edges).
+fn variant_cases(variant: Features) -> Vec<Case> {
+    let scenes: Vec<Scene> = ["ball_on_floor", "oblique_plane", "stairs"]
         .iter()
         .map(|n| Scene::builtin_named(n).expect("built-in scene"))
         .collect();
@@ -523,12 +523,6 @@ fn variant_cases(variant: Features, scenes: &[&str]) -> Vec<Case> {
     for mut preset in Preset::builtin() {
         preset.features |= variant;
         preset.name = format!("{}+{}", preset.name, variant.slug());
-        if preset
-            .try_permutation(NormalSource::Supplied, assao_runtime::DepthPrecision::F32)
-            .is_err()
-        {
-            continue;
-        }
         for (stage, supplied, size) in [
             (Stage::Compute, true, [67, 45]),
             (Stage::Compute, false, [64, 48]),
@@ -561,29 +555,9 @@ fn run_cases(cases: &[Case]) {
     );
 }
 
-/// The scenes whose border the border handling changes most (open floors and planes reaching
-/// the image's edges).
-const BORDER_SCENES: [&str; 3] = ["ball_on_floor", "oblique_plane", "stairs"];
-
 #[test]
 fn skipping_offscreen_taps_matches_cpu() {
-    run_cases(&variant_cases(Features::SKIP_OFFSCREEN, &BORDER_SCENES));
-}
-
-/// Packed slices: the compute stage's one invocation for every slice of a texel (sky lanes
-/// among them: `sky`) against the oracle, and the fragment stage's per-slice equivalent.
-#[test]
-fn packing_slices_matches_cpu() {
-    let mut cases = variant_cases(Features::PACKED_SLICES, &["sky", "clutter", "stairs"]);
-    cases.extend(
-        variant_cases(
-            Features::PACKED_SLICES | Features::SKIP_OFFSCREEN,
-            &["ball_on_floor"],
-        )
-        .into_iter()
-        .filter(|c| c.stage == Stage::Compute),
-    );
-    run_cases(&cases);
+    run_cases(&variant_cases(Features::SKIP_OFFSCREEN));
 }
 
 fn run_preset(name: &str) {

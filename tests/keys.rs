@@ -115,10 +115,6 @@ fn impossible_combinations_are_rejected_with_reasons() {
         perm(Quality::Low, Features::SMART_APPLY | Features::HALF_SLICES),
         Err(KeyError::SmartApplyWithHalfSlices)
     );
-    assert_eq!(
-        perm(Quality::Highest, adaptive | Features::PACKED_SLICES),
-        Err(KeyError::PackedSlicesWithAdaptive)
-    );
     assert!(perm(Quality::Highest, adaptive).is_ok());
     // Highest without adaptive is a fixed 32-tap kernel.
     assert!(perm(Quality::Highest, Features::empty()).is_ok());
@@ -130,7 +126,7 @@ fn impossible_combinations_are_rejected_with_reasons() {
 fn pass_lists_follow_the_features() {
     let perm = Permutation::new(
         Quality::Highest,
-        Features::all() - Features::HALF_SLICES - Features::PACKED_SLICES,
+        Features::all() - Features::HALF_SLICES,
         NormalSource::Reconstructed,
         DepthPrecision::F16,
     )
@@ -152,21 +148,6 @@ fn pass_lists_follow_the_features() {
             "apply-smart"
         ]
     );
-    // Packed slices: the compute stage packs the depth levels before generate; the fragment
-    // stage has no such pass.
-    use assao_model::{Pass, Stage};
-    let packed = self::perm(
-        Quality::High,
-        Features::DEPTH_MIPS | Features::PACKED_SLICES,
-    )
-    .unwrap();
-    assert_eq!(
-        packed.passes_in(Stage::Compute)[..3],
-        [Pass::PrepareDepths, Pass::DepthMip, Pass::PackDepths]
-    );
-    assert!(!packed
-        .passes_in(Stage::Fragment)
-        .contains(&Pass::PackDepths));
 }
 
 #[test]

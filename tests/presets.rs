@@ -173,7 +173,7 @@ fn a_full_preset_may_leave_the_variants_out_but_not_the_originals_features() {
     // Listed, a variant is on.
     let with = full.replace(
         "importance_map: false,",
-        "importance_map: false,\n        skip_offscreen_taps: true,\n        packed_slices: true,",
+        "importance_map: false,\n        skip_offscreen_taps: true,",
     );
     let p = Preset::parse("high-variants", "v.ron", &with).unwrap();
     assert!(p.features.contains(Features::VARIANTS));

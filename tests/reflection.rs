@@ -143,7 +143,6 @@ fn kind_mismatch(
                 StorageFormat::R32Float => naga::StorageFormat::R32Float,
                 StorageFormat::Rgba8Unorm => naga::StorageFormat::Rgba8Unorm,
                 StorageFormat::Rgba16Float => naga::StorageFormat::Rgba16Float,
-                StorageFormat::Rgba32Float => naga::StorageFormat::Rgba32Float,
             };
             var.space == AddressSpace::Handle
                 && matches!(inner, TypeInner::Image {
@@ -411,7 +410,6 @@ fn glsl_storage_format(format: StorageFormat) -> &'static str {
         StorageFormat::R32Float => "r32f",
         StorageFormat::Rgba8Unorm => "rgba8",
         StorageFormat::Rgba16Float => "rgba16f",
-        StorageFormat::Rgba32Float => "rgba32f",
     }
 }
 

@@ -52,13 +52,10 @@ fn generated_shaders_match_their_snapshots() {
         for p in &presets {
             let mut preset = p.clone();
             preset.features |= variant;
-            // A variant some preset cannot take (packed slices on the adaptive path).
-            let Ok(permutation) =
-                preset.try_permutation(NormalSource::Supplied, DepthPrecision::F32)
-            else {
-                continue;
-            };
             for &stage in Stage::ALL {
+                let permutation = preset
+                    .try_permutation(NormalSource::Supplied, DepthPrecision::F32)
+                    .unwrap();
                 all.extend(permutation.pass_keys(stage));
             }
         }

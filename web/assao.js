@@ -23,7 +23,6 @@ const GPU_FORMATS = {
   R16Float: 'r16float',
   Rgba8Unorm: 'rgba8unorm',
   Rgba16Float: 'rgba16float',
-  Rgba32Float: 'rgba32float',
 };
 
 // Bytes of one texel whose every channel is 1.0, per format.
@@ -32,7 +31,6 @@ const ONE_TEXEL = {
   R16Float: [0x00, 0x3c],
   Rgba8Unorm: [255, 255, 255, 255],
   Rgba16Float: [0x00, 0x3c, 0x00, 0x3c, 0x00, 0x3c, 0x00, 0x3c],
-  Rgba32Float: [0x00, 0x00, 0x80, 0x3f, 0x00, 0x00, 0x80, 0x3f, 0x00, 0x00, 0x80, 0x3f, 0x00, 0x00, 0x80, 0x3f],
 };
 
 // ---------------------------------------------------------------------------------------
@@ -84,7 +82,6 @@ function objectFormat(object, perm) {
   const [k, d] = variant(object.format);
   if (k === 'Fixed') return d;
   if (k === 'DepthPrecision') return perm.depth_format;
-  if (k === 'PackedDepthPrecision') return perm.depth_format === 'R16Float' ? 'Rgba16Float' : 'Rgba32Float';
   if (k === 'Caller') return object.name === 'source_depth' ? 'R32Float' : 'Rgba8Unorm';
   throw new Error(`object \`${object.name}\` has no texture format`);
 }
@@ -520,7 +517,6 @@ class WebGl2Host {
       R16Float: { internal: gl.R16F, float: true },
       Rgba8Unorm: { internal: gl.RGBA8, float: false },
       Rgba16Float: { internal: gl.RGBA16F, float: true },
-      Rgba32Float: { internal: gl.RGBA32F, float: true },
     };
   }
 

@@ -17,10 +17,8 @@ use common::children_peak;
 
 /// Two scenes: the figures are a base plus so much a scene.
 const SCENES: &str = "pillars,stairs";
-/// The variants `assao bench` measures beside each preset (`bench::configs::VARIANTS`), and
-/// the presets one of them cannot take (packed slices: not Highest's adaptive path).
-const VARIANTS: u64 = 2;
-const VARIANTS_REFUSED: u64 = 1;
+/// The variants `assao bench` measures beside each preset (`bench::configs::VARIANTS`).
+const VARIANTS: u64 = 1;
 
 /// Peak bytes of `assao bench` with `args` (each run's peak must be above the runs before it,
 /// so they go smallest first).
@@ -58,7 +56,7 @@ fn the_memory_per_pixel_bounds_what_a_bench_uses() {
     // `--quick`: each preset, each of its variants and (where presets/calibrated exists in
     // the directory the bench runs in, the repository's) each calibrated preset.
     let calibrated = common::repo().join("presets/calibrated").is_dir();
-    let presets = 5 * (1 + VARIANTS) - VARIANTS_REFUSED + if calibrated { 5 } else { 0 };
+    let presets = 5 * (1 + VARIANTS) + if calibrated { 5 } else { 0 };
     let bound = memory::bench_errors_bytes_per_px(scenes, presets);
     // At sizes CI can afford, fixed costs (the oracle's tables, the error renders' pipelines)
     // are much of each peak, so the growth is below what larger sizes show (459 bytes a pixel

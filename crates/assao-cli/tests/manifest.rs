@@ -21,7 +21,7 @@ fn a_manifest_build_prints_and_records_what_it_left_out() {
     assert!(out.status.success(), "{printed}");
     for want in [
         "engine manifest manifests/webgl2.ron: 1 presets x 1 normal sources (reconstructed) x 1 depth precisions (f32) = 1 permutations",
-        "9 modules (of 5471 valid keys, compute and fragment), 3 targets (wgsl, glsl-es-300-vertex, glsl-es-300-fragment) of 12, 22 files",
+        "9 modules (of 2903 valid keys, compute and fragment), 3 targets (wgsl, glsl-es-300-vertex, glsl-es-300-fragment) of 12, 22 files",
         "left out:",
         "target hlsl-sm50: serves D3D11, which the manifest does not list",
         "depth precision f16: `capabilities.r16float_storage` is false",

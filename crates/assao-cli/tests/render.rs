@@ -302,8 +302,8 @@ fn user_errors_name_their_input() {
         "0 is not in 1..=65536",
     );
     // References too large for the memory are refused before any work (16384² of the seven
-    // built-in scenes, five presets, their variants (two, packed slices on four of them)
-    // and five calibrated ones: 19 presets, about 468 GiB at 1872 bytes a pixel).
+    // built-in scenes, five presets, their variant and five calibrated ones: 15 presets,
+    // about 412 GiB at 1648 bytes a pixel).
     fails(
         &assao(&[
             "bench",
@@ -313,7 +313,7 @@ fn user_errors_name_their_input() {
             "--out",
             o,
         ]),
-        "--error-size 16384x16384: needs about 468.1 GiB",
+        "--error-size 16384x16384: needs about 412.1 GiB",
     );
     fails(
         &assao(&["render", "--scene", "sky", "--preset", "ultra", "--out", o]),
@@ -601,16 +601,13 @@ fn bench_writes_table_csv_and_plot_naming_the_adapter() {
     );
     // 5 presets × 2 normal sources × f32 and f16 depth storage (lavapipe has r16float storage),
     // each preset's variant offskip and its calibration (presets/calibrated) × 2 normal
-    // sources at f32, packed slices on the four presets that take it × 2 normal sources × f32
-    // and f16, one size: 56 data rows after the two comments (adapter, measured limits) and
-    // the header.
-    assert_eq!(csv.lines().count(), 59, "{csv}");
-    assert_eq!(csv.matches(",f16,").count(), 18, "{csv}");
+    // sources at f32, one size: 40 data rows after the two comments (adapter, measured limits)
+    // and the header.
+    assert_eq!(csv.lines().count(), 43, "{csv}");
+    assert_eq!(csv.matches(",f16,").count(), 10, "{csv}");
     for name in ["high+offskip,", "high+calibrated,"] {
         assert_eq!(csv.matches(name).count(), 2, "{name} {csv}");
     }
-    assert_eq!(csv.matches("high+packed,").count(), 4, "{csv}");
-    assert_eq!(csv.matches("highest+packed,").count(), 0, "{csv}");
     assert!(md.contains("## The image border"), "{md}");
     assert!(csv
         .lines()

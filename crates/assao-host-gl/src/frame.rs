@@ -32,7 +32,6 @@ fn gl_format(f: StorageFormat) -> (u32, u32, u32, usize) {
         StorageFormat::R32Float => (glow::R32F, glow::RED, glow::FLOAT, 1),
         StorageFormat::Rgba8Unorm => (glow::RGBA8, glow::RGBA, glow::UNSIGNED_BYTE, 4),
         StorageFormat::Rgba16Float => (glow::RGBA16F, glow::RGBA, glow::FLOAT, 4),
-        StorageFormat::Rgba32Float => (glow::RGBA32F, glow::RGBA, glow::FLOAT, 4),
     }
 }
 
@@ -220,7 +219,6 @@ impl Host {
                     let format = match o.format {
                         FormatRule::Fixed(f) => f,
                         FormatRule::DepthPrecision => depth_format,
-                        FormatRule::PackedDepthPrecision => depth_format.packed(),
                         // The host's own choice for what the caller supplies.
                         FormatRule::Caller if o.name == "source_depth" => StorageFormat::R32Float,
                         FormatRule::Caller => StorageFormat::Rgba8Unorm,

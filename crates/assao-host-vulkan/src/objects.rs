@@ -17,7 +17,6 @@ pub(crate) fn vk_format(f: StorageFormat) -> vk::Format {
         StorageFormat::R32Float => vk::Format::R32_SFLOAT,
         StorageFormat::Rgba8Unorm => vk::Format::R8G8B8A8_UNORM,
         StorageFormat::Rgba16Float => vk::Format::R16G16B16A16_SFLOAT,
-        StorageFormat::Rgba32Float => vk::Format::R32G32B32A32_SFLOAT,
     }
 }
 
@@ -26,7 +25,6 @@ pub(crate) fn texel_bytes(f: vk::Format) -> u64 {
     match f {
         vk::Format::R16_SFLOAT => 2,
         vk::Format::R16G16B16A16_SFLOAT => 8,
-        vk::Format::R32G32B32A32_SFLOAT => 16,
         _ => 4,
     }
 }
@@ -71,7 +69,6 @@ impl Host {
                 let format = match o.format {
                     FormatRule::Fixed(f) => vk_format(f),
                     FormatRule::DepthPrecision => vk_format(depth_format),
-                    FormatRule::PackedDepthPrecision => vk_format(depth_format.packed()),
                     // The host's own choice for what the caller supplies.
                     FormatRule::Caller if o.name == "source_depth" => vk::Format::R32_SFLOAT,
                     FormatRule::Caller => vk::Format::R8G8B8A8_UNORM,

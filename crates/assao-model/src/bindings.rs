@@ -20,7 +20,6 @@ pub enum StorageFormat {
     R32Float,
     Rgba8Unorm,
     Rgba16Float,
-    Rgba32Float,
 }
 
 impl StorageFormat {
@@ -30,16 +29,6 @@ impl StorageFormat {
             StorageFormat::R32Float => "r32float",
             StorageFormat::Rgba8Unorm => "rgba8unorm",
             StorageFormat::Rgba16Float => "rgba16float",
-            StorageFormat::Rgba32Float => "rgba32float",
-        }
-    }
-
-    /// The four-channel format of a depth format (r16float → rgba16float, r32float →
-    /// rgba32float): `packed_depths` ([`crate::objects::FormatRule::PackedDepthPrecision`]).
-    pub const fn packed(self) -> StorageFormat {
-        match self {
-            StorageFormat::R16Float | StorageFormat::Rgba16Float => StorageFormat::Rgba16Float,
-            _ => StorageFormat::Rgba32Float,
         }
     }
 }
@@ -82,12 +71,6 @@ pub enum Resource {
     SliceNormals,
     /// Deinterleaved depths, all 4 MIP levels, 4 layers, Hw×Hh.
     Depths,
-    /// [`Features::PACKED_SLICES`], compute stage: the depths of the four slices in one
-    /// texel's channels, layer = MIP level (level k in its top-left level-sized corner),
-    /// read by generate.
-    PackedDepths,
-    /// The same, written by [`Pass::PackDepths`] (every layer).
-    PackedDepthsOut,
     /// Deinterleaved depths, level 0 only (write view).
     DepthsLevel0,
     /// Deinterleaved depths, the level above the one being written.
@@ -196,7 +179,6 @@ pub fn render_targets(key: &PassKey) -> Vec<RenderTarget> {
                 )
             })
             .collect(),
-        Pass::PackDepths => Vec::new(),
         Pass::PrepareNormals => vec![target(
             0,
             "normal",
@@ -280,15 +262,6 @@ fn depth_format(key: &PassKey) -> StorageFormat {
     match key.depth {
         Some(crate::DepthPrecision::F16) => StorageFormat::R16Float,
         _ => StorageFormat::R32Float,
-    }
-}
-
-/// The texel format of `packed_depths` ([`Resource::PackedDepths`]): the depths' precision in
-/// four channels.
-pub const fn packed_depth_format(depth: crate::DepthPrecision) -> StorageFormat {
-    match depth {
-        crate::DepthPrecision::F16 => StorageFormat::R16Float.packed(),
-        crate::DepthPrecision::F32 => StorageFormat::R32Float.packed(),
     }
 }
 
@@ -430,23 +403,8 @@ fn compute_bindings(key: &PassKey) -> Vec<(&'static str, Resource, BindingKind)>
                 }
             }
         }
-        Pass::PackDepths => {
-            list.push(("depths", R::Depths, load(TextureDim::D2Array)));
-            list.push((
-                "packed_out",
-                R::PackedDepthsOut,
-                store(
-                    TextureDim::D2Array,
-                    packed_depth_format(key.depth.unwrap_or_default()),
-                ),
-            ));
-        }
         Pass::AdaptiveBase | Pass::Generate => {
-            if key.packs_slices() {
-                list.push(("packed_depths", R::PackedDepths, load(TextureDim::D2Array)));
-            } else {
-                list.push(("depths", R::Depths, load(TextureDim::D2Array)));
-            }
+            list.push(("depths", R::Depths, load(TextureDim::D2Array)));
             if slice_normals(key) {
                 list.push(("slice_normals", R::SliceNormals, load(TextureDim::D2Array)));
             } else {

@@ -33,15 +33,6 @@ bitflags! {
         /// a receding surface. Not part of the original: a variant, off in every built-in
         /// preset.
         const SKIP_OFFSCREEN = 1 << 10;
-        /// The computed slices of one half-resolution texel share their sample offsets:
-        /// slice 0's pattern matrix scaled by the largest lookup radius of the slices that are
-        /// not sky (and that radius's MIP offset), so one fetch of a texture holding the four
-        /// slices' depths in its channels serves them all. The compute stage then runs one
-        /// invocation per texel for every slice (`packed_depths`, written by
-        /// [`crate::Pass::PackDepths`]); the fragment stage computes the same offsets per
-        /// slice. Not with ADAPTIVE (its tap counts differ per slice). A variant, off in every
-        /// built-in preset.
-        const PACKED_SLICES = 1 << 12;
     }
 }
 
@@ -60,12 +51,11 @@ impl Features {
         (Features::ADAPTIVE, "adaptive", "adaptive"),
         (Features::IMPORTANCE_MAP, "imap", "importance_map"),
         (Features::SKIP_OFFSCREEN, "offskip", "skip_offscreen_taps"),
-        (Features::PACKED_SLICES, "packed", "packed_slices"),
     ];
 
     /// The variants (not in the original ASSAO): a preset file may leave them out, which
     /// means off; the original's features must all be listed.
-    pub const VARIANTS: Features = Features::SKIP_OFFSCREEN.union(Features::PACKED_SLICES);
+    pub const VARIANTS: Features = Features::SKIP_OFFSCREEN;
 
     /// Canonical text: stable names joined by `-` in bit order, or `none`.
     pub fn slug(self) -> String {

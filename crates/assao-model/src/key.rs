@@ -26,8 +26,6 @@ pub enum KeyError {
     AdaptiveWithHalfSlices,
     #[error("`smart_apply` cannot be combined with `half_slices`: the edge-aware re-interleave needs all four slices (half slices use the non-smart half apply)")]
     SmartApplyWithHalfSlices,
-    #[error("`packed_slices` cannot be combined with `adaptive`: the adaptive tap count differs per slice, so the slices of a texel cannot share their taps")]
-    PackedSlicesWithAdaptive,
     #[error("malformed slug `{slug}`: {why}")]
     Slug { slug: String, why: String },
 }
@@ -103,9 +101,6 @@ impl Permutation {
         }
         if f.contains(Features::DEPTH_MIPS) {
             out.push(Pass::DepthMip);
-        }
-        if f.contains(Features::PACKED_SLICES) && Pass::PackDepths.runs_in(stage) {
-            out.push(Pass::PackDepths);
         }
         if f.contains(Features::ADAPTIVE) {
             out.extend([
@@ -334,9 +329,6 @@ fn check_features(quality: Quality, f: Features) -> Result<(), KeyError> {
     if f.contains(Features::SMART_APPLY | Features::HALF_SLICES) {
         return Err(KeyError::SmartApplyWithHalfSlices);
     }
-    if adaptive && f.contains(Features::PACKED_SLICES) {
-        return Err(KeyError::PackedSlicesWithAdaptive);
-    }
     Ok(())
 }
 
@@ -440,14 +432,6 @@ impl PassKey {
     /// size and extent is decided).
     pub fn dispatch(&self) -> Dispatch {
         crate::pass::module_dispatch(self)
-    }
-
-    /// A compute generate of [`Features::PACKED_SLICES`]: one invocation per half-resolution
-    /// texel computes every slice from `packed_depths`.
-    pub fn packs_slices(&self) -> bool {
-        self.stage == Stage::Compute
-            && self.pass == Pass::Generate
-            && self.features.contains(Features::PACKED_SLICES)
     }
 
     /// Canonical slug: `pass.quality.features.normals.depth` with `any` for unread axes.

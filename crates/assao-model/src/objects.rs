@@ -94,9 +94,6 @@ pub enum FormatRule {
     /// `r16float` in permutations of f16 depth precision, `r32float` in those of f32 (a
     /// bundle manifest's permutations say which: `depth_format`).
     DepthPrecision,
-    /// The four-channel format of the depth precision: `rgba16float` (f16) or `rgba32float`
-    /// (f32).
-    PackedDepthPrecision,
     /// The caller's: see the prose `format` for what is accepted.
     Caller,
     /// Not a texture.
@@ -237,14 +234,6 @@ pub const OBJECTS: &[ObjectInfo] = &[
         "compute DepthMips only, when depths has fewer than 4 levels (half size below 8 texels): bound for the missing levels of depth-mip, never written (depth_mip_max_level)",
     ),
     object(
-        "packed_depths",
-        (Effect, Texture2DArray, ObjectSize::Half),
-        (crate::kernel::DEPTH_MIP_LEVELS, Mips::Levels(1)),
-        (FormatRule::PackedDepthPrecision, Init::Undefined),
-        "rgba16float (f16 permutations) or rgba32float (f32): channel = slice",
-        "compute PackedSlices only: written by pack-depths, read by generate; layer k holds depths level k (every slice) in its top-left corner of the level's size, layers the depths lack unused",
-    ),
-    object(
         "ao_ping",
         (Effect, Texture2DArray, ObjectSize::Half),
         SLICES,
@@ -364,9 +353,6 @@ impl Resource {
             Resource::ReconstructedNormals => ("reconstructed_normals", "whole texture"),
             Resource::SliceNormals => ("slice_normals", "all layers"),
             Resource::Depths => ("depths", "all levels, all layers"),
-            Resource::PackedDepths | Resource::PackedDepthsOut => {
-                ("packed_depths", "all layers (one per depths level)")
-            }
             Resource::DepthsLevel0 => ("depths", "level 0, all layers"),
             Resource::DepthMipSource => ("depths", "level k - 1, all layers"),
             Resource::DepthMipTarget => ("depths", "level k, all layers"),
@@ -399,7 +385,6 @@ impl Resource {
             Resource::ReconstructedNormals => View::whole("reconstructed_normals"),
             Resource::SliceNormals => View::whole("slice_normals"),
             Resource::Depths => View::whole("depths"),
-            Resource::PackedDepths | Resource::PackedDepthsOut => View::whole("packed_depths"),
             Resource::DepthsLevel0 => View::level("depths", 0),
             Resource::DepthMipSource => View::level("depths", mip.saturating_sub(1)),
             Resource::DepthMipTarget => View::level("depths", mip),

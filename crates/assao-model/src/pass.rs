@@ -22,10 +22,6 @@ pub enum Pass {
     /// 1..3 in one dispatch, each workgroup carrying its 32×32 texels of level 0 down to 2×2
     /// of level 3 in workgroup memory; fragment stage: one draw per level from the level above.
     DepthMip,
-    /// P2b, compute stage with [`Features::PACKED_SLICES`] only: copies every MIP level of
-    /// the four depth slices into `packed_depths` (layer = level, channel = slice), so that
-    /// generate fetches the four slices of a tap at once.
-    PackDepths,
     /// P3: the 5-tap adaptive base pass (§1.3, §4.9).
     AdaptiveBase,
     /// P4.1: importance from the base pass (§6.1).
@@ -61,7 +57,6 @@ named_enum!(Pass {
     PrepareDepths => "prepare-depths",
     PrepareNormals => "prepare-normals",
     DepthMip => "depth-mip",
-    PackDepths => "pack-depths",
     AdaptiveBase => "adaptive-base",
     ImportanceGenerate => "importance-generate",
     ImportancePostA => "importance-post-a",
@@ -198,8 +193,7 @@ pub const QUAD: [u32; 2] = [2, 2];
 /// fragment invocation shades one texel. The compute depth MIP chain takes 16×16 workgroups
 /// (one level-1 texel per invocation and slice: 2×2 of level 3 a group), and so does the compute
 /// generate pass except at High: measured, not derived (docs/performance.md, "Workgroup
-/// sizes"). A compute generate of packed slices computes every slice of its texel in one
-/// invocation ([`crate::PassKey::packs_slices`]).
+/// sizes").
 pub fn module_dispatch(key: &crate::PassKey) -> Dispatch {
     let mut d = key.pass.dispatch();
     let compute = key.stage == Stage::Compute;
@@ -209,9 +203,6 @@ pub fn module_dispatch(key: &crate::PassKey) -> Dispatch {
     }
     if !compute {
         d.texels_per_invocation = [1, 1];
-    }
-    if key.packs_slices() {
-        d.layers = Layers::One;
     }
     d
 }
@@ -268,11 +259,6 @@ impl Pass {
                 depth: true,
                 ..none
             },
-            Pass::PackDepths => Reads {
-                features: Features::HALF_SLICES.union(Features::DEPTH_MIPS),
-                depth: true,
-                ..none
-            },
             Pass::AdaptiveBase => Reads {
                 features: Features::HALO_REDUCTION
                     .union(Features::DEPTH_MIPS)
@@ -290,8 +276,7 @@ impl Pass {
                     .union(Features::NORMAL_EDGES)
                     .union(Features::DETAIL_AO)
                     .union(Features::ADAPTIVE)
-                    .union(Features::SKIP_OFFSCREEN)
-                    .union(Features::PACKED_SLICES),
+                    .union(Features::SKIP_OFFSCREEN),
                 normals: true,
                 ..none
             },
@@ -313,7 +298,7 @@ impl Pass {
     /// Workgroup size and dispatch extent.
     pub const fn dispatch(self) -> Dispatch {
         let (extent, layers) = match self {
-            Pass::PrepareDepths | Pass::PackDepths => (Extent::Half, Layers::One),
+            Pass::PrepareDepths => (Extent::Half, Layers::One),
             Pass::PrepareNormals => (Extent::Full, Layers::One),
             Pass::DepthMip => (Extent::MipLevel, Layers::One),
             Pass::AdaptiveBase
@@ -358,14 +343,11 @@ impl Pass {
 
     /// Whether a stage has this pass: [`Pass::PrepareNormals`] is fragment-only,
     /// [`Pass::BlurSmartPair`] and [`Pass::BlurApplyNonSmartHalf`] compute-only (they need
-    /// workgroup memory), and [`Pass::PackDepths`] (the fragment stage's generate reads the
-    /// depth slices one at a time).
+    /// workgroup memory).
     pub const fn runs_in(self, stage: Stage) -> bool {
         match self {
             Pass::PrepareNormals => matches!(stage, Stage::Fragment),
-            Pass::BlurSmartPair | Pass::BlurApplyNonSmartHalf | Pass::PackDepths => {
-                matches!(stage, Stage::Compute)
-            }
+            Pass::BlurSmartPair | Pass::BlurApplyNonSmartHalf => matches!(stage, Stage::Compute),
             _ => true,
         }
     }
@@ -385,7 +367,6 @@ impl Pass {
         match self {
             Pass::PrepareDepths | Pass::PrepareNormals => "prepare_depths.wgsl.hbs",
             Pass::DepthMip => "depth_mip.wgsl.hbs",
-            Pass::PackDepths => "pack_depths.wgsl.hbs",
             Pass::AdaptiveBase | Pass::Generate => "generate.wgsl.hbs",
             Pass::ImportanceGenerate | Pass::ImportancePostA | Pass::ImportancePostB => {
                 "importance.wgsl.hbs"

@@ -240,7 +240,6 @@ impl Preset {
                 | KeyError::AdaptiveWithHalfSlices => "features.adaptive",
                 KeyError::ImportanceMapWithoutAdaptive => "features.importance_map",
                 KeyError::SmartApplyWithHalfSlices => "features.smart_apply",
-                KeyError::PackedSlicesWithAdaptive => "features.packed_slices",
                 KeyError::Slug { .. } => "features",
             };
             located(field, e.to_string())

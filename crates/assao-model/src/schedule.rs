@@ -109,9 +109,6 @@ impl Permutation {
                 ..step(Pass::DepthMip)
             }));
         }
-        if f.contains(Features::PACKED_SLICES) && Pass::PackDepths.runs_in(stage) {
-            order.push(step(Pass::PackDepths));
-        }
         if f.contains(Features::ADAPTIVE) {
             let importance = |pass, importance_in, importance_out| FrameStep {
                 importance_in,

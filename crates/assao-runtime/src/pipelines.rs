@@ -15,7 +15,6 @@ pub(crate) fn storage_format(format: StorageFormat) -> wgpu::TextureFormat {
         StorageFormat::R32Float => wgpu::TextureFormat::R32Float,
         StorageFormat::Rgba8Unorm => wgpu::TextureFormat::Rgba8Unorm,
         StorageFormat::Rgba16Float => wgpu::TextureFormat::Rgba16Float,
-        StorageFormat::Rgba32Float => wgpu::TextureFormat::Rgba32Float,
     }
 }
 

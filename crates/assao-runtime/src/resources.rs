@@ -19,8 +19,6 @@ pub(crate) struct Shape {
     /// Prepare deinterleaves the supplied normals (`bindings::slice_normals_in`).
     pub slice_normals: bool,
     pub adaptive: bool,
-    /// Compute stage, packed slices: `packed_depths` exists.
-    pub packed: bool,
     /// Compute: storage textures; fragment: render attachments with single-layer views.
     pub stage: Stage,
 }
@@ -46,8 +44,6 @@ pub(crate) struct Resources {
     /// The decoded supplied normals, deinterleaved (4 layers, Hw×Hh): compute stage, normal
     /// edges.
     pub slice_normals: Option<(wgpu::Texture, wgpu::TextureView)>,
-    /// The depth slices in one texel's channels, layer = level (compute, packed slices).
-    pub packed_depths: Option<(wgpu::Texture, wgpu::TextureView)>,
     /// Importance map and its pong (Qw×Qh), adaptive only.
     pub importance: Option<[(wgpu::Texture, wgpu::TextureView); 2]>,
     pub output: wgpu::Texture,
@@ -212,20 +208,6 @@ impl Resources {
                 &mut bytes,
             )
         });
-        let packed_depths = shape.packed.then(|| {
-            let format = crate::pipelines::storage_format(
-                assao_model::bindings::packed_depth_format(shape.depth),
-            );
-            let layers = assao_model::objects::object_named("packed_depths")
-                .expect("packed_depths is an object of the model")
-                .layers;
-            with_view(
-                device,
-                spec("assao_packed_depths", half, layers, 1, format, false),
-                D2Array,
-                &mut bytes,
-            )
-        });
         let importance = shape.adaptive.then(|| {
             ["assao_importance", "assao_importance_pong"].map(|name| {
                 with_view(
@@ -254,7 +236,6 @@ impl Resources {
             ao_layer_views,
             normals,
             slice_normals,
-            packed_depths,
             importance,
             output,
             output_view,

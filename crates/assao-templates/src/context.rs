@@ -18,14 +18,6 @@ pub struct Context {
     pub outputs: String,
     /// The slices computed, in order (0..3, or 0 and 3 on the checkerboard).
     pub slices: Vec<u32>,
-    pub slice_count: usize,
-    /// A compute generate of packed slices (`PassKey::packs_slices`): one invocation computes
-    /// every slice, one vector lane each.
-    pub packed: bool,
-    /// The WGSL type of one value per computed slice (`vec4<f32>`, or `vec2<f32>` for slices 0
-    /// and 3) and the swizzle that picks the computed slices' channels of a packed texel.
-    pub lanes: &'static str,
-    pub pick: &'static str,
     /// `is.<pass_name>`: true for this key's pass (names with `_` for `-`).
     pub is: BTreeMap<String, bool>,
     /// `f.<feature field>`: the key's (projected) features, plus `any_edges`.
@@ -229,17 +221,16 @@ impl Context {
             .map(tap_literal)
             .collect();
         let dispatch = key.dispatch();
-        let half = key.features.contains(Features::HALF_SLICES);
         Context {
             slug: key.slug(),
             compute: key.stage == Stage::Compute,
             fragment: key.stage == Stage::Fragment,
             outputs: bindings::wgsl_outputs(key),
-            slices: if half { vec![0, 3] } else { vec![0, 1, 2, 3] },
-            slice_count: if half { 2 } else { 4 },
-            packed: key.packs_slices(),
-            lanes: if half { "vec2<f32>" } else { "vec4<f32>" },
-            pick: if half { ".xw" } else { "" },
+            slices: if key.features.contains(Features::HALF_SLICES) {
+                vec![0, 3]
+            } else {
+                vec![0, 1, 2, 3]
+            },
             is,
             f,
             base,

@@ -77,9 +77,8 @@ pub fn normals_name(supplied: bool) -> &'static str {
     }
 }
 
-/// The variants the bench measures beside the original permutations, each on its own, on
-/// every preset it makes a valid permutation of (packed slices: not Highest's adaptive path).
-pub const VARIANTS: [Features; 2] = [Features::SKIP_OFFSCREEN, Features::PACKED_SLICES];
+/// The variants the bench measures beside the original permutations, each on its own.
+pub const VARIANTS: [Features; 1] = [Features::SKIP_OFFSCREEN];
 
 /// A built-in preset with `variant` on, named `<preset>+<variant slug>`.
 pub fn variant_of(preset: &Preset, variant: Features) -> Preset {
@@ -121,8 +120,7 @@ pub fn base_name(name: &str) -> &str {
 
 /// Every preset × blur passes 0..=6 × normals, plus Highest's adaptive limit 0.1..=1.0 at its
 /// default blur, with f32 depth storage; and, with `f16`, every preset's defaults with f16
-/// depth storage; and every preset's defaults with each of [`VARIANTS`] (f32, and packed
-/// slices also f16 with `f16`). `quick`: every
+/// depth storage; and every preset's defaults with each of [`VARIANTS`] (f32). `quick`: every
 /// preset and variant at its defaults × normals (× f32, f16). The defaults come first, so an
 /// interrupted run has measured them.
 pub fn all(quick: bool, f16: bool) -> Vec<Config> {
@@ -133,27 +131,13 @@ pub fn all(quick: bool, f16: bool) -> Vec<Config> {
         for supplied_normals in [true, false] {
             for variant in VARIANTS {
                 let preset = variant_of(&preset, variant);
-                if preset
-                    .try_permutation(assao_model::NormalSource::Supplied, DepthPrecision::F32)
-                    .is_err()
-                {
-                    continue;
-                }
-                let config = Config {
+                variants.push(Config {
                     settings: preset.settings,
                     preset,
                     supplied_normals,
                     depth: DepthPrecision::F32,
                     calibrated: false,
-                };
-                // Packed slices fetch 16 bytes a tap in f32: also measured in f16 (8 bytes).
-                if f16 && variant == Features::PACKED_SLICES {
-                    variants.push(Config {
-                        depth: DepthPrecision::F16,
-                        ..config.clone()
-                    });
-                }
-                variants.push(config);
+                });
             }
         }
         for supplied_normals in [true, false] {

@@ -26,16 +26,14 @@ pub enum FetchFormat {
     R16Float,
     Rgba8Unorm,
     Rgba16Float,
-    Rgba32Float,
 }
 
 impl FetchFormat {
-    pub const ALL: [FetchFormat; 5] = [
+    pub const ALL: [FetchFormat; 4] = [
         FetchFormat::R32Float,
         FetchFormat::R16Float,
         FetchFormat::Rgba8Unorm,
         FetchFormat::Rgba16Float,
-        FetchFormat::Rgba32Float,
     ];
 
     pub fn name(self) -> &'static str {
@@ -44,7 +42,6 @@ impl FetchFormat {
             FetchFormat::R16Float => "r16float",
             FetchFormat::Rgba8Unorm => "rgba8unorm",
             FetchFormat::Rgba16Float => "rgba16float",
-            FetchFormat::Rgba32Float => "rgba32float",
         }
     }
 
@@ -53,7 +50,6 @@ impl FetchFormat {
             FetchFormat::R32Float | FetchFormat::Rgba8Unorm => 4,
             FetchFormat::R16Float => 2,
             FetchFormat::Rgba16Float => 8,
-            FetchFormat::Rgba32Float => 16,
         }
     }
 
@@ -63,7 +59,6 @@ impl FetchFormat {
             FetchFormat::R16Float => wgpu::TextureFormat::R16Float,
             FetchFormat::Rgba8Unorm => wgpu::TextureFormat::Rgba8Unorm,
             FetchFormat::Rgba16Float => wgpu::TextureFormat::Rgba16Float,
-            FetchFormat::Rgba32Float => wgpu::TextureFormat::Rgba32Float,
         }
     }
 }

@@ -145,7 +145,6 @@ fn storage(format: StorageFormat) -> FetchFormat {
         StorageFormat::R32Float => FetchFormat::R32Float,
         StorageFormat::Rgba8Unorm => FetchFormat::Rgba8Unorm,
         StorageFormat::Rgba16Float => FetchFormat::Rgba16Float,
-        StorageFormat::Rgba32Float => FetchFormat::Rgba32Float,
     }
 }
 
@@ -213,11 +212,6 @@ impl Model {
                         depth_format,
                         4.0 * d * (0..levels).map(level_area).sum::<f64>(),
                     ),
-                    Resource::PackedDepths => {
-                        let format = storage(bindings::packed_depth_format(depth));
-                        let bytes = format.bytes() as f64;
-                        (format, bytes * (0..levels).map(level_area).sum::<f64>())
-                    }
                     Resource::DepthMipSource => {
                         (depth_format, 4.0 * d * level_area(mip.saturating_sub(1)))
                     }
@@ -228,16 +222,6 @@ impl Model {
                     _ => return None,
                 })
             };
-            // The pack pass writes level k from one invocation in 4^k, under a branch the
-            // static count takes for every level: its loads and stores scale from one
-            // invocation's count of `packed_levels` levels to the texels the levels have.
-            let packed_levels = if step.key.features.contains(Features::DEPTH_MIPS) {
-                kernel::DEPTH_MIP_LEVELS
-            } else {
-                1
-            };
-            let packed_texels = (0..packed_levels.min(levels)).map(level_area).sum::<f64>();
-            let level_work = |n: f64| n / f64::from(packed_levels) * packed_texels;
             let mut fetch_s = 0.0;
             let mut fetches = 0.0;
             let mut store_s = 0.0;
@@ -251,10 +235,7 @@ impl Model {
                         let (format, footprint) = read(b.resource).ok_or_else(|| {
                             anyhow!("{}: no footprint for {:?}", step.key, b.resource)
                         })?;
-                        let count = match step.pass {
-                            Pass::PackDepths => level_work(n),
-                            _ => n * texels,
-                        };
+                        let count = n * texels;
                         fetches += count;
                         fetch_s += count / limits.rate(format);
                         bytes += footprint;
@@ -272,9 +253,6 @@ impl Model {
                         let written = match level {
                             Some(k) if k < levels => 4.0 * level_area(k),
                             Some(_) => 0.0,
-                            None if step.pass == Pass::PackDepths => {
-                                level_work(cost.stores.get(b.name).copied().unwrap_or(0.0))
-                            }
                             None => cost.stores.get(b.name).copied().unwrap_or(0.0) * texels,
                         };
                         let format = storage(format);
@@ -316,12 +294,7 @@ impl Model {
 fn apply_mix(cost: &mut Cost, key: &PassKey, binds: &[bindings::Binding], mix: TexelMix) {
     let depths = binds
         .iter()
-        .find(|b| {
-            matches!(
-                b.resource,
-                Resource::Depths | Resource::DepthsLevel0 | Resource::PackedDepths
-            )
-        })
+        .find(|b| matches!(b.resource, Resource::Depths | Resource::DepthsLevel0))
         .map(|b| b.name);
     if let (Pass::Generate, Some(extra), Some(name)) = (key.pass, mix.extra_taps, depths) {
         if key.features.contains(Features::ADAPTIVE) {

@@ -679,11 +679,9 @@ mod tests {
         let mut out = String::new();
         defaults_table(&mut out, &rows, &sizes, None);
         let lines: Vec<&str> = out.lines().filter(|l| l.starts_with("| ")).collect();
-        // The header and one line per preset or variant and normal source: each variant on
-        // every preset, but packed slices not on Highest's adaptive path.
+        // The header and one line per preset or variant and normal source.
         let variants = super::super::configs::VARIANTS.len();
-        assert_eq!(lines.len(), 1 + 2 * (5 * (1 + variants) - 1), "{out}");
-        assert!(!out.contains("highest+packed"), "{out}");
+        assert_eq!(lines.len(), 1 + 5 * 2 * (1 + variants), "{out}");
         assert_eq!(
             lines[1],
             "| lowest | supplied | 1.000 (0.500) | 3.000 (1.500) | – | – | 33 % | 7.0 |"

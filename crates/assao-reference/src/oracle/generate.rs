@@ -29,9 +29,6 @@ pub(super) struct Slice<'a> {
     /// MIP levels as stored (level 0 first).
     pub levels: &'a [Plane<f32>],
     pub normals: &'a Normals,
-    /// Level 0 of every computed slice (PACKED_SLICES: the texel's slices share the largest
-    /// lookup radius of those that are not sky).
-    pub centres: &'a [&'a Plane<f32>],
 }
 
 /// Per-sample obscurance (spec §4.4 step 5):
@@ -145,21 +142,7 @@ fn texel(ctx: &Ctx, slice: &Slice, mode: Mode, x: u32, y: u32) -> [u8; 2] {
     }
 
     // The pattern matrix (spec §3.4).
-    let index = ((2 * y + x) % 5) as usize;
-    // PACKED_SLICES: every computed slice of the texel takes slice 0's matrix and the largest
-    // lookup radius of the slices that are not sky, so that one fetch serves them all.
-    let (rho, m) = if ctx.has(Features::PACKED_SLICES) {
-        let shared = slice
-            .centres
-            .iter()
-            .map(|l| l.get(x, y))
-            .filter(|&zs| zs < c.max_view_depth)
-            .map(|zs| lookup_radius(ctx, uv, zs).2)
-            .fold(0.0f32, f32::max);
-        (shared, c.rot_scale[0][index])
-    } else {
-        (rho, c.rot_scale[slice.p][index])
-    };
+    let m = c.rot_scale[slice.p][((2 * y + x) % 5) as usize];
     let mip_offset = ctx
         .has(Features::DEPTH_MIPS)
         .then(|| rho.log2() + kernel::DEPTH_MIP_GLOBAL_OFFSET);

@@ -233,16 +233,11 @@ pub fn run_given(input: &Input, given: Option<&AdaptiveInputs>) -> Result<Interm
     let lin = prepare::linear_depths(&ctx, input);
     let depths = prepare::depths(&ctx, input, &lin);
     let (normals, reconstructed_normals) = prepare::normals(&ctx, input, &lin);
-    let centres: Vec<&Plane<f32>> = match ctx.has(Features::PACKED_SLICES) {
-        true => depths.iter().flatten().map(|levels| &levels[0]).collect(),
-        false => Vec::new(),
-    };
     let slice = |p: usize| -> Option<Slice> {
         depths[p].as_deref().map(|levels| Slice {
             p,
             levels,
             normals: &normals,
-            centres: &centres,
         })
     };
     let cleared = Plane::filled(ctx.half, [255u8, 255]);

@@ -137,8 +137,6 @@ pub enum Written {
     /// Deinterleaved depths, this MIP level (and, at level 0 in the compute stage,
     /// reconstructed normals); the compute MIP chain, `Depths(1)`, writes every level from 1.
     Depths(u32),
-    /// Every level of the depths packed into one texel's channels (packed slices).
-    PackedDepths,
     /// Reconstructed normals (fragment stage).
     Normals,
     Ping,
@@ -394,8 +392,6 @@ impl Effect {
                 permutation.features(),
             ),
             adaptive: permutation.features().contains(Features::ADAPTIVE),
-            packed: self.desc.stage == assao_model::Stage::Compute
-                && permutation.features().contains(Features::PACKED_SLICES),
             stage: self.desc.stage,
         };
         if self.resources.as_ref().map(|r| r.shape) != Some(shape) {

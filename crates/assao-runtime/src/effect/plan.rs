@@ -60,7 +60,6 @@ impl Effect {
                 Pass::PrepareDepths => Written::Depths(0),
                 Pass::PrepareNormals => Written::Normals,
                 Pass::DepthMip => Written::Depths(frame_step.mip),
-                Pass::PackDepths => Written::PackedDepths,
                 Pass::ImportanceGenerate | Pass::ImportancePostB => Written::Importance,
                 Pass::ImportancePostA => Written::ImportancePong,
                 Pass::ApplySmart
@@ -173,7 +172,6 @@ impl Effect {
             "normals" => key.normals.as_ref().expect("supplied normals are given"),
             "reconstructed_normals" => made(r.normals.as_ref()),
             "slice_normals" => made(r.slice_normals.as_ref()),
-            "packed_depths" => made(r.packed_depths.as_ref()),
             "depths" => match v.level {
                 None => &r.depths_all,
                 Some(l) => r.depths_level.get(l as usize).unwrap_or_else(|| {
@@ -238,7 +236,6 @@ fn label(pass: Pass) -> &'static str {
         Pass::PrepareDepths => "assao_prepare_depths",
         Pass::PrepareNormals => "assao_prepare_normals",
         Pass::DepthMip => "assao_depth_mip",
-        Pass::PackDepths => "assao_pack_depths",
         Pass::AdaptiveBase => "assao_adaptive_base",
         Pass::ImportanceGenerate => "assao_importance_generate",
         Pass::ImportancePostA => "assao_importance_post_a",

@@ -89,7 +89,6 @@ pub(crate) fn texture_format(f: StorageFormat) -> TextureFormat {
         StorageFormat::R32Float => TextureFormat::R32Float,
         StorageFormat::Rgba8Unorm => TextureFormat::Rgba8Unorm,
         StorageFormat::Rgba16Float => TextureFormat::Rgba16Float,
-        StorageFormat::Rgba32Float => TextureFormat::Rgba32Float,
     }
 }
 
@@ -111,7 +110,6 @@ pub(crate) fn create_object(
             let format = match o.format {
                 FormatRule::Fixed(f) => f,
                 FormatRule::DepthPrecision => depth_format,
-                FormatRule::PackedDepthPrecision => depth_format.packed(),
                 _ => return Err(format!("object `{}`: format {:?}", o.name, o.format)),
             };
             let texture = device.create_texture(&TextureDescriptor {
@@ -137,10 +135,6 @@ pub(crate) fn create_object(
                     StorageFormat::R32Float => &[0x00, 0x00, 0x80, 0x3f],
                     StorageFormat::Rgba8Unorm => &[0xff; 4],
                     StorageFormat::Rgba16Float => &[0x00, 0x3c, 0x00, 0x3c, 0x00, 0x3c, 0x00, 0x3c],
-                    StorageFormat::Rgba32Float => &[
-                        0x00, 0x00, 0x80, 0x3f, 0x00, 0x00, 0x80, 0x3f, 0x00, 0x00, 0x80, 0x3f,
-                        0x00, 0x00, 0x80, 0x3f,
-                    ],
                 };
                 for level in 0..levels {
                     let [w, h] = [(size[0] >> level).max(1), (size[1] >> level).max(1)];

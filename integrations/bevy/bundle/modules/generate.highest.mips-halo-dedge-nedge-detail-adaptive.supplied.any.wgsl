@@ -2,7 +2,7 @@
 // Key: generate.highest.mips-halo-dedge-nedge-detail-adaptive.supplied.any
 // P5 Generate AO (spec §4, adaptive §6.4): 5 base + up to 27 adaptive taps.
 // Reads: quality, half_slices, depth_mips, halo_reduction, depth_edges, normal_edges, detail_ao,
-// adaptive, skip_offscreen_taps, packed_slices, normal source.
+// adaptive, skip_offscreen_taps, normal source.
 // One invocation per half-resolution texel of one slice (z = slice) inside the half scissor.
 // Shared declarations: the uniform struct and this pass's bindings, both generated from the
 // binding table of crate assao-model (never typed here), and small robust helpers (spec §8).
