@@ -176,7 +176,7 @@ fn module_file(slug: &str, target: Target) -> String {
 }
 
 fn read(path: &Path) -> Result<Vec<u8>> {
-    assao_compiler::bundle::read_file(path).with_context(|| {
+    assao_compiler::files::read_file(path).with_context(|| {
         format!(
             "{}: cannot read a file the manifest lists (a damaged bundle? rebuild it)",
             path.display()
@@ -362,7 +362,7 @@ impl BundleView {
             );
         }
         let path = dir.join(MANIFEST);
-        let text = match assao_compiler::bundle::read_text_file(&path) {
+        let text = match assao_compiler::files::read_text_file(&path) {
             Ok(text) => text,
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => bail!(
                 "{}: not an ASSAO bundle (no {MANIFEST}; bundles are written by `assao build`)",

@@ -68,7 +68,7 @@ pub fn load_preset(name: &str) -> Result<Preset> {
     }
     let path = Path::new(name);
     if path.is_file() {
-        let source = assao_compiler::bundle::read_text_file(path)
+        let source = assao_compiler::files::read_text_file(path)
             .with_context(|| format!("reading {}", path.display()))?;
         let stem = path
             .file_stem()

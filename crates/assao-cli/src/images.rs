@@ -18,7 +18,7 @@ fn open(path: &Path) -> Result<image::DynamicImage> {
 /// regular file (a FIFO would block here for ever).
 fn is_exr(path: &Path) -> Result<bool> {
     use std::io::Read as _;
-    assao_compiler::bundle::regular_file(path)
+    assao_compiler::files::regular_file(path)
         .with_context(|| format!("{}: cannot read", path.display()))?;
     let mut magic = [0u8; 4];
     let mut file =

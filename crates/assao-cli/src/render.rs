@@ -105,7 +105,7 @@ pub fn parse_size(option: &str, text: &str) -> Result<[u32; 2]> {
 pub fn load_scene(name: &str) -> Result<Scene> {
     let path = Path::new(name);
     if path.is_file() {
-        let source = assao_compiler::bundle::read_text_file(path)
+        let source = assao_compiler::files::read_text_file(path)
             .with_context(|| format!("reading {}", path.display()))?;
         return Ok(Scene::parse(&path.display().to_string(), &source)?);
     }

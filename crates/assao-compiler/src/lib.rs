@@ -25,7 +25,7 @@ pub mod cost;
 pub mod document;
 mod entries;
 mod error;
-mod files;
+pub mod files;
 pub mod reflect;
 mod schedule;
 pub mod targets;

@@ -46,7 +46,7 @@ struct Table {
 
 impl Table {
     fn read(path: &Path) -> Result<Table> {
-        let text = assao_compiler::bundle::read_text_file(path)
+        let text = assao_compiler::files::read_text_file(path)
             .with_context(|| format!("reading {}", path.display()))?;
         let mut comments = Vec::new();
         let mut header: Option<Vec<String>> = None;

@@ -1,55 +1,11 @@
-//! File I/O shared by the bundle writer and the CLI: readers that refuse what is not a
-//! regular file and name a bad byte's line and column, writes through symbolic links, and the
-//! atomic replacement of a bundle directory (a sibling temporary, exchanged or renamed into
-//! place; the temporaries of killed writes removed; an interrupt handler's abandon).
+//! Replacing a bundle directory atomically: a complete sibling directory exchanged with the
+//! previous one in one step where the OS can, else renamed into place with the previous one
+//! put back on failure.
 
+use super::process_runs;
 use crate::Error;
 use std::path::{Path, PathBuf};
 use std::sync::{Mutex, MutexGuard};
-
-/// A user's text file (preset, manifest, table), refusing what is not a regular file: a
-/// device such as `/dev/zero` or a FIFO would be read without end.
-/// A leading byte-order mark is dropped; text that is not UTF-8 is an error naming the line
-/// and column of the first bad byte.
-pub fn read_text_file(path: &Path) -> std::io::Result<String> {
-    let bytes = read_file(path)?;
-    let mut text = String::from_utf8(bytes).map_err(|e| {
-        let good = &e.as_bytes()[..e.utf8_error().valid_up_to()];
-        let line = good.iter().filter(|b| **b == b'\n').count() + 1;
-        let start = good.iter().rposition(|b| *b == b'\n').map_or(0, |i| i + 1);
-        // Columns count characters, as the RON errors' do.
-        let column = String::from_utf8_lossy(&good[start..]).chars().count() + 1;
-        std::io::Error::new(
-            std::io::ErrorKind::InvalidData,
-            format!(
-                "not UTF-8 text: line {line}, column {column} (byte {})",
-                good.len()
-            ),
-        )
-    })?;
-    if text.starts_with(assao_model::locate::BOM) {
-        text.drain(..assao_model::locate::BOM.len_utf8());
-    }
-    Ok(text)
-}
-
-/// [`read_text_file`] for bytes (a bundle's module files).
-pub fn read_file(path: &Path) -> std::io::Result<Vec<u8>> {
-    regular_file(path)?;
-    std::fs::read(path)
-}
-
-/// An error unless `path` is a regular file (after links): a FIFO would block its reader
-/// for ever, a device such as `/dev/zero` would be read without end.
-pub fn regular_file(path: &Path) -> std::io::Result<()> {
-    if std::fs::metadata(path)?.is_file() {
-        return Ok(());
-    }
-    Err(std::io::Error::new(
-        std::io::ErrorKind::InvalidInput,
-        "not a regular file",
-    ))
-}
 
 /// Puts the finished `tmp` in place as `dir`. Where `dir` exists (`old` is given), the two are
 /// exchanged in one step where the OS and file system can (`exchange`; `tmp` then holds the
@@ -81,24 +37,6 @@ pub(crate) fn swap_into_place(
     std::fs::remove_dir_all(old).map_err(|e| Error::io(old, e))
 }
 
-/// Where a write to `path` goes: `path`, or the end of the chain of symbolic links there
-/// (which need not exist yet), so that a link is written through and stays. Bundles and the
-/// CLI's file outputs both write through it.
-pub fn follow_links(path: &Path) -> std::io::Result<PathBuf> {
-    let mut target = path.to_owned();
-    // As far as the OS follows a chain (40 links on Linux).
-    for _ in 0..40 {
-        match std::fs::symlink_metadata(&target) {
-            Ok(meta) if meta.file_type().is_symlink() => {
-                let link = std::fs::read_link(&target)?;
-                target = target.parent().unwrap_or(Path::new("")).join(link);
-            }
-            _ => return Ok(target),
-        }
-    }
-    Err(std::io::Error::other("too many levels of symbolic links"))
-}
-
 /// Exchanges two directories in one step: Linux's `renameat2` with `RENAME_EXCHANGE`.
 #[cfg(all(target_os = "linux", target_env = "gnu"))]
 pub(crate) fn exchange(a: &Path, b: &Path) -> std::io::Result<()> {
@@ -126,21 +64,13 @@ impl Writes {
 
     /// Waits for a write in progress to finish, removes what is left of the temporaries and
     /// keeps the lock, so that no write starts after it.
-    fn abandon(&self) {
+    pub(super) fn abandon(&self) {
         let mut writes = self.lock();
         for tmp in writes.drain(..) {
             let _ = std::fs::remove_dir_all(tmp);
         }
         std::mem::forget(writes);
     }
-}
-
-/// For a Ctrl-C or SIGTERM handler that exits next: waits for a bundle write in progress to
-/// finish (a bundle's files are in memory by then, so that takes milliseconds), removes its
-/// temporary directory and blocks any later write, so that the process leaves neither a
-/// half-written bundle nor a temporary behind.
-pub fn abandon_writes() {
-    WRITES.abandon();
 }
 
 /// The tags of [`Bundle::write`]'s sibling directories, `.NAME.TAG-PID`: the bundle being
@@ -172,19 +102,6 @@ pub(crate) fn remove_stale_siblings(parent: &Path, name: &str) {
         if pid.is_some_and(|pid| !process_runs(pid)) {
             let _ = std::fs::remove_dir_all(entry.path());
         }
-    }
-}
-
-/// Whether process `pid` runs (true where that cannot be told): whether what it left may
-/// still be in use.
-pub fn process_runs(pid: u32) -> bool {
-    if pid == std::process::id() {
-        return true;
-    }
-    if cfg!(target_os = "linux") {
-        Path::new("/proc").join(pid.to_string()).exists()
-    } else {
-        true
     }
 }
 
