@@ -1,15 +1,24 @@
-//! Property tests of the toolkit's user inputs (`proptest`, 10⁴ cases each): preset files,
-//! scene files, engine manifests and bundle manifests mutated from real ones, and settings set
-//! to any value. No input panics; every parse error is located (a line and column inside the
-//! text or just past it) and names the RON form or the user's field, never an internal type;
-//! every rejected setting names itself and its valid range.
+//! Property tests of the toolkit's user inputs (`proptest`, 10⁴ cases each, or
+//! `ASSAO_FUZZ_CASES`: the long run of `docs/testing.md`): preset files, scene files, engine
+//! manifests and bundle manifests mutated from real ones, settings set to any value, and
+//! projection matrices of any elements. No input panics; every parse error is located (a line
+//! and column inside the text or just past it) and names the RON form or the user's field,
+//! never an internal type; every rejected setting names itself and its valid range; every
+//! accepted projection gives the shaders finite terms in their range. (`assao run`'s image
+//! readers have theirs in `crates/assao-cli/src/images/fuzz.rs`.)
 
 use assao_model::locate::LocatedError;
+use assao_model::uniforms::{ClipDepth, Projection, VIEW_RANGE};
 use assao_model::{EngineManifest, Preset, Settings};
 use assao_reference::scene::Scene;
 use proptest::prelude::*;
 
-const CASES: u32 = 10_000;
+fn cases() -> u32 {
+    std::env::var("ASSAO_FUZZ_CASES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(10_000)
+}
 
 /// Names of the toolkit's own types that no message may show a user.
 const INTERNAL: [&str; 6] = [
@@ -134,7 +143,7 @@ fn seeds(dir: &str, ext: &str) -> Vec<String> {
 
 fn config() -> ProptestConfig {
     ProptestConfig {
-        cases: CASES,
+        cases: cases(),
         failure_persistence: None,
         ..ProptestConfig::default()
     }
@@ -223,4 +232,62 @@ proptest! {
             }
         }
     }
+
+    #[test]
+    fn any_projection_is_classified_or_refused_with_a_reason(
+        elements in proptest::collection::vec(projection_element(), 16),
+        from_perspective in any::<bool>(),
+        reversed in any::<bool>(),
+        opengl in any::<bool>(),
+        picks in proptest::collection::vec(0usize..16, 0..4),
+    ) {
+        // Either any 16 elements, or a real perspective matrix with a few elements replaced.
+        let mut m = [[0f32; 4]; 4];
+        if from_perspective {
+            let p = if reversed {
+                glam::camera::rh::proj::directx::perspective_infinite_reverse(1.0, 1.5, 0.1)
+            } else {
+                glam::camera::lh::proj::directx::perspective(1.0, 1.5, 0.1, 100.0)
+            };
+            m = p.to_cols_array_2d();
+            for &i in &picks {
+                m[i / 4][i % 4] = elements[i];
+            }
+        } else {
+            for (i, v) in elements.iter().enumerate() {
+                m[i / 4][i % 4] = *v;
+            }
+        }
+        let clip = if opengl { ClipDepth::NegativeOneToOne } else { ClipDepth::ZeroToOne };
+        match Projection::from_columns_clip(m, clip) {
+            Ok(p) => {
+                let in_range = |v: f32| v.is_finite() && (VIEW_RANGE.0..=VIEW_RANGE.1).contains(&v.abs());
+                prop_assert!(p.depth_mul.is_finite() && p.depth_mul != 0.0 && p.depth_add.is_finite(), "{p:?} from {m:?}");
+                prop_assert!(p.tan_half_fov.iter().all(|&t| in_range(t) && t > 0.0), "{p:?} from {m:?}");
+                // The near plane: the nearer depth end in front of the camera.
+                let near = [0.0, 1.0].map(|d| p.view_depth(d)).into_iter().filter(|z| *z > 0.0).fold(f32::INFINITY, f32::min);
+                prop_assert!(in_range(near), "near {near} of {p:?} from {m:?}");
+            }
+            Err(e) => {
+                let message = e.to_string();
+                prop_assert!(message.starts_with("the projection"), "{message}");
+            }
+        }
+    }
+}
+
+/// A matrix element: any f32 (NaN and infinities included), or a value a projection holds.
+fn projection_element() -> impl Strategy<Value = f32> {
+    prop_oneof![
+        proptest::num::f32::ANY,
+        -4.0..4.0f32,
+        Just(0.0),
+        Just(-0.0),
+        Just(1.0),
+        Just(-1.0),
+        Just(f32::MIN_POSITIVE),
+        Just(1e-30),
+        Just(1e30),
+        Just(f32::MAX),
+    ]
 }

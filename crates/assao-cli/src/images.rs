@@ -4,14 +4,26 @@
 use anyhow::{bail, Context as _, Result};
 use std::path::Path;
 
+#[cfg(test)]
+mod fuzz;
+
+/// A PNG (or another format `image` reads), its size checked against the effect's limit
+/// before its pixels are decoded (a header can claim any size).
 fn open(path: &Path) -> Result<image::DynamicImage> {
-    image::ImageReader::open(path)
-        .with_context(|| format!("{}: cannot open", path.display()))?
-        .with_guessed_format()
-        .with_context(|| format!("{}: cannot read", path.display()))?
-        .decode()
-        // `image`'s message already includes its source's, which `{:#}` would print again.
-        .map_err(|e| anyhow::anyhow!("{}: not a readable EXR or PNG image: {e}", path.display()))
+    let reader = || {
+        image::ImageReader::open(path)
+            .with_context(|| format!("{}: cannot open", path.display()))?
+            .with_guessed_format()
+            .with_context(|| format!("{}: cannot read", path.display()))
+    };
+    // `image`'s message already includes its source's, which `{:#}` would print again.
+    let unreadable = |e: image::ImageError| {
+        anyhow::anyhow!("{}: not a readable EXR or PNG image: {e}", path.display())
+    };
+    let (w, h) = reader()?.into_dimensions().map_err(unreadable)?;
+    assao_model::uniforms::check_viewport([w, h])
+        .with_context(|| format!("{}: the image is {w}x{h}", path.display()))?;
+    reader()?.decode().map_err(unreadable)
 }
 
 /// True when the file starts with the OpenEXR magic number; an error for anything but a
