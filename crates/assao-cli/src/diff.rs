@@ -7,6 +7,7 @@
 //! assao diff bundle-old bundle                  # every file, then every render
 //! assao diff old new --summary --no-render      # changed files and the counts only
 //! assao diff old new --target wgsl,spvasm --images diff-images/
+//! assao diff old new --html review/              # also review/index.html (`html.rs`)
 //! ```
 //!
 //! Invariants:
@@ -28,9 +29,12 @@ use assao_model::{NormalSource, Stage};
 use assao_reference::scene::{DepthConvention, Scene};
 use assao_runtime::offline::{self, OfflineInput};
 use assao_runtime::{gpu, DepthPrecision, Effect, EffectDesc, Preset, ShaderSource};
+use html::{FileSection, Page, RenderRow};
 use std::collections::{BTreeMap, BTreeSet};
 use std::io::Write;
 use std::path::{Path, PathBuf};
+
+mod html;
 
 #[derive(clap::Args, Debug)]
 pub struct DiffArgs {
@@ -56,6 +60,10 @@ pub struct DiffArgs {
     /// |new − old| × 8, clamped.
     #[arg(long, value_name = "DIR")]
     pub images: Option<PathBuf>,
+    /// Also write DIR/index.html: one self-contained page with the summary, every changed
+    /// file's diff, and per preset and scene the OLD and NEW AO and their difference.
+    #[arg(long, value_name = "DIR")]
+    pub html: Option<PathBuf>,
 }
 
 /// Runs `assao diff` and exits with its status (see the module docs). `main` maps every error
@@ -79,6 +87,16 @@ fn run(args: &DiffArgs, out: &mut impl Write) -> Result<bool> {
     if let Some(dir) = &args.images {
         crate::output::check_dir("--images", dir)?;
     }
+    if let Some(dir) = &args.html {
+        crate::output::check_dir("--html", dir)?;
+    }
+    let mut page = args.html.as_ref().map(|_| Page {
+        old: args.old.display().to_string(),
+        new: args.new.display().to_string(),
+        ..Page::default()
+    });
+    // The page shows every diff, also with --summary.
+    let with_text = !args.summary || page.is_some();
     let targets = parse_targets(&args.target)?;
     let size = parse_size("--size", &args.size)?;
     let old = BundleView::load(&args.old)?;
@@ -89,7 +107,7 @@ fn run(args: &DiffArgs, out: &mut impl Write) -> Result<bool> {
         let change = compare(
             (&a, &old.manifest_text),
             (&b, &new.manifest_text),
-            !args.summary,
+            with_text,
         );
         files.report(out, args.summary, MANIFEST, None, &change)?;
     }
@@ -114,7 +132,7 @@ fn run(args: &DiffArgs, out: &mut impl Write) -> Result<bool> {
                     } else {
                         match (std::str::from_utf8(&bytes_a), std::str::from_utf8(&bytes_b)) {
                             (Ok(ta), Ok(tb)) if target.is_text() => {
-                                compare((&a, ta), (&b, tb), !args.summary)
+                                compare((&a, ta), (&b, tb), with_text)
                             }
                             _ => Change::Binary(sha_a, sha_b),
                         }
@@ -125,28 +143,34 @@ fn run(args: &DiffArgs, out: &mut impl Write) -> Result<bool> {
         }
         files.module(out, args.summary, slug, &changes)?;
     }
-    writeln!(
-        out,
+    let counts = format!(
         "files: {} compared: {} changed, {} added, {} removed, {} unchanged",
         files.compared(),
         files.changed,
         files.added,
         files.removed,
         files.unchanged
-    )?;
+    );
+    writeln!(out, "{counts}")?;
     let mut differs = files.compared() != files.unchanged;
-    if !args.no_render {
-        differs |= render_all(args, size, &old, &new, out)?;
+    if let Some(page) = &mut page {
+        page.summary.push(counts);
+        page.files = std::mem::take(&mut files.sections);
     }
-    writeln!(
-        out,
-        "{}",
-        if differs {
-            "the bundles differ"
-        } else {
-            "the bundles are identical"
-        }
-    )?;
+    if !args.no_render {
+        differs |= render_all(args, size, &old, &new, out, page.as_mut())?;
+    }
+    let verdict = if differs {
+        "the bundles differ"
+    } else {
+        "the bundles are identical"
+    };
+    writeln!(out, "{verdict}")?;
+    if let (Some(mut page), Some(dir)) = (page, &args.html) {
+        page.summary.push(verdict.to_owned());
+        html::write(dir, &page)?;
+        writeln!(out, "wrote {}", dir.join("index.html").display())?;
+    }
     Ok(differs)
 }
 
@@ -246,6 +270,8 @@ struct FileCounts {
     changed: usize,
     added: usize,
     removed: usize,
+    /// Every file that is not unchanged, for the page.
+    sections: Vec<FileSection>,
 }
 
 impl FileCounts {
@@ -279,6 +305,15 @@ impl FileCounts {
         match uniform {
             Some(change) if !summary => {
                 changes.iter().for_each(|(_, c)| self.count(c));
+                if !matches!(change, Change::Unchanged) {
+                    for (target, _) in changes {
+                        self.sections.push(FileSection {
+                            file: module_file(slug, *target),
+                            what: word(change).to_owned(),
+                            diff: None,
+                        });
+                    }
+                }
                 let n = changes.len();
                 writeln!(out, "{slug}: {} ({n} files)", word(change))?;
             }
@@ -313,6 +348,16 @@ impl FileCounts {
             ),
             other => word(other).to_owned(),
         };
+        if !matches!(change, Change::Unchanged) {
+            self.sections.push(FileSection {
+                file: file.to_owned(),
+                what: what.clone(),
+                diff: match change {
+                    Change::Text(text) => Some(text.clone()),
+                    _ => None,
+                },
+            });
+        }
         if summary {
             if !matches!(change, Change::Unchanged) {
                 writeln!(out, "{:<9}{file}", what.split(' ').next().unwrap_or(""))?;
@@ -468,8 +513,17 @@ fn render_all(
     old: &BundleView,
     new: &BundleView,
     out: &mut impl Write,
+    mut page: Option<&mut Page>,
 ) -> Result<bool> {
     let mut differs = false;
+    // A line of the report that the page shows too.
+    let mut note = |out: &mut dyn Write, line: String| -> Result<()> {
+        writeln!(out, "{line}")?;
+        if let Some(page) = page.as_deref_mut() {
+            page.notes.push(line);
+        }
+        Ok(())
+    };
     let old_names: BTreeSet<&str> = old.presets.iter().map(|p| p.name.as_str()).collect();
     let new_names: BTreeSet<&str> = new.presets.iter().map(|p| p.name.as_str()).collect();
     for (names, other, side) in [
@@ -478,7 +532,7 @@ fn render_all(
     ] {
         for name in names.difference(other) {
             differs = true;
-            writeln!(out, "preset {name}: only in {side}, not rendered")?;
+            note(out, format!("preset {name}: only in {side}, not rendered"))?;
         }
     }
     // Both renders use the NEW bundle's definition (quality, features, settings), so only the
@@ -495,32 +549,37 @@ fn render_all(
             .any(|o| o.name == preset.name && o != *preset)
         {
             differs = true;
-            writeln!(
+            note(
                 out,
-                "preset {}: its definition differs between the manifests (both rendered with NEW's)",
-                preset.name
+                format!(
+                    "preset {}: its definition differs between the manifests (both rendered with NEW's)",
+                    preset.name
+                ),
             )?;
         }
     }
     if presets.is_empty() {
-        writeln!(out, "renders: no preset in both bundles")?;
+        note(out, "renders: no preset in both bundles".into())?;
         return Ok(differs);
     }
     let mut rendered = Vec::new();
     for preset in presets {
         match render_path(preset, old, new) {
             Some(path) => rendered.push((preset, path)),
-            None => writeln!(
+            None => note(
                 out,
-                "preset {}: the bundles do not both hold every module of one stage and normal source (f32 depths), not rendered",
-                preset.name
+                format!(
+                    "preset {}: the bundles do not both hold every module of one stage and normal source (f32 depths), not rendered",
+                    preset.name
+                ),
             )?,
         }
     }
     if rendered.is_empty() {
-        writeln!(out, "renders: no preset both bundles can render")?;
+        note(out, "renders: no preset both bundles can render".into())?;
         return Ok(differs);
     }
+    drop(note);
     let (adapter, device, queue) = gpu::request_device()?;
     eprintln!("GPU: {}", gpu::summary(&adapter));
     let scenes = Scene::builtin();
@@ -627,15 +686,34 @@ fn render_all(
                 let path = dir.join(format!("{}.{}.png", preset.name, scene.name));
                 images::save_grey(&path, size, &d.image)?;
             }
+            if let Some(page) = page.as_deref_mut() {
+                let [old_ao, new_ao]: [Vec<u8>; 2] = ao.try_into().expect("two renders");
+                page.renders.push(RenderRow {
+                    preset: preset.name.clone(),
+                    scene: scene.name.clone(),
+                    path: path.clone(),
+                    rmse: d.rmse,
+                    max: d.max,
+                    differing: d.differing,
+                    pixels: old_ao.len(),
+                    old: old_ao,
+                    new: new_ao,
+                    difference: d.image,
+                });
+            }
         }
     }
     let total = rendered.len() * scenes.len();
-    writeln!(
-        out,
+    let counts = format!(
         "renders: {total} compared ({} presets x {} scenes, {w}x{h}): {differing} differ",
         rendered.len(),
         scenes.len()
-    )?;
+    );
+    writeln!(out, "{counts}")?;
+    if let Some(page) = page {
+        page.size = size;
+        page.summary.push(counts);
+    }
     if let Some(dir) = &args.images {
         writeln!(
             out,

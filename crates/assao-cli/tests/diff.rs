@@ -6,6 +6,7 @@ mod common;
 
 use common::{assao, repo};
 use std::path::Path;
+use std::time::Duration;
 
 /// Stdout (stderr appended after a marker) and the exit status, checked against `code`.
 fn run(args: &[&str], code: i32) -> String {
@@ -146,6 +147,9 @@ fn one_changed_template_line_shows_in_its_modules_and_the_presets_that_run_them(
     assert!(stdout.lines().count() <= 33 + scenes, "{stdout}");
     assert!(stdout.contains(&format!("changed  modules/{MODULE}.wgsl\n")));
     assert!(stdout.contains("changed  manifest.ron\n"), "{stdout}");
+
+    // --html: one self-contained page, opened in headless Chromium.
+    html_report_renders_in_chromium(&a, &b, scenes);
 
     // --target: only those files; --no-render: no GPU.
     let wgsl = run(
@@ -350,4 +354,108 @@ fn files_too_large_to_diff_line_by_line_are_reported_without_a_line_diff() {
     );
     let summary = run(&["diff", s(&a), s(&b), "--no-render", "--summary"], 1);
     assert!(summary.contains(&format!("changed  {file}")), "{summary}");
+}
+
+/// `assao diff A B --html DIR` (with `--summary`, which the page does not follow): the page
+/// has the counts, the changed line in its diff and Lowest's renders under "differ"; in
+/// headless Chromium every image decodes (OLD, NEW and the difference of each of the 5 ×
+/// `scenes` renders) and the screenshot shows them: the renders' grey levels, not a blank
+/// page.
+fn html_report_renders_in_chromium(a: &Path, b: &Path, scenes: usize) {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("review");
+    let out = run(
+        &[
+            "diff",
+            s(a),
+            s(b),
+            "--size",
+            SIZE,
+            "--summary",
+            "--html",
+            s(&dir),
+        ],
+        1,
+    );
+    let page_path = dir.join("index.html");
+    assert!(
+        out.contains(&format!("wrote {}", page_path.display())),
+        "{out}"
+    );
+    let page = std::fs::read_to_string(&page_path).unwrap();
+    assert!(
+        !page.contains("src=\"http") && !page.contains("href="),
+        "the page loads nothing"
+    );
+    assert!(page.contains("files: 534 compared: 26 changed"), "counts");
+    assert!(
+        page.contains(&format!("Renders that differ ({scenes})")),
+        "Lowest differs in every scene"
+    );
+    assert!(page.contains(&format!("Identical renders ({})", 4 * scenes)));
+    assert!(
+        page.contains(&format!("<span class=\"del\">-{LINE}</span>")),
+        "the old line"
+    );
+    assert!(
+        page.contains(&format!("<span class=\"add\">+{CHANGED}</span>")),
+        "the new line"
+    );
+
+    let url = format!("file://{}", page_path.display());
+    let deadline = Duration::from_secs(60);
+    let dom = common::chromium::run(
+        &["--virtual-time-budget=5000", "--dump-dom"],
+        &url,
+        deadline,
+    );
+    let images = 3 * 5 * scenes;
+    assert!(
+        dom.stdout
+            .contains(&format!("<p id=\"status\">all {images} images decoded</p>")),
+        "{}\n{}",
+        common::chromium::tail(&dom.stdout),
+        common::chromium::tail(&dom.log)
+    );
+    let shot = tmp.path().join("shot.png");
+    common::chromium::run(
+        &[
+            "--virtual-time-budget=5000",
+            "--window-size=1280,900",
+            "--hide-scrollbars",
+            &format!("--screenshot={}", shot.display()),
+        ],
+        &url,
+        deadline,
+    );
+    let shot = image::open(&shot)
+        .unwrap_or_else(|e| panic!("no screenshot at {}: {e}", shot.display()))
+        .to_luma8();
+    assert_eq!(shot.dimensions(), (1280, 900));
+    // The first differing render's OLD image, decoded from the page, must be on the screen
+    // as the page shows it: each pixel a 2×2 block (within 2 grey levels, for colour
+    // management).
+    let first = page
+        .split_once("Renders that differ")
+        .and_then(|(_, rest)| rest.split_once("src=\"data:image/png;base64,"))
+        .and_then(|(_, rest)| rest.split_once('"'))
+        .map(|(data, _)| common::base64(data))
+        .expect("an image after \"Renders that differ\"");
+    let old = image::load_from_memory(&first).unwrap().to_luma8();
+    let (w, h) = old.dimensions();
+    let at = |x: u32, y: u32| {
+        (0..h).all(|j| {
+            (0..w).all(|i| {
+                let want = old.get_pixel(i, j).0[0];
+                [(0, 0), (1, 0), (0, 1), (1, 1)].iter().all(|&(dx, dy)| {
+                    shot.get_pixel(x + 2 * i + dx, y + 2 * j + dy).0[0].abs_diff(want) <= 2
+                })
+            })
+        })
+    };
+    let shown = (0..=900 - 2 * h).any(|y| (0..=1280 - 2 * w).any(|x| at(x, y)));
+    assert!(
+        shown,
+        "the first differing render's OLD image is not in the screenshot"
+    );
 }

@@ -33,14 +33,13 @@ mod common;
 
 use assao_manifest::{Manifest, NormalSource, Stage, Target};
 use common::{assao, ok, repo};
-use std::io::{BufRead, BufReader, Read, Write};
+use std::io::{BufRead, BufReader, Write};
 use std::net::{TcpListener, TcpStream};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::thread::JoinHandle;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 const PRESETS: [&str; 5] = ["lowest", "low", "medium", "high", "highest"];
 /// The second frame's scene (right-handed, reversed, infinite depth).
@@ -225,12 +224,8 @@ fn serve(root: &Path, stream: TcpStream) {
 /// Runs headless Chromium on `url` with WebGPU and WebGL2 on SwiftShader and returns the
 /// results JSON the page wrote into `<pre id="results">`.
 fn run_page(url: &str) -> serde_json::Value {
-    let profile = tempfile::tempdir().unwrap();
-    let spawned = Command::new("chromium")
-        .args([
-            "--headless=new",
-            "--no-sandbox",
-            "--no-first-run",
+    let run = common::chromium::run(
+        &[
             "--disable-gpu-sandbox",
             "--virtual-time-budget=20000",
             // WebGL2: ANGLE on SwiftShader.
@@ -241,56 +236,13 @@ fn run_page(url: &str) -> serde_json::Value {
             "--enable-features=Vulkan",
             "--use-vulkan=swiftshader",
             "--use-webgpu-adapter=swiftshader",
-        ])
-        .arg(format!("--user-data-dir={}", profile.path().display()))
-        .arg("--dump-dom")
-        .arg(url)
-        .env("XDG_RUNTIME_DIR", std::env::temp_dir())
-        .stdin(Stdio::null())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn();
-    let mut child = match spawned {
-        Ok(c) => c,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => panic!(
-            "`chromium` is not installed: install the Debian package `chromium` \
-             (apt-get install -y chromium); this test runs the bundle in a real browser and never skips"
-        ),
-        Err(e) => panic!("cannot start chromium: {e}"),
-    };
-    let drain = |mut r: Box<dyn Read + Send>| {
-        std::thread::spawn(move || {
-            let mut s = String::new();
-            let _ = r.read_to_string(&mut s);
-            s
-        })
-    };
-    let stdout = drain(Box::new(child.stdout.take().unwrap()));
-    let stderr = drain(Box::new(child.stderr.take().unwrap()));
-    let start = Instant::now();
-    let status = loop {
-        if let Some(status) = child.try_wait().unwrap() {
-            break Some(status);
-        }
-        if start.elapsed() > CHROMIUM_DEADLINE {
-            let _ = child.kill();
-            let _ = child.wait();
-            break None;
-        }
-        std::thread::sleep(Duration::from_millis(50));
-    };
-    let (dom, log) = (stdout.join().unwrap(), stderr.join().unwrap());
-    let tail = |s: &str| {
-        let lines: Vec<&str> = s.lines().collect();
-        lines[lines.len().saturating_sub(40)..].join("\n")
-    };
-    let Some(status) = status else {
-        panic!(
-            "chromium ran past {CHROMIUM_DEADLINE:?} on {url}; its log:\n{}",
-            tail(&log)
-        );
-    };
-    eprintln!("chromium: {:.1} s", start.elapsed().as_secs_f64());
+            "--dump-dom",
+        ],
+        url,
+        CHROMIUM_DEADLINE,
+    );
+    let (dom, log, status) = (run.stdout, run.log, run.status);
+    let tail = common::chromium::tail;
     let results = dom
         .split_once("<pre id=\"results\">")
         .and_then(|(_, rest)| rest.split_once("</pre>"))
@@ -317,33 +269,6 @@ fn unescape(s: &str) -> String {
         .replace("&#39;", "'")
         .replace("&nbsp;", "\u{a0}")
         .replace("&amp;", "&")
-}
-
-fn base64(text: &str) -> Vec<u8> {
-    let value = |c: u8| match c {
-        b'A'..=b'Z' => Some(c - b'A'),
-        b'a'..=b'z' => Some(c - b'a' + 26),
-        b'0'..=b'9' => Some(c - b'0' + 52),
-        b'+' => Some(62),
-        b'/' => Some(63),
-        _ => None,
-    };
-    let digits: Vec<u8> = text
-        .bytes()
-        .filter(|&c| c != b'=')
-        .map(|c| value(c).expect("base64"))
-        .collect();
-    digits
-        .chunks(4)
-        .flat_map(|q| {
-            let n = q
-                .iter()
-                .enumerate()
-                .fold(0u32, |n, (i, &d)| n | (d as u32) << (18 - 6 * i));
-            let bytes = n.to_be_bytes();
-            bytes[1..q.len()].to_vec()
-        })
-        .collect()
 }
 
 /// The page's URL for `presets` × `normals` on `path`, reading the bundle in `bundle` and the

@@ -1,6 +1,8 @@
 //! Running the `assao` binary from the repository root, shared by the CLI tests.
 #![allow(dead_code)]
 
+pub mod chromium;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -65,4 +67,32 @@ pub fn fails(out: &Output, needle: &str) {
     assert!(!out.status.success(), "expected a failure: {t}");
     assert!(t.contains(needle), "expected `{needle}` in: {t}");
     assert!(!t.contains("panicked"), "no panic on user input: {t}");
+}
+
+/// Decodes standard base64 (RFC 4648; padding optional), as pages write it.
+pub fn base64(text: &str) -> Vec<u8> {
+    let value = |c: u8| match c {
+        b'A'..=b'Z' => Some(c - b'A'),
+        b'a'..=b'z' => Some(c - b'a' + 26),
+        b'0'..=b'9' => Some(c - b'0' + 52),
+        b'+' => Some(62),
+        b'/' => Some(63),
+        _ => None,
+    };
+    let digits: Vec<u8> = text
+        .bytes()
+        .filter(|&c| c != b'=')
+        .map(|c| value(c).expect("base64"))
+        .collect();
+    digits
+        .chunks(4)
+        .flat_map(|q| {
+            let n = q
+                .iter()
+                .enumerate()
+                .fold(0u32, |n, (i, &d)| n | (d as u32) << (18 - 6 * i));
+            let bytes = n.to_be_bytes();
+            bytes[1..q.len()].to_vec()
+        })
+        .collect()
 }
