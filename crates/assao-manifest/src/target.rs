@@ -35,47 +35,51 @@ pub enum Target {
 }
 
 impl Target {
-    pub const ALL: &'static [Target] = &[
-        Target::Wgsl,
-        Target::NagaWgsl,
-        Target::Spirv,
-        Target::SpirvAsm,
-        Target::Glsl450,
-        Target::GlslEs310,
-        Target::HlslSm51,
-        Target::HlslSm60,
-        Target::Msl21,
-        Target::GlslEs300Vertex,
-        Target::GlslEs300Fragment,
-        Target::HlslSm50,
-    ];
+    /// Every target, in the order bundles list and hash them.
+    pub const ALL: &'static [Target] = &Target::select::<12>(true, true);
 
     /// The targets of a compute-stage module.
-    pub const COMPUTE: &'static [Target] = &[
-        Target::Wgsl,
-        Target::NagaWgsl,
-        Target::Spirv,
-        Target::SpirvAsm,
-        Target::Glsl450,
-        Target::GlslEs310,
-        Target::HlslSm51,
-        Target::HlslSm60,
-        Target::Msl21,
-    ];
+    pub const COMPUTE: &'static [Target] = &Target::select::<9>(true, false);
 
     /// The targets of a fragment-stage module: the APIs without compute shaders (WebGL2) or
     /// whose compute HLSL naga cannot emit for (D3D11: naga's sampler heap needs SM 5.1), plus
     /// the portable ones, so every API can run the fragment path.
-    pub const FRAGMENT: &'static [Target] = &[
-        Target::Wgsl,
-        Target::NagaWgsl,
-        Target::Spirv,
-        Target::SpirvAsm,
-        Target::Msl21,
-        Target::GlslEs300Vertex,
-        Target::GlslEs300Fragment,
-        Target::HlslSm50,
+    pub const FRAGMENT: &'static [Target] = &Target::select::<8>(false, true);
+
+    /// Which stages' modules each target is emitted for, (compute, fragment): the one table
+    /// the three lists above are drawn from, in [`Target::ALL`]'s order.
+    const STAGES: [(Target, bool, bool); 12] = [
+        (Target::Wgsl, true, true),
+        (Target::NagaWgsl, true, true),
+        (Target::Spirv, true, true),
+        (Target::SpirvAsm, true, true),
+        (Target::Glsl450, true, false),
+        (Target::GlslEs310, true, false),
+        (Target::HlslSm51, true, false),
+        (Target::HlslSm60, true, false),
+        (Target::Msl21, true, true),
+        (Target::GlslEs300Vertex, false, true),
+        (Target::GlslEs300Fragment, false, true),
+        (Target::HlslSm50, false, true),
     ];
+
+    /// The targets of [`Target::STAGES`] emitted for compute modules (`compute`) or fragment
+    /// ones (`fragment`); `N` must be their count (checked when the constant is evaluated).
+    const fn select<const N: usize>(compute: bool, fragment: bool) -> [Target; N] {
+        let mut out = [Target::Wgsl; N];
+        let (mut i, mut n) = (0, 0);
+        while i < Target::STAGES.len() {
+            let (target, c, f) = Target::STAGES[i];
+            if (compute && c) || (fragment && f) {
+                assert!(n < N, "more targets than the list's length");
+                out[n] = target;
+                n += 1;
+            }
+            i += 1;
+        }
+        assert!(n == N, "fewer targets than the list's length");
+        out
+    }
 
     pub const fn for_stage(stage: Stage) -> &'static [Target] {
         match stage {
