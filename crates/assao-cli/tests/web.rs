@@ -297,7 +297,7 @@ fn compare(name: &str, result: &serde_json::Value, oracle: &[u8]) -> Option<Stri
     if let Some(e) = result["error"].as_str() {
         return Some(format!("{name}: the page reported: {e}"));
     }
-    let Some(ao) = result["ao"].as_str().map(base64) else {
+    let Some(ao) = result["ao"].as_str().map(common::base64) else {
         return Some(format!("{name}: no AO in {result}"));
     };
     if ao.len() != oracle.len() {
