@@ -4,13 +4,9 @@
 /// Everything the compiler can fail with.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
-    /// A template failed to parse or render.
-    #[error("{file}:{line}: template error: {message}")]
-    Template {
-        file: String,
-        line: usize,
-        message: String,
-    },
+    /// A template failed to load, parse or render (file and line in the message).
+    #[error(transparent)]
+    Template(#[from] assao_templates::Error),
     /// naga rejected the rendered WGSL; `file:line` is the template line that produced it.
     #[error("{file}:{line}: {message}\n  in module `{slug}`, generated WGSL line {generated_line}:\n{detail}")]
     Wgsl {
@@ -48,23 +44,6 @@ pub enum Error {
     /// An invariant of the tool itself broke: a bug to report, not a user mistake.
     #[error("internal error (a bug in assao-compiler, please report it): {0}")]
     Internal(String),
-}
-
-impl From<assao_templates::Error> for Error {
-    fn from(e: assao_templates::Error) -> Error {
-        match e {
-            assao_templates::Error::Template {
-                file,
-                line,
-                message,
-            } => Error::Template {
-                file,
-                line,
-                message,
-            },
-            assao_templates::Error::Io { path, error } => Error::Io { path, error },
-        }
-    }
 }
 
 impl Error {
