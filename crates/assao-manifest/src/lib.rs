@@ -40,7 +40,7 @@ use std::path::Path;
 /// The manifest's `format` value; a directory whose manifest has it is a bundle.
 pub const FORMAT: &str = "assao-bundle";
 /// The manifest structure this crate reads and writes; bumped when it changes.
-pub const FORMAT_VERSION: u32 = 3;
+pub const FORMAT_VERSION: u32 = 4;
 /// The manifest file name inside a bundle.
 pub const MANIFEST: &str = "manifest.ron";
 /// The same manifest as JSON ([`Manifest::to_json`]), for hosts without a RON parser (a web

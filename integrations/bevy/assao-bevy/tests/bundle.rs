@@ -112,7 +112,7 @@ fn a_missing_module_file_is_named() {
 
 #[test]
 fn malformed_and_foreign_manifests_are_located() {
-    let dir = edited(|t| t.replacen("format_version: 3", "format_version: 2", 1));
+    let dir = edited(|t| t.replacen("format_version: 4", "format_version: 3", 1));
     assert_mentions(
         &error_of(dir.path()),
         &["manifest.ron:", "version 2", "version 3"],
