@@ -1,5 +1,5 @@
 //! Comparison of GPU and CPU planes with stated tolerances, shared by the GPU-vs-oracle tests
-//! (`gpu_vs_cpu.rs`, `stability.rs`). Where each tolerance comes from is written in
+//! (`gpu_vs_cpu.rs`, `stability/`). Where each tolerance comes from is written in
 //! `tests/gpu_vs_cpu.rs`'s module documentation.
 #![allow(dead_code)]
 
