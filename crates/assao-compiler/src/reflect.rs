@@ -10,7 +10,7 @@ use std::collections::BTreeMap;
 pub use assao_manifest::{BindingClass, BindingReflection, SamplerHeap};
 
 /// The length of naga's HLSL sampler heap (`SamplerState nagaSamplerHeap[2048]`), fixed by its
-/// HLSL writer; `tests/reflection.rs` checks it against every emitted file.
+/// HLSL writer; `tests/reflection/` checks it against every emitted file.
 pub const NAGA_SAMPLER_HEAP_SIZE: u32 = 2048;
 
 /// The binding layout of one module.
