@@ -579,7 +579,6 @@ fn render_all(
         note(out, "renders: no preset both bundles can render".into())?;
         return Ok(differs);
     }
-    drop(note);
     let (adapter, device, queue) = gpu::request_device()?;
     eprintln!("GPU: {}", gpu::summary(&adapter));
     let scenes = Scene::builtin();
