@@ -46,30 +46,12 @@ impl Gpu {
 
     /// An R32Float texture holding `values` (row-major).
     pub fn r32_texture(&self, size: [u32; 2], values: &[f32]) -> wgpu::Texture {
-        let bytes: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
-        gpu::upload_texture(
-            &self.device,
-            &self.queue,
-            "test_depth_r32",
-            size,
-            wgpu::TextureFormat::R32Float,
-            wgpu::TextureUsages::TEXTURE_BINDING,
-            &bytes,
-        )
+        gpu::upload_depth(&self.device, &self.queue, "test_depth_r32", size, values)
     }
 
     /// An Rgba8Unorm texture of encoded normals (bytes, alpha 255).
     pub fn rgba8_texture(&self, size: [u32; 2], rgb: &[[u8; 3]]) -> wgpu::Texture {
-        let bytes: Vec<u8> = rgb.iter().flat_map(|c| [c[0], c[1], c[2], 255]).collect();
-        gpu::upload_texture(
-            &self.device,
-            &self.queue,
-            "test_normals",
-            size,
-            wgpu::TextureFormat::Rgba8Unorm,
-            wgpu::TextureUsages::TEXTURE_BINDING,
-            &bytes,
-        )
+        gpu::upload_normals_rgba8(&self.device, &self.queue, "test_normals", size, rgb)
     }
 
     pub fn read(&self, texture: &wgpu::Texture, layer: u32, mip: u32) -> Vec<u8> {

@@ -250,3 +250,69 @@ pub fn upload_texture(
         bytes,
     )
 }
+
+/// A depth input the effect samples: R32Float, `values` row-major (top row first).
+pub fn upload_depth(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    label: &str,
+    size: [u32; 2],
+    values: &[f32],
+) -> wgpu::Texture {
+    let bytes: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
+    upload_texture(
+        device,
+        queue,
+        label,
+        size,
+        wgpu::TextureFormat::R32Float,
+        wgpu::TextureUsages::TEXTURE_BINDING,
+        &bytes,
+    )
+}
+
+/// Encoded normals the effect samples: Rgba8Unorm, `rgb` row-major with alpha 255 (the
+/// bytes `assao_reference::scene::encode_normal_unorm8` gives, or an engine's G-buffer).
+pub fn upload_normals_rgba8(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    label: &str,
+    size: [u32; 2],
+    rgb: &[[u8; 3]],
+) -> wgpu::Texture {
+    let bytes: Vec<u8> = rgb.iter().flat_map(|c| [c[0], c[1], c[2], 255]).collect();
+    upload_texture(
+        device,
+        queue,
+        label,
+        size,
+        wgpu::TextureFormat::Rgba8Unorm,
+        wgpu::TextureUsages::TEXTURE_BINDING,
+        &bytes,
+    )
+}
+
+/// Encoded normals as floats: Rgba32Float, `rgb` row-major with alpha 0 (a float G-buffer, or
+/// normals read from an EXR).
+pub fn upload_normals_f32(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    label: &str,
+    size: [u32; 2],
+    rgb: &[[f32; 3]],
+) -> wgpu::Texture {
+    let bytes: Vec<u8> = rgb
+        .iter()
+        .flat_map(|c| [c[0], c[1], c[2], 0.0])
+        .flat_map(f32::to_le_bytes)
+        .collect();
+    upload_texture(
+        device,
+        queue,
+        label,
+        size,
+        wgpu::TextureFormat::Rgba32Float,
+        wgpu::TextureUsages::TEXTURE_BINDING,
+        &bytes,
+    )
+}

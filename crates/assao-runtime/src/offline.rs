@@ -44,33 +44,17 @@ pub fn run(
         }
     }
     crate::check_viewport(device, input.size)?;
-    let depth_bytes: Vec<u8> = input.depth.iter().flat_map(|v| v.to_le_bytes()).collect();
-    let depth = gpu::upload_texture(
+    let depth = gpu::upload_depth(
         device,
         queue,
         "assao_offline_depth",
         input.size,
-        wgpu::TextureFormat::R32Float,
-        wgpu::TextureUsages::TEXTURE_BINDING,
-        &depth_bytes,
+        input.depth,
     );
     let depth_view = depth.create_view(&Default::default());
-    let normals = input.normals.map(|n| {
-        let bytes: Vec<u8> = n
-            .iter()
-            .flat_map(|c| [c[0], c[1], c[2], 0.0])
-            .flat_map(|v: f32| v.to_le_bytes())
-            .collect();
-        gpu::upload_texture(
-            device,
-            queue,
-            "assao_offline_normals",
-            input.size,
-            wgpu::TextureFormat::Rgba32Float,
-            wgpu::TextureUsages::TEXTURE_BINDING,
-            &bytes,
-        )
-    });
+    let normals = input
+        .normals
+        .map(|n| gpu::upload_normals_f32(device, queue, "assao_offline_normals", input.size, n));
     let normals_view = normals.as_ref().map(|t| t.create_view(&Default::default()));
     let frame = Frame {
         depth: &depth_view,

@@ -137,38 +137,20 @@ impl Timer {
         let (device, queue) = (&self.device, &self.queue);
         self.inputs.entry(key).or_insert_with(|| {
             let render = scene.render(size, DepthConvention::default());
-            let depth: Vec<u8> = render
-                .device_depth
-                .iter()
-                .flat_map(|v| v.to_le_bytes())
-                .collect();
-            let normals: Vec<u8> = render
+            let normals: Vec<[u8; 3]> = render
                 .normals_view
                 .iter()
-                .flat_map(|n| {
-                    let e = encode_normal_unorm8(*n);
-                    [e[0], e[1], e[2], 255]
-                })
+                .map(|n| encode_normal_unorm8(*n))
                 .collect();
-            let usage = wgpu::TextureUsages::TEXTURE_BINDING;
-            let depth = gpu::upload_texture(
+            let depth = gpu::upload_depth(
                 device,
                 queue,
                 "assao_bench_depth",
                 size,
-                wgpu::TextureFormat::R32Float,
-                usage,
-                &depth,
+                &render.device_depth,
             );
-            let normals = gpu::upload_texture(
-                device,
-                queue,
-                "assao_bench_normals",
-                size,
-                wgpu::TextureFormat::Rgba8Unorm,
-                usage,
-                &normals,
-            );
+            let normals =
+                gpu::upload_normals_rgba8(device, queue, "assao_bench_normals", size, &normals);
             SceneTextures {
                 depth: depth.create_view(&Default::default()),
                 normals: normals.create_view(&Default::default()),
