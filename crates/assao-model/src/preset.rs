@@ -57,11 +57,11 @@ pub enum PresetFieldError {
 
 /// The built-in presets, compiled in from the repository's `presets/` directory.
 pub const BUILTIN_SOURCES: &[(&str, &str)] = &[
-    ("lowest", include_str!("../../../presets/lowest.ron")),
-    ("low", include_str!("../../../presets/low.ron")),
-    ("medium", include_str!("../../../presets/medium.ron")),
-    ("high", include_str!("../../../presets/high.ron")),
-    ("highest", include_str!("../../../presets/highest.ron")),
+    ("lowest", include_str!("../presets/lowest.ron")),
+    ("low", include_str!("../presets/low.ron")),
+    ("medium", include_str!("../presets/medium.ron")),
+    ("high", include_str!("../presets/high.ron")),
+    ("highest", include_str!("../presets/highest.ron")),
 ];
 
 impl Preset {

@@ -30,19 +30,19 @@ pub const TEMPLATE_FILES: &[&str] = &[
 ];
 
 const EMBEDDED: &[&str] = &[
-    include_str!("../../../templates/common.wgsl.hbs"),
-    include_str!("../../../templates/view.wgsl.hbs"),
-    include_str!("../../../templates/edges.wgsl.hbs"),
-    include_str!("../../../templates/fragment.wgsl.hbs"),
-    include_str!("../../../templates/bilinear.wgsl.hbs"),
-    include_str!("../../../templates/supplied_normal.wgsl.hbs"),
-    include_str!("../../../templates/non_smart_blur.wgsl.hbs"),
-    include_str!("../../../templates/prepare_depths.wgsl.hbs"),
-    include_str!("../../../templates/depth_mip.wgsl.hbs"),
-    include_str!("../../../templates/generate.wgsl.hbs"),
-    include_str!("../../../templates/importance.wgsl.hbs"),
-    include_str!("../../../templates/blur.wgsl.hbs"),
-    include_str!("../../../templates/apply.wgsl.hbs"),
+    include_str!("../templates/common.wgsl.hbs"),
+    include_str!("../templates/view.wgsl.hbs"),
+    include_str!("../templates/edges.wgsl.hbs"),
+    include_str!("../templates/fragment.wgsl.hbs"),
+    include_str!("../templates/bilinear.wgsl.hbs"),
+    include_str!("../templates/supplied_normal.wgsl.hbs"),
+    include_str!("../templates/non_smart_blur.wgsl.hbs"),
+    include_str!("../templates/prepare_depths.wgsl.hbs"),
+    include_str!("../templates/depth_mip.wgsl.hbs"),
+    include_str!("../templates/generate.wgsl.hbs"),
+    include_str!("../templates/importance.wgsl.hbs"),
+    include_str!("../templates/blur.wgsl.hbs"),
+    include_str!("../templates/apply.wgsl.hbs"),
 ];
 
 const MARK_START: char = '\u{1}';

@@ -26,20 +26,20 @@ pub struct InvalidScene {
 pub const BUILTIN_SOURCES: &[(&str, &str)] = &[
     (
         "ball_on_floor",
-        include_str!("../../../../scenes/ball_on_floor.ron"),
+        include_str!("../../scenes/ball_on_floor.ron"),
     ),
-    ("clutter", include_str!("../../../../scenes/clutter.ron")),
+    ("clutter", include_str!("../../scenes/clutter.ron")),
     (
         "oblique_plane",
-        include_str!("../../../../scenes/oblique_plane.ron"),
+        include_str!("../../scenes/oblique_plane.ron"),
     ),
-    ("pillars", include_str!("../../../../scenes/pillars.ron")),
+    ("pillars", include_str!("../../scenes/pillars.ron")),
     (
         "room_corner",
-        include_str!("../../../../scenes/room_corner.ron"),
+        include_str!("../../scenes/room_corner.ron"),
     ),
-    ("sky", include_str!("../../../../scenes/sky.ron")),
-    ("stairs", include_str!("../../../../scenes/stairs.ron")),
+    ("sky", include_str!("../../scenes/sky.ron")),
+    ("stairs", include_str!("../../scenes/stairs.ron")),
 ];
 
 /// Fields whose value is a vector `(x, y, z)`, for a hint when one is written otherwise.
