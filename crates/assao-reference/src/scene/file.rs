@@ -34,10 +34,7 @@ pub const BUILTIN_SOURCES: &[(&str, &str)] = &[
         include_str!("../../scenes/oblique_plane.ron"),
     ),
     ("pillars", include_str!("../../scenes/pillars.ron")),
-    (
-        "room_corner",
-        include_str!("../../scenes/room_corner.ron"),
-    ),
+    ("room_corner", include_str!("../../scenes/room_corner.ron")),
     ("sky", include_str!("../../scenes/sky.ron")),
     ("stairs", include_str!("../../scenes/stairs.ron")),
 ];
