@@ -8,10 +8,11 @@
 //! - `manifest.json`: the same manifest as JSON, for web pages;
 //! - `REFLECTION.md`: the manifest as a human-readable document (objects, uniform layout, pass
 //!   order, and per module its bindings in every target, render targets, reads and writes);
-//! - `modules/<slug>.<ext>`: one file per module and target ([`Target::extension`]).
+//! - `modules/<slug>.<ext>`: one file per module and target
+//!   ([`Target::extension`](crate::Target::extension)).
 //!
 //! Content hashes are SHA-256. A module's hash covers, for each emitted target in
-//! [`Target::ALL`] order: the target name, a NUL byte, the file length as 8 little-endian
+//! [`Target::ALL`](crate::Target::ALL) order: the target name, a NUL byte, the file length as 8 little-endian
 //! bytes, and the file bytes. The inputs hash covers the generator string, then each template
 //! (by file name) and each preset (by file name) in sorted order, each as name, NUL, length,
 //! bytes; with an engine manifest, then the manifest (by file name) the same way.
