@@ -115,7 +115,7 @@ fn malformed_and_foreign_manifests_are_located() {
     let dir = edited(|t| t.replacen("format_version: 4", "format_version: 3", 1));
     assert_mentions(
         &error_of(dir.path()),
-        &["manifest.ron:", "version 2", "version 3"],
+        &["manifest.ron:", "version 3", "version 4"],
     );
     let dir = edited(|t| t.replacen("presets: [", "presets: [[", 1));
     assert_mentions(&error_of(dir.path()), &["manifest.ron:"]);
