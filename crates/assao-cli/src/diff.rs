@@ -279,12 +279,23 @@ impl FileCounts {
         self.unchanged + self.changed + self.added + self.removed
     }
 
-    fn count(&mut self, change: &Change) {
+    /// Counts one file's change and, unless it is unchanged, keeps it for the page as `what`.
+    fn record(&mut self, file: String, what: String, change: &Change) {
         match change {
             Change::Unchanged => self.unchanged += 1,
             Change::Added => self.added += 1,
             Change::Removed => self.removed += 1,
             Change::Text(_) | Change::Binary(..) => self.changed += 1,
+        }
+        if !matches!(change, Change::Unchanged) {
+            self.sections.push(FileSection {
+                file,
+                what,
+                diff: match change {
+                    Change::Text(text) => Some(text.clone()),
+                    _ => None,
+                },
+            });
         }
     }
 
@@ -304,15 +315,8 @@ impl FileCounts {
         });
         match uniform {
             Some(change) if !summary => {
-                changes.iter().for_each(|(_, c)| self.count(c));
-                if !matches!(change, Change::Unchanged) {
-                    for (target, _) in changes {
-                        self.sections.push(FileSection {
-                            file: module_file(slug, *target),
-                            what: word(change).to_owned(),
-                            diff: None,
-                        });
-                    }
+                for (target, c) in changes {
+                    self.record(module_file(slug, *target), word(c).to_owned(), c);
                 }
                 let n = changes.len();
                 writeln!(out, "{slug}: {} ({n} files)", word(change))?;
@@ -339,7 +343,6 @@ impl FileCounts {
         target: Option<Target>,
         change: &Change,
     ) -> Result<()> {
-        self.count(change);
         let what = match change {
             Change::Binary(a, b) => format!(
                 "changed (binary; bytes differ, sha256 {} -> {})",
@@ -348,16 +351,7 @@ impl FileCounts {
             ),
             other => word(other).to_owned(),
         };
-        if !matches!(change, Change::Unchanged) {
-            self.sections.push(FileSection {
-                file: file.to_owned(),
-                what: what.clone(),
-                diff: match change {
-                    Change::Text(text) => Some(text.clone()),
-                    _ => None,
-                },
-            });
-        }
+        self.record(file.to_owned(), what.clone(), change);
         if summary {
             if !matches!(change, Change::Unchanged) {
                 writeln!(out, "{:<9}{file}", what.split(' ').next().unwrap_or(""))?;
