@@ -234,6 +234,17 @@ fn warn_odd_normals(path: &Path, normals: &[[f32; 3]], size: [u32; 2]) {
 /// temporary file first and renamed ([`crate::output`]).
 pub fn save_grey(path: &Path, size: [u32; 2], bytes: &[u8]) -> Result<()> {
     let format = output_format(path)?;
+    // Encoded in memory, then written in one call that reports every error: `image`'s own
+    // file writer buffers, and an error of the last buffer's write (a full disk) is lost
+    // when the buffer is dropped, leaving a short file and a success.
+    let encoded = encode_grey(size, bytes, format)
+        .map_err(|e| anyhow::anyhow!("encoding {}: {e}", path.display()))?;
+    crate::output::write_bytes(path, encoded)
+}
+
+/// One byte per pixel as the bytes of a greyscale image file: 8-bit PNG, or EXR of floats
+/// (byte / 255 in R, G and B).
+pub fn encode_grey(size: [u32; 2], bytes: &[u8], format: image::ImageFormat) -> Result<Vec<u8>> {
     let img: image::DynamicImage = if format == image::ImageFormat::OpenExr {
         let floats: Vec<f32> = bytes.iter().flat_map(|&b| [b as f32 / 255.0; 3]).collect();
         image::Rgb32FImage::from_raw(size[0], size[1], floats)
@@ -244,13 +255,11 @@ pub fn save_grey(path: &Path, size: [u32; 2], bytes: &[u8]) -> Result<()> {
             .context("image size")?
             .into()
     };
-    // Encoded in memory, then written in one call that reports every error: `image`'s own
-    // file writer buffers, and an error of the last buffer's write (a full disk) is lost
-    // when the buffer is dropped, leaving a short file and a success.
     let mut encoded = std::io::Cursor::new(Vec::new());
+    // `image`'s message already includes its source's, which `{:#}` would print again.
     img.write_to(&mut encoded, format)
-        .map_err(|e| anyhow::anyhow!("encoding {}: {e}", path.display()))?;
-    crate::output::write_bytes(path, encoded.into_inner())
+        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    Ok(encoded.into_inner())
 }
 
 /// Checks, before any work, that `path` can take an image output: a writable file name

@@ -19,6 +19,7 @@ mod engine;
 mod fit;
 mod images;
 mod inputs;
+mod markup;
 mod memory;
 mod output;
 mod projection;

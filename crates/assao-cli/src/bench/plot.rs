@@ -3,6 +3,7 @@
 //! joined and ringed. No plotting crate: the output is small, deterministic text.
 
 use super::report::{Meta, Row};
+use crate::markup::escape;
 use std::fmt::Write as _;
 
 const PRESET_COLOURS: [(&str, &str); 5] = [
@@ -23,12 +24,6 @@ fn colour(preset: &str) -> &'static str {
         .iter()
         .find(|(n, _)| *n == base)
         .map_or("#9467bd", |(_, c)| c)
-}
-
-fn escape(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
 }
 
 /// Indices of the Pareto-optimal points (minimise both), sorted by x.

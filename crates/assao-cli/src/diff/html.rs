@@ -5,6 +5,8 @@
 //! and opened anywhere. A script marks the page once every image has decoded
 //! (`<p id="status">`), which the tests read back from a headless browser.
 
+use crate::images::encode_grey;
+use crate::markup::escape;
 use anyhow::{Context as _, Result};
 use std::fmt::Write as _;
 use std::path::Path;
@@ -174,38 +176,14 @@ fn render_table(h: &mut String, size: [u32; 2], scale: u32, rows: &[&RenderRow])
                 escape(&r.scene),
                 size[0] * scale,
                 size[1] * scale,
-                base64(&png(size, bytes)?)
+                base64(&encode_grey(size, bytes, image::ImageFormat::Png)
+                    .context("encoding a render as PNG")?)
             )?;
         }
         h.push_str("</tr>");
     }
     h.push_str("</table>");
     Ok(())
-}
-
-/// An 8-bit grey image as PNG bytes.
-fn png(size: [u32; 2], grey: &[u8]) -> Result<Vec<u8>> {
-    let img =
-        image::GrayImage::from_raw(size[0], size[1], grey.to_vec()).context("a render's size")?;
-    let mut out = std::io::Cursor::new(Vec::new());
-    img.write_to(&mut out, image::ImageFormat::Png)
-        .context("encoding a render as PNG")?;
-    Ok(out.into_inner())
-}
-
-/// Text for HTML content and attribute values.
-fn escape(text: &str) -> String {
-    let mut out = String::with_capacity(text.len());
-    for c in text.chars() {
-        match c {
-            '&' => out.push_str("&amp;"),
-            '<' => out.push_str("&lt;"),
-            '>' => out.push_str("&gt;"),
-            '"' => out.push_str("&quot;"),
-            c => out.push(c),
-        }
-    }
-    out
 }
 
 /// Standard base64 (RFC 4648, with padding), for `data:` URLs.
@@ -247,10 +225,5 @@ mod tests {
         ] {
             assert_eq!(base64(plain.as_bytes()), encoded);
         }
-    }
-
-    #[test]
-    fn text_from_the_bundles_cannot_open_a_tag() {
-        assert_eq!(escape("<b a=\"1\">&"), "&lt;b a=&quot;1&quot;&gt;&amp;");
     }
 }
