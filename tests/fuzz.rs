@@ -128,18 +128,20 @@ fn check_located(what: &str, text: &str, e: &LocatedError) -> Result<(), TestCas
     Ok(())
 }
 
-fn seeds(dir: &str, ext: &str) -> Vec<String> {
+/// The engine manifests of `manifests/`, sorted by name: read once, not once a case.
+static ENGINE_MANIFESTS: std::sync::LazyLock<Vec<String>> = std::sync::LazyLock::new(|| {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/manifests");
     let mut paths: Vec<_> = std::fs::read_dir(dir)
         .unwrap()
         .filter_map(|e| Some(e.ok()?.path()))
-        .filter(|p| p.extension().is_some_and(|x| x == ext))
+        .filter(|p| p.extension().is_some_and(|x| x == "ron"))
         .collect();
     paths.sort();
     paths
         .iter()
         .map(|p| std::fs::read_to_string(p).unwrap())
         .collect()
-}
+});
 
 fn config() -> ProptestConfig {
     ProptestConfig {
@@ -181,7 +183,7 @@ proptest! {
         seed in 0usize..64,
         edits in proptest::collection::vec(edit(), 1..6),
     ) {
-        let sources = seeds(concat!(env!("CARGO_MANIFEST_DIR"), "/manifests"), "ron");
+        let sources = &*ENGINE_MANIFESTS;
         let text = mutate(&sources[seed % sources.len()], &edits);
         if let Err(e) = EngineManifest::parse("fuzzed.ron", &text) {
             check_located("engine manifest", &text, &e)?;

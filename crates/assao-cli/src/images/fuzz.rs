@@ -6,7 +6,6 @@
 
 use super::{load_depth, load_normals};
 use proptest::prelude::*;
-use std::path::Path;
 
 fn cases() -> u32 {
     std::env::var("ASSAO_FUZZ_CASES")
@@ -15,7 +14,10 @@ fn cases() -> u32 {
         .unwrap_or(10_000)
 }
 
-/// Small valid images of every kind the readers take, encoded in memory: (extension, bytes).
+/// Small valid images of every kind the readers take, encoded in memory once:
+/// (extension, bytes).
+static SEEDS: std::sync::LazyLock<Vec<(&'static str, Vec<u8>)>> = std::sync::LazyLock::new(seeds);
+
 fn seeds() -> Vec<(&'static str, Vec<u8>)> {
     let (w, h) = (7u32, 5u32);
     let encode = |img: image::DynamicImage, format| {
@@ -150,9 +152,9 @@ proptest! {
         thread_local! {
             static DIR: tempfile::TempDir = tempfile::tempdir().unwrap();
         }
-        let (ext, bytes) = seeds().swap_remove(seed);
-        let mut bytes = mutate(bytes, &edits);
-        if ext == "png" && fix_crcs {
+        let (ext, bytes) = &SEEDS[seed];
+        let mut bytes = mutate(bytes.clone(), &edits);
+        if *ext == "png" && fix_crcs {
             fix_png_crcs(&mut bytes);
         }
         let path = DIR.with(|d| d.path().join(format!("fuzzed.{ext}")));
@@ -168,12 +170,12 @@ proptest! {
 #[test]
 fn the_seeds_load() {
     let dir = tempfile::tempdir().unwrap();
-    for (i, (ext, bytes)) in seeds().into_iter().enumerate() {
+    for (i, (ext, bytes)) in SEEDS.iter().enumerate() {
         let path = dir.path().join(format!("seed{i}.{ext}"));
         std::fs::write(&path, bytes).unwrap();
         // Each seed is the depth or the normals kind; the 8-bit PNG is normals only.
         let depth = load_depth(&path);
-        let normals = load_normals(Path::new(&path));
+        let normals = load_normals(&path);
         assert!(depth.is_ok() || i == 1, "seed {i}: {:?}", depth.err());
         assert!(
             normals.is_ok() || i == 0 || i == 3,
